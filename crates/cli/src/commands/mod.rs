@@ -1,0 +1,9 @@
+//! One module per subcommand: its arguments and the call into the library crates.
+
+pub mod calib;
+pub mod demo;
+pub mod evaluate;
+pub mod predict;
+pub mod report;
+pub mod synth;
+pub mod train;

@@ -1,0 +1,53 @@
+//! The `bkind3d` command line: argument parsing and wiring of the library crates, no logic of its own.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Self-supervised 3D keypoint discovery from calibrated multi-view video (BKinD-3D).
+#[derive(Parser)]
+#[command(name = "bkind3d", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Synthetic benchmark -> train (cpu-small) -> predict -> evaluate -> report.
+    Demo(commands::demo::Args),
+    /// Generate a synthetic multi-view behavioural recording with exact 3D truth.
+    Synth(commands::synth::Args),
+    /// Train the volumetric keypoint model on a dataset.
+    Train(commands::train::Args),
+    /// Predict 3D keypoints for every frame with a trained run.
+    Predict(commands::predict::Args),
+    /// Score keypoints against ground truth with the paper's regression protocol.
+    Evaluate(commands::evaluate::Args),
+    /// Write an HTML report with plots and overlays for a run.
+    Report(commands::report::Args),
+    /// Inspect, check and convert camera calibrations.
+    #[command(subcommand)]
+    Calib(commands::calib::Command),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo(args) => commands::demo::run(args),
+        Command::Synth(args) => commands::synth::run(args),
+        Command::Train(args) => commands::train::run(args),
+        Command::Predict(args) => commands::predict::run(args),
+        Command::Evaluate(args) => commands::evaluate::run(args),
+        Command::Report(args) => commands::report::run(args),
+        Command::Calib(command) => commands::calib::run(command),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

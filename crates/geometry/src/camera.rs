@@ -1,0 +1,221 @@
+//! The project's one camera model: OpenCV convention, world -> camera (x_c = R X + t),
+//! pixel = K * distort(x_c.xy / x_c.z).
+
+use crate::distortion::Distortion;
+use crate::pixel::rescale_pixel;
+use nalgebra::{Matrix3, Matrix3x4, Point2, Point3, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// A calibrated, static camera.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Camera {
+    /// Name used to match the camera to its video (e.g. `cam_1`, `Camera3`).
+    pub name: String,
+    /// Image size in pixels, `[width, height]`.
+    pub size: [u32; 2],
+    /// Intrinsic matrix; its last row is `[0, 0, 1]`.
+    pub k: Matrix3<f64>,
+    /// Lens distortion, applied to normalized camera coordinates.
+    pub distortion: Distortion,
+    /// Rotation world -> camera (orthonormal, det +1).
+    pub r: Matrix3<f64>,
+    /// Translation world -> camera, in world units.
+    pub t: Vector3<f64>,
+}
+
+impl Camera {
+    /// Image width in pixels.
+    pub fn width(&self) -> u32 {
+        self.size[0]
+    }
+
+    /// Image height in pixels.
+    pub fn height(&self) -> u32 {
+        self.size[1]
+    }
+
+    /// World point -> camera coordinates.
+    pub fn to_camera(&self, world: &Point3<f64>) -> Vector3<f64> {
+        self.r * world.coords + self.t
+    }
+
+    /// Camera centre in world coordinates, -R^T t.
+    pub fn centre(&self) -> Point3<f64> {
+        Point3::from(-(self.r.transpose() * self.t))
+    }
+
+    /// The 3x4 matrix K [R | t] of the undistorted pinhole projection.
+    pub fn projection_matrix(&self) -> Matrix3x4<f64> {
+        let mut rt = Matrix3x4::zeros();
+        rt.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.r);
+        rt.set_column(3, &self.t);
+        self.k * rt
+    }
+
+    /// Distorted pixel of a world point; `None` when the point is on or behind the image plane.
+    pub fn project(&self, world: &Point3<f64>) -> Option<Point2<f64>> {
+        let normalized = self.normalized_of(world)?;
+        Some(self.normalized_to_image(self.distortion.distort(normalized)))
+    }
+
+    /// Pixel of a world point ignoring lens distortion (the ideal pinhole image).
+    pub fn project_undistorted(&self, world: &Point3<f64>) -> Option<Point2<f64>> {
+        Some(self.normalized_to_image(self.normalized_of(world)?))
+    }
+
+    /// Ideal normalized camera coordinates (x / z, y / z) of a world point in front of the camera.
+    pub fn normalized_of(&self, world: &Point3<f64>) -> Option<Vector2<f64>> {
+        let c = self.to_camera(world);
+        (c.z > 0.0).then(|| Vector2::new(c.x / c.z, c.y / c.z))
+    }
+
+    /// Normalized camera coordinates -> pixel through K.
+    pub fn normalized_to_image(&self, n: Vector2<f64>) -> Point2<f64> {
+        let p = self.k * Vector3::new(n.x, n.y, 1.0);
+        Point2::new(p.x / p.z, p.y / p.z)
+    }
+
+    /// Pixel -> normalized camera coordinates through K^-1 (no undistortion).
+    pub fn image_to_normalized(&self, pixel: &Point2<f64>) -> Vector2<f64> {
+        let k_inv = self.k.try_inverse().unwrap_or_else(Matrix3::identity);
+        let p = k_inv * Vector3::new(pixel.x, pixel.y, 1.0);
+        Vector2::new(p.x / p.z, p.y / p.z)
+    }
+
+    /// Distorted pixel -> the ideal normalized camera coordinates of its ray (iterative).
+    pub fn undistort_to_normalized(&self, pixel: &Point2<f64>) -> Vector2<f64> {
+        self.distortion.undistort(self.image_to_normalized(pixel))
+    }
+
+    /// Distorted pixel -> the pixel the same ray has in the ideal (undistorted) image.
+    pub fn undistort_pixel(&self, pixel: &Point2<f64>) -> Point2<f64> {
+        self.normalized_to_image(self.undistort_to_normalized(pixel))
+    }
+
+    /// The world ray through a distorted pixel: (camera centre, unit direction).
+    pub fn ray(&self, pixel: &Point2<f64>) -> (Point3<f64>, Vector3<f64>) {
+        let n = self.undistort_to_normalized(pixel);
+        let direction = self.r.transpose() * Vector3::new(n.x, n.y, 1.0);
+        (self.centre(), direction.normalize())
+    }
+
+    /// The same camera for the image resampled to `width` x `height` (half-pixel-centre
+    /// resampling): f scales with the size, the principal point moves by [`rescale_pixel`].
+    pub fn resized(&self, width: u32, height: u32) -> Camera {
+        let (sx, sy) = (
+            width as f64 / self.width() as f64,
+            height as f64 / self.height() as f64,
+        );
+        let mut k = self.k;
+        k[(0, 0)] *= sx;
+        k[(0, 1)] *= sx;
+        k[(0, 2)] = rescale_pixel(self.k[(0, 2)], self.width(), width);
+        k[(1, 1)] *= sy;
+        k[(1, 2)] = rescale_pixel(self.k[(1, 2)], self.height(), height);
+        Camera {
+            size: [width, height],
+            k,
+            ..self.clone()
+        }
+    }
+
+    /// The same camera for the sub-image whose top-left pixel is (`x0`, `y0`) of this image.
+    pub fn cropped(&self, x0: u32, y0: u32, width: u32, height: u32) -> Camera {
+        let mut k = self.k;
+        k[(0, 2)] -= x0 as f64;
+        k[(1, 2)] -= y0 as f64;
+        Camera {
+            size: [width, height],
+            k,
+            ..self.clone()
+        }
+    }
+
+    /// Camera looking from `eye` at `target`, image y pointing along world -`up` (OpenCV).
+    pub fn look_at(
+        name: &str,
+        size: [u32; 2],
+        k: Matrix3<f64>,
+        eye: Point3<f64>,
+        target: Point3<f64>,
+        up: Vector3<f64>,
+    ) -> Camera {
+        let forward = (target - eye).normalize();
+        let right = forward.cross(&up).normalize();
+        let down = forward.cross(&right);
+        let r = Matrix3::from_rows(&[right.transpose(), down.transpose(), forward.transpose()]);
+        Camera {
+            name: name.to_string(),
+            size,
+            k,
+            distortion: Distortion::default(),
+            r,
+            t: -(r * eye.coords),
+        }
+    }
+}
+
+/// Intrinsic matrix from focal lengths and principal point, zero skew.
+pub fn intrinsics(fx: f64, fy: f64, cx: f64, cy: f64) -> Matrix3<f64> {
+    Matrix3::new(fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pixel::pixel_to_normalized;
+
+    fn test_camera() -> Camera {
+        let mut camera = Camera::look_at(
+            "cam_1",
+            [640, 480],
+            intrinsics(500.0, 510.0, 320.5, 239.5),
+            Point3::new(1000.0, -800.0, 900.0),
+            Point3::new(0.0, 0.0, 50.0),
+            Vector3::z(),
+        );
+        camera.distortion = Distortion::Pinhole([-0.2, 0.05, 0.001, -0.001, 0.0]);
+        camera
+    }
+
+    #[test]
+    fn target_projects_to_principal_point_and_centre_is_eye() {
+        let camera = Camera {
+            distortion: Distortion::default(),
+            ..test_camera()
+        };
+        let p = camera.project(&Point3::new(0.0, 0.0, 50.0)).unwrap();
+        assert!((p - Point2::new(320.5, 239.5)).norm() < 1e-9);
+        assert!((camera.centre() - Point3::new(1000.0, -800.0, 900.0)).norm() < 1e-9);
+        assert!((camera.r.determinant() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn points_behind_the_camera_do_not_project() {
+        let camera = test_camera();
+        let behind = camera.centre() + (camera.centre() - Point3::new(0.0, 0.0, 50.0));
+        assert!(camera.project(&behind).is_none());
+    }
+
+    #[test]
+    fn ray_through_projection_passes_through_the_point() {
+        let camera = test_camera();
+        let world = Point3::new(120.0, 60.0, 30.0);
+        let (origin, direction) = camera.ray(&camera.project(&world).unwrap());
+        let to_point = world - origin;
+        let off_ray = to_point - direction * to_point.dot(&direction);
+        assert!(off_ray.norm() < 1e-7, "{}", off_ray.norm());
+    }
+
+    #[test]
+    fn resize_and_crop_commute_with_projection() {
+        let camera = test_camera();
+        let world = Point3::new(-80.0, 140.0, 10.0);
+        let p = camera.project(&world).unwrap();
+        let small = camera.resized(160, 120).project(&world).unwrap();
+        assert!((pixel_to_normalized(p.x, 640) - pixel_to_normalized(small.x, 160)).abs() < 1e-12);
+        assert!((pixel_to_normalized(p.y, 480) - pixel_to_normalized(small.y, 120)).abs() < 1e-12);
+        let crop = camera.cropped(100, 50, 300, 200).project(&world).unwrap();
+        assert!((crop - (p - Vector2::new(100.0, 50.0))).norm() < 1e-12);
+    }
+}

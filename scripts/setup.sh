@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs what bkind3d needs on a fresh Debian machine (idempotent, quick when done already):
+# libtorch 2.11 from the PyPI torch wheel into .venv, Debian's ffmpeg, then builds the binary.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+TORCH_VERSION=2.11.0
+TORCH_VERSION_FILE=$(ls .venv/lib/python3*/site-packages/torch/version.py 2>/dev/null || true)
+if ! grep -q "^__version__ = '$TORCH_VERSION" "$TORCH_VERSION_FILE" 2>/dev/null; then
+    echo "setup: installing libtorch $TORCH_VERSION (PyPI torch wheel, ~1.2 GB) into .venv"
+    python3 -m venv .venv
+    # --no-deps: the CPU build needs only the wheel's libraries plus the CUDA runtime stubs they link.
+    .venv/bin/pip install --quiet --no-deps "torch==$TORCH_VERSION" nvidia-cuda-runtime nvidia-cuda-cupti
+fi
+
+if ! command -v ffmpeg >/dev/null 2>&1; then
+    echo "setup: installing ffmpeg (Debian)"
+    if [ "$(id -u)" = 0 ]; then
+        apt-get update -qq && apt-get install -y -qq ffmpeg >/dev/null
+    else
+        sudo apt-get update -qq && sudo apt-get install -y -qq ffmpeg >/dev/null
+    fi
+fi
+
+source scripts/env.sh
