@@ -2,9 +2,13 @@
 //! pixel = K * distort(x_c.xy / x_c.z).
 
 use crate::distortion::Distortion;
+use crate::error::GeometryError;
 use crate::pixel::rescale_pixel;
 use nalgebra::{Matrix3, Matrix3x4, Point2, Point3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
+
+/// Largest accepted deviation of a rotation from orthonormality (max |R^T R - I|, |det R - 1|).
+pub const ROTATION_TOLERANCE: f64 = 1e-5;
 
 /// A calibrated, static camera.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,6 +28,73 @@ pub struct Camera {
 }
 
 impl Camera {
+    /// Checks that the camera is usable: positive size, finite numbers, K upper triangular
+    /// with last row `[0, 0, 1]` and positive focal lengths, R orthonormal with det +1
+    /// (within [`ROTATION_TOLERANCE`]).
+    pub fn validate(&self) -> Result<(), GeometryError> {
+        let invalid = |field: &'static str, problem: String| GeometryError::InvalidCamera {
+            camera: self.name.clone(),
+            field,
+            problem,
+        };
+        if self.size.contains(&0) {
+            return Err(invalid(
+                "size",
+                format!("{:?} is not a positive [width, height]", self.size),
+            ));
+        }
+        if !self.k.iter().all(|v| v.is_finite()) {
+            return Err(invalid("k", "holds a non-finite number".into()));
+        }
+        let last_row = [self.k[(2, 0)], self.k[(2, 1)], self.k[(2, 2)]];
+        if last_row != [0.0, 0.0, 1.0] {
+            let hint = if last_row[2] == 1.0 && self.k[(0, 2)] == 0.0 && self.k[(1, 2)] == 0.0 {
+                " (a transposed, row-vector K?)"
+            } else {
+                ""
+            };
+            return Err(invalid(
+                "k",
+                format!("last row is {last_row:?}, not [0, 0, 1]{hint}"),
+            ));
+        }
+        if self.k[(1, 0)] != 0.0 || !(self.k[(0, 0)] > 0.0 && self.k[(1, 1)] > 0.0) {
+            return Err(invalid(
+                "k",
+                "needs positive fx, fy and K[1][0] = 0 (upper triangular)".into(),
+            ));
+        }
+        if !self.distortion.coefficients().iter().all(|v| v.is_finite()) {
+            return Err(invalid("distortion", "holds a non-finite number".into()));
+        }
+        if !self.r.iter().all(|v| v.is_finite()) {
+            return Err(invalid("r", "holds a non-finite number".into()));
+        }
+        let off = (self.r.transpose() * self.r - Matrix3::identity()).amax();
+        if off > ROTATION_TOLERANCE {
+            return Err(invalid(
+                "r",
+                format!("is not orthonormal (|R^T R - I| = {off:.1e})"),
+            ));
+        }
+        let det = self.r.determinant();
+        if (det - 1.0).abs() > ROTATION_TOLERANCE {
+            return Err(invalid("r", format!("has determinant {det:.6}, not +1")));
+        }
+        if !self.t.iter().all(|v| v.is_finite()) {
+            return Err(invalid("t", "holds a non-finite number".into()));
+        }
+        Ok(())
+    }
+
+    /// The same camera with world units multiplied by `factor` (t scales, K and R do not).
+    pub fn scaled(&self, factor: f64) -> Camera {
+        Camera {
+            t: self.t * factor,
+            ..self.clone()
+        }
+    }
+
     /// Image width in pixels.
     pub fn width(&self) -> u32 {
         self.size[0]
@@ -188,6 +259,37 @@ mod tests {
         assert!((p - Point2::new(320.5, 239.5)).norm() < 1e-9);
         assert!((camera.centre() - Point3::new(1000.0, -800.0, 900.0)).norm() < 1e-9);
         assert!((camera.r.determinant() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn validation_names_the_bad_field() {
+        assert_eq!(test_camera().validate(), Ok(()));
+        let field_of = |camera: Camera| match camera.validate() {
+            Err(GeometryError::InvalidCamera { field, .. }) => field,
+            Ok(()) => "valid",
+        };
+        let mut c = test_camera();
+        c.k = c.k.transpose();
+        assert_eq!(field_of(c.clone()), "k");
+        assert!(c.validate().unwrap_err().to_string().contains("transposed"));
+        c = test_camera();
+        c.k[(0, 0)] = f64::NAN;
+        assert_eq!(field_of(c), "k");
+        c = test_camera();
+        c.r[(0, 0)] *= -1.0;
+        assert_eq!(field_of(c), "r");
+        c = test_camera();
+        c.r = -c.r;
+        assert_eq!(field_of(c), "r");
+        c = test_camera();
+        c.t.y = f64::INFINITY;
+        assert_eq!(field_of(c), "t");
+        c = test_camera();
+        c.size = [0, 480];
+        assert_eq!(field_of(c), "size");
+        c = test_camera();
+        c.distortion = Distortion::Fisheye([0.0, f64::NAN, 0.0, 0.0]);
+        assert_eq!(field_of(c), "distortion");
     }
 
     #[test]

@@ -101,7 +101,8 @@ impl Distortion {
                 for _ in 0..MAX_ITERATIONS {
                     let t2 = theta * theta;
                     let derivative = 1.0
-                        + t2 * (3.0 * k[0] + t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])));
+                        + t2 * (3.0 * k[0]
+                            + t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])));
                     let step = (fisheye_theta_d(&k, theta) - theta_d) / derivative;
                     theta -= step;
                     if step.abs() < TOLERANCE {

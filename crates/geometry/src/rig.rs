@@ -63,10 +63,21 @@ impl Rig {
         Rig::new(cameras)
     }
 
+    /// The rig with world units multiplied by `factor` (e.g. 1000 for metres -> millimetres).
+    pub fn scaled(&self, factor: f64) -> Rig {
+        Rig {
+            cameras: self.cameras.iter().map(|c| c.scaled(factor)).collect(),
+        }
+    }
+
     /// Every camera resized to the same image size (see [`Camera::resized`]).
     pub fn resized(&self, width: u32, height: u32) -> Rig {
         Rig {
-            cameras: self.cameras.iter().map(|c| c.resized(width, height)).collect(),
+            cameras: self
+                .cameras
+                .iter()
+                .map(|c| c.resized(width, height))
+                .collect(),
         }
     }
 }
@@ -83,7 +94,11 @@ pub fn natural_cmp(a: &str, b: &str) -> Ordering {
                 let (da, ra) = split_digits(a);
                 let (db, rb) = split_digits(b);
                 let (ta, tb) = (da.trim_start_matches('0'), db.trim_start_matches('0'));
-                let order = ta.len().cmp(&tb.len()).then(ta.cmp(tb)).then(da.len().cmp(&db.len()));
+                let order = ta
+                    .len()
+                    .cmp(&tb.len())
+                    .then(ta.cmp(tb))
+                    .then(da.len().cmp(&db.len()));
                 if order != Ordering::Equal {
                     return order;
                 }
@@ -134,8 +149,14 @@ mod tests {
         assert_eq!(rig.names(), vec!["cam_2", "cam_10"]);
         assert_eq!(rig.index_of("cam_10"), Some(1));
         assert!(rig.get("cam_3").is_none());
-        assert_eq!(Rig::new(vec![camera("a"), camera("a")]), Err("a".to_string()));
+        assert_eq!(
+            Rig::new(vec![camera("a"), camera("a")]),
+            Err("a".to_string())
+        );
         assert_eq!(rig.subset(&["cam_10"]).unwrap().names(), vec!["cam_10"]);
         assert_eq!(rig.subset(&["x"]), Err("x".to_string()));
+        let millimetres = rig.scaled(1000.0);
+        let (a, b) = (rig.cameras()[0].centre(), millimetres.cameras()[0].centre());
+        assert!((b.coords - a.coords * 1000.0).norm() < 1e-9);
     }
 }
