@@ -1,0 +1,278 @@
+//! The paper's evaluation protocol: match predicted and true frames by number, drop incomplete
+//! frames, fit the regressor on the train sessions, score the test sessions, and compute the
+//! reference rows (centroid baseline, truth -> truth) the same way.
+
+use crate::body::{body_extent, BODY_LENGTH_DEFINITION};
+use crate::error::EvalError;
+use crate::metrics::score;
+use crate::pose::{PoseSequence, ShapeError};
+use crate::regress::Regressor;
+use crate::report::{
+    BodyLength, MethodResult, Report, SplitSummary, CENTROID_ROW, MODEL_ROW, TRUTH_ROW,
+};
+use nalgebra::DMatrix;
+use std::collections::HashSet;
+
+/// One recording: what a method predicted and the ground truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Session {
+    /// Session name (as in `split.toml`).
+    pub name: String,
+    /// Predicted keypoints, any number of joints (the same in every session).
+    pub prediction: PoseSequence,
+    /// Ground-truth joints; NaN marks a missing joint.
+    pub truth: PoseSequence,
+}
+
+/// Settings of [`evaluate`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EvaluationOptions {
+    /// The regressor from predicted keypoints to true joints.
+    pub regressor: Regressor,
+    /// Body length in world units; `None` measures it from the train ground truth.
+    pub body_length: Option<f64>,
+}
+
+/// The complete frames of one split, matched and flattened.
+struct SplitFrames {
+    /// `[N * J_pred]` row-major.
+    prediction: Vec<[f64; 3]>,
+    /// `[N * J_true]` row-major.
+    truth: Vec<[f64; 3]>,
+    summary: SplitSummary,
+}
+
+impl SplitFrames {
+    fn frames(&self) -> usize {
+        self.summary.used_frames
+    }
+}
+
+/// Scores `test` predictions after fitting `options.regressor` on `train`.
+///
+/// Frames are matched by frame number; every ground-truth frame must have a prediction
+/// (extra prediction frames are counted and ignored). Frames whose ground truth has a NaN
+/// joint, or whose prediction has a NaN keypoint, are excluded and counted.
+pub fn evaluate(
+    train: &[Session],
+    test: &[Session],
+    options: &EvaluationOptions,
+) -> Result<Report, EvalError> {
+    check_sessions(train, test)?;
+    let train_frames = collect_split("train", train)?;
+    let test_frames = collect_split("test", test)?;
+    let reference = &train[0];
+    let (pred_joints, true_joints) = (
+        reference.prediction.num_joints(),
+        reference.truth.num_joints(),
+    );
+    let body = match options.body_length {
+        Some(value) if value.is_finite() && value > 0.0 => BodyLength {
+            value,
+            definition: "given".to_string(),
+        },
+        Some(value) => return Err(EvalError::BodyLength(value)),
+        None => measured_body_length(train, true_joints)?,
+    };
+
+    let x_train = to_matrix(&train_frames.prediction, train_frames.frames());
+    let y_train = to_matrix(&train_frames.truth, train_frames.frames());
+    let x_test = to_matrix(&test_frames.prediction, test_frames.frames());
+    let y_test = to_matrix(&test_frames.truth, test_frames.frames());
+
+    let model = options.regressor.fit(&x_train, &y_train).predict(&x_test);
+    let sanity = options.regressor.fit(&y_train, &y_train).predict(&y_test);
+    let centroid = centroid_baseline(&train_frames.truth, &test_frames.truth, true_joints);
+
+    let row = |name: &str, predicted: &[[f64; 3]]| {
+        let errors = score(predicted, &test_frames.truth, true_joints);
+        MethodResult {
+            name: name.to_string(),
+            percent_of_body_length: errors.mean.scaled(100.0 / body.value),
+            errors,
+        }
+    };
+    let rows = vec![
+        row(MODEL_ROW, &from_matrix(&model)),
+        row(CENTROID_ROW, &centroid),
+        row(TRUTH_ROW, &from_matrix(&sanity)),
+    ];
+    Ok(Report {
+        regressor: options.regressor.describe(),
+        joint_names: reference.truth.joint_names.clone(),
+        prediction_joints: pred_joints,
+        body_length: body,
+        train: train_frames.summary,
+        test: test_frames.summary,
+        rows,
+    })
+}
+
+/// Non-empty splits, unique names, the same joints in every session.
+fn check_sessions(train: &[Session], test: &[Session]) -> Result<(), EvalError> {
+    if train.is_empty() {
+        return Err(EvalError::EmptyTrain);
+    }
+    if test.is_empty() {
+        return Err(EvalError::EmptyTest);
+    }
+    let mut names = HashSet::new();
+    let reference = &train[0];
+    for session in train.iter().chain(test) {
+        if !names.insert(session.name.as_str()) {
+            return Err(EvalError::DuplicateSession(session.name.clone()));
+        }
+        let mismatch =
+            |role, found: &PoseSequence, expected: &PoseSequence| EvalError::JointMismatch {
+                role,
+                session: session.name.clone(),
+                found: found.joint_names.clone(),
+                reference: reference.name.clone(),
+                expected: expected.joint_names.clone(),
+            };
+        if session.truth.joint_names != reference.truth.joint_names {
+            return Err(mismatch("ground truth", &session.truth, &reference.truth));
+        }
+        if session.prediction.num_joints() != reference.prediction.num_joints() {
+            return Err(mismatch(
+                "prediction",
+                &session.prediction,
+                &reference.prediction,
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Matches every session's frames and keeps the complete ones.
+fn collect_split(split: &'static str, sessions: &[Session]) -> Result<SplitFrames, EvalError> {
+    let rows: usize = sessions.iter().map(|s| s.truth.num_frames()).sum();
+    let joints =
+        |pick: fn(&Session) -> &PoseSequence| sessions.first().map_or(0, |s| pick(s).num_joints());
+    let mut frames = SplitFrames {
+        prediction: Vec::with_capacity(rows * joints(|s| &s.prediction)),
+        truth: Vec::with_capacity(rows * joints(|s| &s.truth)),
+        summary: SplitSummary::default(),
+    };
+    for session in sessions {
+        let (prediction, truth) = (&session.prediction, &session.truth);
+        let duplicate = |e| match e {
+            ShapeError::DuplicateFrame(frame) => EvalError::DuplicateFrame {
+                session: session.name.clone(),
+                frame,
+            },
+            other => EvalError::Shape {
+                session: session.name.clone(),
+                problem: other.to_string(),
+            },
+        };
+        let index = prediction.frame_index().map_err(duplicate)?;
+        truth.frame_index().map_err(duplicate)?;
+        let summary = &mut frames.summary;
+        summary.sessions.push(session.name.clone());
+        summary.truth_frames += truth.num_frames();
+        let mut matched = 0;
+        for (row, &frame) in truth.frames.iter().enumerate() {
+            let Some(&pred_row) = index.get(&frame) else {
+                return Err(EvalError::MissingFrame {
+                    session: session.name.clone(),
+                    frame,
+                    prediction_frames: prediction.num_frames(),
+                    truth_frames: truth.num_frames(),
+                });
+            };
+            matched += 1;
+            if truth.has_missing(row) {
+                summary.excluded_truth_nan += 1;
+            } else if prediction.has_missing(pred_row) {
+                summary.excluded_prediction_nan += 1;
+            } else {
+                summary.used_frames += 1;
+                frames
+                    .prediction
+                    .extend_from_slice(prediction.pose(pred_row));
+                frames.truth.extend_from_slice(truth.pose(row));
+            }
+        }
+        summary.unmatched_prediction_frames += prediction.num_frames() - matched;
+    }
+    if frames.frames() == 0 {
+        let s = &frames.summary;
+        return Err(EvalError::NoUsableFrames {
+            split,
+            frames: s.truth_frames,
+            truth_missing: s.excluded_truth_nan,
+            prediction_missing: s.excluded_prediction_nan,
+        });
+    }
+    Ok(frames)
+}
+
+/// [`body_extent`] over the complete ground-truth frames of the train sessions.
+fn measured_body_length(train: &[Session], joints: usize) -> Result<BodyLength, EvalError> {
+    let complete: Vec<[f64; 3]> = train
+        .iter()
+        .flat_map(|s| {
+            (0..s.truth.num_frames())
+                .filter(|&t| !s.truth.has_missing(t))
+                .flat_map(|t| s.truth.pose(t).iter().copied())
+        })
+        .collect();
+    let value = body_extent(&complete, joints).unwrap_or(0.0);
+    if value > 0.0 && value.is_finite() {
+        Ok(BodyLength {
+            value,
+            definition: BODY_LENGTH_DEFINITION.to_string(),
+        })
+    } else {
+        Err(EvalError::BodyLength(value))
+    }
+}
+
+/// The mean train pose about its centroid, placed at each test frame's true centroid.
+/// `train` `[N * J]`, `test` `[M * J]` -> `[M * J]`.
+fn centroid_baseline(train: &[[f64; 3]], test: &[[f64; 3]], joints: usize) -> Vec<[f64; 3]> {
+    let centroid = |pose: &[[f64; 3]]| {
+        let mut c = [0.0; 3];
+        for p in pose {
+            for k in 0..3 {
+                c[k] += p[k] / joints as f64;
+            }
+        }
+        c
+    };
+    let mut template = vec![[0.0; 3]; joints];
+    let frames = train.len() / joints;
+    for pose in train.chunks_exact(joints) {
+        let c = centroid(pose);
+        for (t, p) in template.iter_mut().zip(pose) {
+            for k in 0..3 {
+                t[k] += (p[k] - c[k]) / frames as f64;
+            }
+        }
+    }
+    test.chunks_exact(joints)
+        .flat_map(|pose| {
+            let c = centroid(pose);
+            template
+                .iter()
+                .map(move |t| [t[0] + c[0], t[1] + c[1], t[2] + c[2]])
+        })
+        .collect()
+}
+
+/// `[N * J]` positions -> `[N, 3 J]` matrix of flattened poses.
+fn to_matrix(positions: &[[f64; 3]], frames: usize) -> DMatrix<f64> {
+    let flat = positions.as_flattened();
+    DMatrix::from_row_slice(frames, flat.len() / frames.max(1), flat)
+}
+
+/// `[N, 3 J]` matrix -> `[N * J]` positions.
+fn from_matrix(matrix: &DMatrix<f64>) -> Vec<[f64; 3]> {
+    let row_major = matrix.transpose();
+    row_major
+        .as_slice()
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect()
+}
