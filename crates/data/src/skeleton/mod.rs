@@ -1,0 +1,323 @@
+//! Articulated skeleton descriptions (TOML): joints, parents, rest offsets, body-part shapes,
+//! joint limits, colours, behaviour channels, plus the scene and motion defaults of the agent.
+
+use crate::error::DataError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use validate::{order_parents_first, validate_values};
+
+mod validate;
+
+/// Built-in skeletons: (name, TOML text).
+pub const PRESETS: [(&str, &str); 2] = [
+    ("rodent", include_str!("../../presets/rodent.toml")),
+    ("human", include_str!("../../presets/human.toml")),
+];
+
+/// The body part drawn for a joint: it spans the bone from the parent joint to this joint.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Part {
+    /// Nothing is drawn.
+    #[default]
+    None,
+    /// A cylinder with hemispherical caps around the bone.
+    Capsule { radius: f64 },
+    /// An ellipsoid around the bone's midpoint: `radii = [sideways, upwards]`; along the bone it
+    /// reaches a little past both joints.
+    Ellipsoid { radii: [f64; 2] },
+    /// A sphere centred on the joint.
+    Sphere { radius: f64 },
+}
+
+/// Surface pattern of a body part, in the part's own coordinates (it moves with the body).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Texture {
+    /// Uniform colour.
+    Plain,
+    /// Fine fur-like brightness noise.
+    #[default]
+    Fur,
+    /// Bands across the bone.
+    Stripes,
+    /// Blotches.
+    Spots,
+}
+
+/// One joint as written in the TOML file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointSpec {
+    pub name: String,
+    /// Parent joint name; absent for the single root.
+    #[serde(default)]
+    pub parent: Option<String>,
+    /// Rest offset from the parent in the parent's frame (x forward, y left, z up); for the
+    /// root, its rest position above the floor origin.
+    pub offset: [f64; 3],
+    /// Limits of the joint's rotation about its x (roll), y (pitch), z (yaw) axes, degrees.
+    #[serde(default = "free_limits")]
+    pub limits: [[f64; 2]; 3],
+    #[serde(default)]
+    pub part: Part,
+    #[serde(default = "grey")]
+    pub colour: [u8; 3],
+    #[serde(default)]
+    pub texture: Texture,
+    /// True for joints that touch the floor (paws, feet).
+    #[serde(default)]
+    pub contact: bool,
+    /// Behaviour channels: degrees about (x, y, z) added by each motion signal.
+    #[serde(default)]
+    pub gait: [f64; 3],
+    /// Phase of this joint in the gait cycle, in cycles.
+    #[serde(default)]
+    pub gait_phase: f64,
+    /// Flexion during the swing half of the gait cycle (lifts the paw).
+    #[serde(default)]
+    pub gait_flex: [f64; 3],
+    /// Rearing (rodent) or reaching (human) pose.
+    #[serde(default)]
+    pub rear: [f64; 3],
+    /// Looking around: x and z follow the look-yaw signal, y the look-pitch signal.
+    #[serde(default)]
+    pub look: [f64; 3],
+    /// Bending into turns (per unit of normalized turn rate).
+    #[serde(default)]
+    pub turn: [f64; 3],
+    /// Amplitude of slow random movement.
+    #[serde(default)]
+    pub wander: [f64; 3],
+}
+
+fn free_limits() -> [[f64; 2]; 3] {
+    [[-180.0, 180.0]; 3]
+}
+
+fn grey() -> [u8; 3] {
+    [150, 150, 150]
+}
+
+/// Scene defaults that suit the agent's size.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDefaults {
+    /// Arena (room) side, world units; also the model's cube side.
+    pub arena: f64,
+    pub wall_height: f64,
+    /// Side of the square the agent roams, as a fraction of the arena.
+    #[serde(default = "default_roam")]
+    pub roam: f64,
+    /// Tallest the agent gets (rearing, reaching), for framing the cameras.
+    pub agent_height: f64,
+    pub fps: f64,
+    pub frames: usize,
+    pub frame_gap: usize,
+    /// Camera circle radius and height as fractions of the arena side.
+    pub camera_distance: f64,
+    pub camera_height: f64,
+    /// Azimuth of the first camera, degrees (0: facing the middle of a wall, 45: from a corner).
+    #[serde(default)]
+    pub camera_azimuth: f64,
+    /// Floor tile side, world units.
+    pub floor_tile: f64,
+    pub floor_colour: [u8; 3],
+    pub wall_colour: [u8; 3],
+}
+
+fn default_roam() -> f64 {
+    0.8
+}
+
+/// Parameters of the behaviour generator.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionParams {
+    /// Top locomotion speed, world units per second.
+    pub walk_speed: f64,
+    /// Distance covered per gait cycle at top speed.
+    pub stride: f64,
+    /// Largest heading rate, degrees per second.
+    pub turn_rate: f64,
+    /// Relative frequencies of the behaviours.
+    pub walk: f64,
+    pub pause: f64,
+    pub rear: f64,
+    pub explore: f64,
+    /// Waypoints are drawn from a grid x grid partition of the roaming square.
+    #[serde(default = "default_grid")]
+    pub waypoint_grid: usize,
+}
+
+fn default_grid() -> usize {
+    4
+}
+
+/// Per-subject variation ("subjects" differ in proportions and coat).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Variation {
+    /// Largest relative change of bone lengths and radii (0.1 = +-10 %).
+    pub proportion: f64,
+    /// Largest relative change of each colour channel.
+    pub colour: f64,
+}
+
+/// A skeleton file as written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkeletonFile {
+    pub name: String,
+    #[serde(default = "default_units")]
+    pub units: String,
+    pub scene: SceneDefaults,
+    pub motion: MotionParams,
+    pub variation: Variation,
+    pub joints: Vec<JointSpec>,
+}
+
+fn default_units() -> String {
+    "mm".to_string()
+}
+
+/// A validated skeleton: joints ordered parents-first, parent indices resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Skeleton {
+    pub name: String,
+    pub units: String,
+    pub scene: SceneDefaults,
+    pub motion: MotionParams,
+    pub variation: Variation,
+    /// Joints, every parent before its children.
+    pub joints: Vec<JointSpec>,
+    /// Parent index per joint (`None` for the root, index 0).
+    pub parents: Vec<Option<usize>>,
+    /// The TOML text it was read from.
+    pub source: String,
+}
+
+impl Skeleton {
+    /// A built-in preset by name, or a skeleton TOML file when `preset` is an existing path.
+    pub fn from_preset_or_file(preset: &str) -> Result<Skeleton, DataError> {
+        if let Some((_, text)) = PRESETS.iter().find(|(name, _)| *name == preset) {
+            return Skeleton::parse(text, preset);
+        }
+        let path = Path::new(preset);
+        if path.is_file() {
+            let text = std::fs::read_to_string(path).map_err(|e| DataError::io(path, e))?;
+            return Skeleton::parse(&text, preset);
+        }
+        Err(DataError::UnknownPreset(preset.to_string()))
+    }
+
+    /// Parses and validates a skeleton TOML text; `source_name` names it in errors.
+    pub fn parse(text: &str, source_name: &str) -> Result<Skeleton, DataError> {
+        let file: SkeletonFile = toml::from_str(text).map_err(|e| DataError::Toml {
+            path: source_name.into(),
+            message: e.to_string(),
+        })?;
+        let fail = |message: String| DataError::Skeleton {
+            source_name: source_name.to_string(),
+            message,
+        };
+        validate_values(&file).map_err(fail)?;
+        let (joints, parents) = order_parents_first(&file.joints).map_err(fail)?;
+        Ok(Skeleton {
+            name: file.name,
+            units: file.units,
+            scene: file.scene,
+            motion: file.motion,
+            variation: file.variation,
+            joints,
+            parents,
+            source: text.to_string(),
+        })
+    }
+
+    /// Joint names in order.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Number of joints.
+    pub fn len(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// True when there is no joint (never for a validated skeleton).
+    pub fn is_empty(&self) -> bool {
+        self.joints.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_parse_with_expected_joint_counts() {
+        let rodent = Skeleton::from_preset_or_file("rodent").unwrap();
+        assert!((18..=22).contains(&rodent.len()), "{}", rodent.len());
+        let human = Skeleton::from_preset_or_file("human").unwrap();
+        assert_eq!(human.len(), 17);
+        for skeleton in [&rodent, &human] {
+            assert_eq!(skeleton.parents[0], None);
+            for (i, parent) in skeleton.parents.iter().enumerate().skip(1) {
+                assert!(parent.unwrap() < i);
+            }
+        }
+    }
+
+    fn with_joints(joints: &str) -> String {
+        let rodent = PRESETS[0].1;
+        let head = rodent.split("[[joints]]").next().unwrap();
+        format!("{head}{joints}")
+    }
+
+    #[test]
+    fn cycles_unknown_parents_and_duplicates_are_rejected() {
+        let root = "[[joints]]\nname = \"root\"\noffset = [0, 0, 50]\n";
+        let cycle = with_joints(&format!(
+            "{root}[[joints]]\nname = \"a\"\nparent = \"b\"\noffset = [1, 0, 0]\n[[joints]]\nname = \"b\"\nparent = \"a\"\noffset = [1, 0, 0]\n"
+        ));
+        let error = Skeleton::parse(&cycle, "cycle.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("cycle") && error.contains("cycle.toml"),
+            "{error}"
+        );
+        let unknown = with_joints(&format!(
+            "{root}[[joints]]\nname = \"a\"\nparent = \"zz\"\noffset = [1, 0, 0]\n"
+        ));
+        let error = Skeleton::parse(&unknown, "u.toml").unwrap_err().to_string();
+        assert!(error.contains("unknown parent zz"), "{error}");
+        let twice = with_joints(&format!("{root}{root}"));
+        assert!(Skeleton::parse(&twice, "d.toml")
+            .unwrap_err()
+            .to_string()
+            .contains("twice"));
+    }
+
+    #[test]
+    fn children_listed_before_parents_are_reordered() {
+        let text = with_joints(
+            "[[joints]]\nname = \"tip\"\nparent = \"mid\"\noffset = [1, 0, 0]\n[[joints]]\nname = \"mid\"\nparent = \"root\"\noffset = [1, 0, 0]\n[[joints]]\nname = \"root\"\noffset = [0, 0, 9]\n",
+        );
+        let skeleton = Skeleton::parse(&text, "t").unwrap();
+        assert_eq!(skeleton.joint_names(), vec!["root", "mid", "tip"]);
+        assert_eq!(skeleton.parents, vec![None, Some(0), Some(1)]);
+    }
+
+    #[test]
+    fn unknown_preset_names_the_choices() {
+        let error = Skeleton::from_preset_or_file("zebra")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("zebra") && error.contains("rodent"),
+            "{error}"
+        );
+    }
+}

@@ -1,0 +1,227 @@
+//! Writing a generated dataset: staging folder, calibration, ground truth, frames (PNG and/or
+//! video), contact sheet, config, split, skeleton and README, then the rename into place.
+
+use super::{session_name, sheet_frames, Generator, SynthSummary};
+use crate::contact_sheet::{contact_sheet, Overlay};
+use crate::error::DataError;
+use crate::ground_truth::{write_csv, GroundTruth};
+use crate::layout;
+use crate::motion::Motion;
+use crate::subject::Subject;
+use crate::video::VideoWriter;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The error for a folder the dataset cannot be staged in.
+fn unwritable(parent: &Path, error: std::io::Error) -> DataError {
+    let cause = std::io::Error::new(
+        error.kind(),
+        format!("cannot create the dataset here ({})", error.kind()),
+    );
+    DataError::io(parent, cause)
+}
+
+/// Frames rendered in parallel before they are handed to the video encoders.
+const CHUNK: usize = 64;
+
+impl Generator {
+    /// Writes the dataset to `out` (which must not exist unless `overwrite`); `progress` gets
+    /// (frame sets done, total) as rendering goes.
+    pub fn write(
+        &self,
+        out: &Path,
+        overwrite: bool,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<SynthSummary, DataError> {
+        if out.exists() && !overwrite {
+            return Err(DataError::Config(format!(
+                "{} already exists (choose another folder, or allow overwriting: `--force`)",
+                out.display()
+            )));
+        }
+        let parent = match out.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let staging = tempfile::Builder::new()
+            .prefix(".bkind3d-synth-partial-")
+            .tempdir_in(&parent)
+            .map_err(|e| unwritable(&parent, e))?;
+        let summary = self.write_into(staging.path(), progress)?;
+        if out.exists() {
+            let trash = tempfile::Builder::new()
+                .prefix(".bkind3d-synth-old-")
+                .tempdir_in(&parent)
+                .map_err(|e| unwritable(&parent, e))?;
+            let old = trash.path().join("old");
+            std::fs::rename(out, &old).map_err(|e| DataError::io(out, e))?;
+        }
+        let staged = staging.keep();
+        if let Err(e) = std::fs::rename(&staged, out) {
+            let _ = std::fs::remove_dir_all(&staged);
+            return Err(DataError::io(out, e));
+        }
+        Ok(SynthSummary {
+            root: out.to_path_buf(),
+            ..summary
+        })
+    }
+
+    fn write_into(
+        &self,
+        root: &Path,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<SynthSummary, DataError> {
+        let mkdir = |p: &Path| std::fs::create_dir_all(p).map_err(|e| DataError::io(p, e));
+        mkdir(&root.join("calibration"))?;
+        mkdir(&root.join(layout::GROUND_TRUTH))?;
+        let calibration = root.join(layout::CALIBRATION);
+        geometry::calib::anipose::write(&self.rig, &calibration).map_err(|e| {
+            DataError::Calibration {
+                path: calibration.clone(),
+                message: e.to_string(),
+            }
+        })?;
+        let split = self.split();
+        let total = (self.config.sessions * self.frames) as u64;
+        let done = AtomicU64::new(0);
+        let mut subjects = BTreeMap::new();
+        let mut sheet_rows = Vec::new();
+        let mut overlay = None;
+        for index in 0..self.config.sessions {
+            let name = session_name(index);
+            let (subject, motion) = self.session(index);
+            subjects.insert(name.clone(), subject.name.clone());
+            write_csv(
+                &self.ground_truth(&motion),
+                &layout::ground_truth_path(root, &name),
+            )?;
+            self.write_session_frames(root, &name, &subject, &motion, &done, total, progress)?;
+            if index == 0 {
+                for t in sheet_frames(self.frames) {
+                    sheet_rows.push(self.render_frame(&subject, &motion, t));
+                }
+                let joints: Vec<[f64; 3]> = motion.poses[0]
+                    .positions
+                    .iter()
+                    .map(|p| [p.x, p.y, p.z])
+                    .collect();
+                overlay = Some(joints);
+            }
+        }
+        let bones: Vec<(usize, usize)> = self
+            .skeleton
+            .parents
+            .iter()
+            .enumerate()
+            .filter_map(|(j, p)| p.map(|p| (p, j)))
+            .collect();
+        let overlay = overlay.as_ref().map(|joints| Overlay {
+            views: &sheet_rows[0],
+            joints,
+            bones: &bones,
+            rig: &self.rig,
+        });
+        let sheet = contact_sheet(&sheet_rows, overlay);
+        let sheet_path = root.join(layout::CONTACT_SHEET);
+        sheet.save(&sheet_path).map_err(|e| DataError::Image {
+            path: sheet_path,
+            message: e.to_string(),
+        })?;
+        let scene = self.scene_section();
+        layout::write_config(
+            root,
+            &format!("bkind3d-synth-{}", self.skeleton.name),
+            &scene,
+        )?;
+        layout::write_split(root, &split, &subjects)?;
+        let skeleton_path = root.join(layout::SKELETON);
+        std::fs::write(&skeleton_path, &self.skeleton.source)
+            .map_err(|e| DataError::io(&skeleton_path, e))?;
+        let readme_path = root.join(layout::README);
+        std::fs::write(&readme_path, crate::readme::readme(self, &split))
+            .map_err(|e| DataError::io(&readme_path, e))?;
+        Ok(SynthSummary {
+            root: root.to_path_buf(),
+            skeleton: self.skeleton.name.clone(),
+            joints: self.skeleton.len(),
+            frames_per_session: self.frames,
+            split,
+            scene,
+        })
+    }
+
+    fn ground_truth(&self, motion: &Motion) -> GroundTruth {
+        GroundTruth {
+            joint_names: self.skeleton.joint_names(),
+            frames: (0..self.frames).collect(),
+            positions: motion
+                .poses
+                .iter()
+                .flat_map(|p| p.positions.iter().map(|v| [v.x, v.y, v.z]))
+                .collect(),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn write_session_frames(
+        &self,
+        root: &Path,
+        session: &str,
+        subject: &Subject,
+        motion: &Motion,
+        done: &AtomicU64,
+        total: u64,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(), DataError> {
+        let names = self.rig.names();
+        let dirs: Vec<PathBuf> = names
+            .iter()
+            .map(|c| layout::frame_dir(root, session, c))
+            .collect();
+        if self.config.png {
+            dirs.iter()
+                .try_for_each(|d| std::fs::create_dir_all(d).map_err(|e| DataError::io(d, e)))?;
+        }
+        let mut videos = Vec::new();
+        if self.config.video {
+            let dir = root.join(layout::VIDEOS).join(session);
+            std::fs::create_dir_all(&dir).map_err(|e| DataError::io(&dir, e))?;
+            for camera in &names {
+                videos.push(VideoWriter::spawn(
+                    &dir.join(format!("{camera}.mp4")),
+                    self.config.size,
+                    self.fps,
+                )?);
+            }
+        }
+        for start in (0..self.frames).step_by(CHUNK) {
+            let end = (start + CHUNK).min(self.frames);
+            let sets = (start..end)
+                .into_par_iter()
+                .map(|t| {
+                    let images = self.render_frame(subject, motion, t);
+                    if self.config.png {
+                        for (image, dir) in images.iter().zip(&dirs) {
+                            layout::write_png(image, &dir.join(layout::frame_file_name(t)))?;
+                        }
+                    }
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                    Ok(if self.config.video {
+                        images
+                    } else {
+                        Vec::new()
+                    })
+                })
+                .collect::<Result<Vec<_>, DataError>>()?;
+            for set in &sets {
+                for (writer, image) in videos.iter_mut().zip(set) {
+                    writer.push(image)?;
+                }
+            }
+        }
+        videos.into_iter().try_for_each(VideoWriter::finish)
+    }
+}
