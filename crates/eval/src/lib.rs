@@ -12,6 +12,7 @@ pub mod pose;
 pub mod protocol;
 pub mod regress;
 pub mod report;
+pub mod report_page;
 
 pub use error::EvalError;
 pub use metrics::{ErrorTable, Metrics};

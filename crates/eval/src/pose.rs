@@ -89,6 +89,11 @@ impl PoseSequence {
         self.pose(t).iter().map(|&p| Point3::from(p)).collect()
     }
 
+    /// The row holding frame number `frame`, if any.
+    pub fn row_of_frame(&self, frame: usize) -> Option<usize> {
+        self.frames.iter().position(|&f| f == frame)
+    }
+
     /// True when any coordinate of the pose at row `t` is NaN or infinite.
     pub fn has_missing(&self, t: usize) -> bool {
         self.pose(t).iter().flatten().any(|v| !v.is_finite())

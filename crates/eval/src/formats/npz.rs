@@ -17,8 +17,11 @@ use zip::{CompressionMethod, ZipArchive, ZipWriter};
 pub fn write_npz(path: &Path, arrays: &BTreeMap<String, NpyArray>) -> Result<(), FormatError> {
     write_atomically(path, |out| {
         let mut zip = ZipWriter::new(std::io::Cursor::new(Vec::new()));
+        // A fixed date (the zip epoch, as numpy writes) keeps the bytes reproducible, also
+        // when another crate of the build turns on zip's clock.
         let options = FileOptions::default()
             .compression_method(CompressionMethod::Stored)
+            .last_modified_time(zip::DateTime::default())
             .large_file(true);
         for (name, array) in arrays {
             zip.start_file(format!("{name}.npy"), options)?;
