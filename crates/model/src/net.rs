@@ -1,0 +1,242 @@
+//! The whole BKinD-3D network: shared encoder and geometry head over views and times, the
+//! volumetric bottleneck (unprojection, view aggregation, V2V, soft-argmax), projection,
+//! keypoint drawings and the reconstruction decoder.
+
+use crate::cameras::CameraTensors;
+use crate::config::{Bottleneck, ModelConfig};
+use crate::decoder::Decoder;
+use crate::edges::{edge_maps, keypoint_pairs, point_maps};
+use crate::encoder::Encoder;
+use crate::head::GeometryHead;
+use crate::project::project_points;
+use crate::softargmax::soft_argmax;
+use crate::unproject::{aggregate_views, unproject, VoxelGrid};
+use crate::v2v::V2v;
+use crate::ModelError;
+use tch::{nn, Tensor};
+
+/// Raw edge weight at initialization: softplus(1) = 1.31, every pair active.
+const INITIAL_RAW_EDGE_WEIGHT: f64 = 1.0;
+
+/// 3D keypoints of a batch and what they look like in each view.
+#[derive(Debug)]
+pub struct KeypointOutput {
+    /// `[N, J, 3]` world units.
+    pub keypoints: Tensor,
+    /// `[N, J, 3]` cube-normalized units ([-1, 1] over the cube).
+    pub normalized: Tensor,
+    /// `[N, V, J, 2]` projections, normalized image coordinates.
+    pub keypoints_2d: Tensor,
+    /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached).
+    pub confidence: Tensor,
+}
+
+/// Everything the losses need from one training step.
+#[derive(Debug)]
+pub struct TrainOutput {
+    /// `[N, V, 1, H, W]` predicted spatiotemporal difference S_hat.
+    pub reconstruction: Tensor,
+    /// Keypoints at t and at t+k.
+    pub t: KeypointOutput,
+    pub tk: KeypointOutput,
+    /// `[P]` softplus'd edge weights and `[P]` raw ones (active = raw > 0).
+    pub edge_weights: Tensor,
+    pub raw_edge_weights: Tensor,
+    /// The P keypoint pairs, in the order of the weights.
+    pub pairs: Vec<(usize, usize)>,
+}
+
+#[derive(Debug)]
+pub struct Bkind3d {
+    config: ModelConfig,
+    encoder: Encoder,
+    head: GeometryHead,
+    v2v: V2v,
+    decoder: Decoder,
+    raw_edges: Tensor,
+    pairs: Vec<(usize, usize)>,
+}
+
+impl Bkind3d {
+    /// Builds the network under `vs`; the edge weights live under `vs / "edges"` (their
+    /// own optimizer). The configuration must have passed `ModelConfig::validate`.
+    pub fn new(vs: &nn::Path, config: &ModelConfig) -> Self {
+        let encoder = Encoder::new(&(vs / "encoder"), &config.encoder);
+        let widths = encoder.widths();
+        let drawing = match config.bottleneck {
+            Bottleneck::Edge => 2,
+            Bottleneck::Point => 2 * config.keypoints,
+        };
+        let pairs = keypoint_pairs(config.keypoints);
+        Bkind3d {
+            head: GeometryHead::new(
+                &(vs / "head"),
+                widths,
+                config.head_width,
+                config.heatmap_channels,
+            ),
+            v2v: V2v::new(
+                &(vs / "v2v"),
+                &config.v2v,
+                config.heatmap_channels,
+                config.keypoints,
+            ),
+            decoder: Decoder::new(
+                &(vs / "decoder"),
+                widths[3],
+                drawing,
+                &config.decoder_widths,
+            ),
+            raw_edges: (vs / "edges").var(
+                "raw",
+                &[pairs.len() as i64],
+                nn::Init::Const(INITIAL_RAW_EDGE_WEIGHT),
+            ),
+            pairs,
+            encoder,
+            config: config.clone(),
+        }
+    }
+
+    pub fn config(&self) -> &ModelConfig {
+        &self.config
+    }
+
+    /// `[P]` softplus of the raw edge weights.
+    pub fn edge_weights(&self) -> Tensor {
+        self.raw_edges.softplus()
+    }
+
+    /// `[P]` raw edge weights; a pair is active (in the skeleton) when its raw weight is > 0.
+    pub fn raw_edge_weights(&self) -> Tensor {
+        self.raw_edges.shallow_clone()
+    }
+
+    /// The keypoint pairs (m, n), m < n, in weight order.
+    pub fn edge_pairs(&self) -> Vec<(usize, usize)> {
+        self.pairs.clone()
+    }
+
+    /// Checks `frames` is `[N, V, 3, S, S]` with V = the cameras' views, S = input_size.
+    pub fn check_frames(&self, frames: &Tensor, cams: &CameraTensors) -> Result<(), ModelError> {
+        let s = self.config.input_size as i64;
+        let expected = [cams.views() as i64, 3, s, s];
+        let size = frames.size();
+        if size.len() != 5 || size[1..] != expected {
+            return Err(ModelError::Input(format!(
+                "frames have shape {size:?}, expected [N, {}, 3, {s}, {s}]",
+                cams.views()
+            )));
+        }
+        Ok(())
+    }
+
+    /// 3D keypoints of frames `[N, V, 3, H, W]` (float in [0, 1]); see [`KeypointOutput`].
+    pub fn keypoints(&self, frames: &Tensor, cams: &CameraTensors, train: bool) -> KeypointOutput {
+        self.encode(frames, cams, train).1
+    }
+
+    /// One training forward pass: frames at t and t+k `[N, V, 3, H, W]` go through the
+    /// encoder in one batch of 2 N V images.
+    pub fn forward_train(
+        &self,
+        frames_t: &Tensor,
+        frames_tk: &Tensor,
+        cams: &CameraTensors,
+    ) -> TrainOutput {
+        let size = frames_t.size();
+        let (n, v) = (size[0], size[1]);
+        let (deepest, both) = self.encode(&Tensor::cat(&[frames_t, frames_tk], 0), cams, true);
+        let features_t = deepest.narrow(0, 0, n * v);
+        let (h, w) = (size[3], size[4]);
+        let weights = self.edge_weights();
+        let drawings: Vec<Tensor> = self
+            .config
+            .edge_variances
+            .iter()
+            .enumerate()
+            .map(|(i, &variance)| {
+                let scale = 32 >> i;
+                let grid = (h / scale, w / scale);
+                let maps = match self.config.bottleneck {
+                    Bottleneck::Edge => {
+                        edge_maps(&both.keypoints_2d, &self.pairs, &weights, grid, variance)
+                    }
+                    Bottleneck::Point => point_maps(&both.keypoints_2d, grid, variance),
+                };
+                // [2N, V, E, h, w] -> [N V, 2 E, h, w]: t and t+k side by side per view.
+                let e = maps.size()[2];
+                let halves = maps.view([2, n * v, e, grid.0, grid.1]);
+                Tensor::cat(&[halves.get(0), halves.get(1)], 1)
+            })
+            .collect();
+        let reconstruction = self
+            .decoder
+            .forward_t(&features_t, &drawings, true)
+            .view([n, v, 1, h, w]);
+        let split = |t: &Tensor| {
+            let parts = t.split(n, 0);
+            (parts[0].shallow_clone(), parts[1].shallow_clone())
+        };
+        let (k_t, k_tk) = split(&both.keypoints);
+        let (u_t, u_tk) = split(&both.normalized);
+        let (p_t, p_tk) = split(&both.keypoints_2d);
+        let (c_t, c_tk) = split(&both.confidence);
+        TrainOutput {
+            reconstruction,
+            t: KeypointOutput {
+                keypoints: k_t,
+                normalized: u_t,
+                keypoints_2d: p_t,
+                confidence: c_t,
+            },
+            tk: KeypointOutput {
+                keypoints: k_tk,
+                normalized: u_tk,
+                keypoints_2d: p_tk,
+                confidence: c_tk,
+            },
+            raw_edge_weights: self.raw_edge_weights(),
+            edge_weights: weights,
+            pairs: self.pairs.clone(),
+        }
+    }
+
+    /// Frames `[M, V, 3, H, W]` -> (deepest encoder features `[M V, F, H/32, W/32]`,
+    /// keypoints of the M samples).
+    fn encode(
+        &self,
+        frames: &Tensor,
+        cams: &CameraTensors,
+        train: bool,
+    ) -> (Tensor, KeypointOutput) {
+        let size = frames.size();
+        let (m, v) = (size[0], size[1]);
+        let images = frames.reshape([m * v, size[2], size[3], size[4]]);
+        let mut pyramid = self.encoder.forward_t(&images, train);
+        let heatmaps = self.head.forward_t(&pyramid, train);
+        let deepest = pyramid.pop().expect("the encoder returns four levels");
+        drop(pyramid);
+        let hs = heatmaps.size();
+        let grid = VoxelGrid::new(cams, self.config.volume_side);
+        let volumes = aggregate_views(&unproject(
+            &heatmaps.view([m, v, hs[1], hs[2], hs[3]]),
+            &grid,
+        ));
+        let keypoint_volumes = self.v2v.forward_t(&volumes, train);
+        let centres = cams.voxel_centres(self.config.volume_side);
+        let located = soft_argmax(
+            &keypoint_volumes,
+            &centres,
+            self.config.softargmax_multiplier,
+        );
+        let projection = project_points(&located.points, cams);
+        let output = KeypointOutput {
+            normalized: cams.to_cube_units(&located.points),
+            keypoints: located.points,
+            keypoints_2d: projection.normalized,
+            confidence: located.peak,
+        };
+        (deepest, output)
+    }
+}

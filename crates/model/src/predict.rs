@@ -1,0 +1,182 @@
+//! Inference with a trained run: the network rebuilt from the run's resolved preset and
+//! final (or latest) weights, 3D keypoints for every frame of a session from any subset of
+//! the cameras, and the learned skeleton (active edges and their weights).
+
+use crate::batch::{frame_set_tensor, BatchError};
+use crate::cameras::CameraTensors;
+use crate::checkpoint::{self, CheckpointError};
+use crate::net::Bkind3d;
+use crate::preset::{Preset, PresetError};
+use crate::train::run_dir::{RunConfig, RunPaths};
+use data::Dataset;
+use std::path::{Path, PathBuf};
+use tch::{nn, Device, Kind, Tensor};
+
+/// Why keypoints could not be predicted.
+#[derive(Debug, thiserror::Error)]
+pub enum PredictError {
+    #[error(transparent)]
+    Preset(#[from] PresetError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error(transparent)]
+    Frames(#[from] BatchError),
+    #[error("{0}")]
+    Input(String),
+}
+
+/// One learned edge of the skeleton.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LearnedEdge {
+    /// Keypoint indices.
+    pub pair: [usize; 2],
+    /// Softplus weight of the edge.
+    pub weight: f64,
+}
+
+/// The keypoints of every frame of a session.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionKeypoints {
+    /// `[T * J]` world points, row-major (frame, then keypoint).
+    pub positions: Vec<[f64; 3]>,
+    /// `[T * J]` peak voxel probability of each keypoint's 3D heatmap, in (0, 1].
+    pub confidence: Vec<f64>,
+}
+
+/// A trained network ready for inference.
+pub struct Predictor {
+    pub preset: Preset,
+    /// The dataset the run was trained on.
+    pub trained_on: PathBuf,
+    /// The sidecar of the weights in use.
+    pub weights: PathBuf,
+    /// Steps the weights were trained for.
+    pub step: u64,
+    device: Device,
+    net: Bkind3d,
+    _vs: nn::VarStore,
+}
+
+impl Predictor {
+    /// Loads the run at `run`: `final.json` when training finished, else the latest
+    /// checkpoint.
+    pub fn load(run: &Path, device: Device) -> Result<Predictor, PredictError> {
+        let config = RunConfig::read(run)?;
+        let weights = RunPaths::new(run).best_sidecar();
+        let saved = checkpoint::load(&weights)?;
+        let mut vs = nn::VarStore::new(device);
+        let net = Bkind3d::new(&vs.root(), &config.preset.model);
+        checkpoint::load_weights(&mut vs, &saved)?;
+        Ok(Predictor {
+            preset: config.preset,
+            trained_on: config.data,
+            weights,
+            step: saved.sidecar.step,
+            device,
+            net,
+            _vs: vs,
+        })
+    }
+
+    /// Number of keypoints J.
+    pub fn keypoint_count(&self) -> usize {
+        self.net.config().keypoints
+    }
+
+    /// Rig indices of the cameras named in `names` (all cameras when `None`); fewer than
+    /// two or an unknown name is an error.
+    pub fn views(dataset: &Dataset, names: Option<&[String]>) -> Result<Vec<usize>, PredictError> {
+        let rig = &dataset.rig;
+        let views: Vec<usize> = match names {
+            None => (0..rig.len()).collect(),
+            Some(names) => names
+                .iter()
+                .map(|name| {
+                    rig.index_of(name).ok_or_else(|| {
+                        PredictError::Input(format!(
+                            "no camera '{name}' in the dataset (cameras: {})",
+                            rig.names().join(", ")
+                        ))
+                    })
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        if views.len() < 2 {
+            return Err(PredictError::Input(
+                "3D keypoints need at least 2 cameras".to_string(),
+            ));
+        }
+        Ok(views)
+    }
+
+    /// Keypoints of every frame of session `session` seen from cameras `views`. Frames go
+    /// through the network `batch_size` at a time; `progress(frames_done)` after each batch.
+    pub fn predict_session(
+        &self,
+        dataset: &Dataset,
+        session: usize,
+        views: &[usize],
+        batch_size: usize,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<SessionKeypoints, PredictError> {
+        let size = self.preset.model.input_size;
+        let names: Vec<&str> = views
+            .iter()
+            .map(|&v| dataset.rig.cameras()[v].name.as_str())
+            .collect();
+        let rig = dataset
+            .rig
+            .subset(&names)
+            .map_err(|name| PredictError::Input(format!("no camera '{name}' in the dataset")))?;
+        let scene = &dataset.scene;
+        let cameras =
+            CameraTensors::from_rig(&rig, size, scene.cube_centre, scene.cube_side, self.device)
+                .map_err(|e| PredictError::Input(e.to_string()))?;
+        let count = dataset.sessions[session].frame_count;
+        let mut positions = Vec::with_capacity(count * self.keypoint_count());
+        let mut confidence = Vec::with_capacity(count * self.keypoint_count());
+        for start in (0..count).step_by(batch_size.max(1)) {
+            let end = (start + batch_size.max(1)).min(count);
+            let sets = (start..end)
+                .map(|t| frame_set_tensor(dataset, session, t, views, size))
+                .collect::<Result<Vec<_>, _>>()?;
+            let frames = Tensor::stack(&sets, 0)
+                .to_device(self.device)
+                .to_kind(Kind::Float)
+                / 255.0;
+            let output = tch::no_grad(|| self.net.keypoints(&frames, &cameras, false));
+            let flat = to_vec(&output.keypoints)?;
+            positions.extend(flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
+            confidence.extend(to_vec(&output.confidence)?);
+            progress(end);
+        }
+        Ok(SessionKeypoints {
+            positions,
+            confidence,
+        })
+    }
+
+    /// The active edges (raw weight > 0) with their softplus weights.
+    pub fn skeleton(&self) -> Vec<LearnedEdge> {
+        let raw: Vec<f64> =
+            Vec::try_from(self.net.raw_edge_weights().to_kind(Kind::Double)).unwrap_or_default();
+        let weights: Vec<f64> =
+            Vec::try_from(self.net.edge_weights().to_kind(Kind::Double)).unwrap_or_default();
+        self.net
+            .edge_pairs()
+            .into_iter()
+            .zip(raw.iter().zip(&weights))
+            .filter(|(_, (raw, _))| **raw > 0.0)
+            .map(|((a, b), (_, weight))| LearnedEdge {
+                pair: [a, b],
+                weight: *weight,
+            })
+            .collect()
+    }
+}
+
+/// The values of a tensor of any shape, row-major.
+fn to_vec(tensor: &Tensor) -> Result<Vec<f64>, PredictError> {
+    Vec::try_from(tensor.to_kind(Kind::Double).flatten(0, -1))
+        .map_err(|e| PredictError::Input(format!("reading network output: {e}")))
+}

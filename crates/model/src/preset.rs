@@ -1,0 +1,347 @@
+//! Presets as data: named TOML files (`paper`, `cpu-small`) embedded in the binary, merged
+//! with an optional user TOML file and `--set key.path=value` overrides, then resolved into
+//! typed configurations for the network, the losses and the training loop.
+
+use crate::config::{LossConfig, ModelConfig};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The embedded presets: (name, TOML text).
+const PRESETS: &[(&str, &str)] = &[
+    ("paper", include_str!("presets/paper.toml")),
+    ("cpu-small", include_str!("presets/cpu-small.toml")),
+];
+
+/// Why a preset could not be resolved.
+#[derive(Debug, thiserror::Error)]
+pub enum PresetError {
+    #[error("unknown preset '{name}' (known: {known})")]
+    Unknown { name: String, known: String },
+    #[error("cannot read config file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("invalid TOML in {origin}: {message}")]
+    Toml { origin: String, message: String },
+    #[error("override '{0}' is not of the form key.path=value")]
+    OverrideSyntax(String),
+    #[error("unknown configuration key '{key}' (from {origin}); it is not in the preset")]
+    UnknownKey { key: String, origin: String },
+    #[error("invalid configuration: {0}")]
+    Invalid(String),
+}
+
+/// How far apart the two frames of a training pair are.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum FrameGap {
+    /// A fixed number of frames.
+    Frames(u32),
+    /// A duration, converted with the dataset's frame rate (rounded, at least 1 frame).
+    Seconds(f64),
+    /// The gap the dataset recommends (`frame_gap = "dataset"`).
+    Dataset,
+}
+
+impl FrameGap {
+    /// The gap in frames for a recording at `fps` frames per second whose dataset
+    /// recommends `dataset_gap` frames.
+    pub fn frames(&self, fps: f64, dataset_gap: usize) -> usize {
+        match *self {
+            FrameGap::Frames(frames) => frames as usize,
+            FrameGap::Seconds(seconds) => (seconds * fps).round() as usize,
+            FrameGap::Dataset => dataset_gap,
+        }
+        .max(1)
+    }
+}
+
+/// Which update rule an optimizer applies.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizerKind {
+    /// SGD with (heavy-ball) momentum and L2 weight decay, as PyTorch's `optim.SGD`.
+    Sgd,
+    /// Adam with L2 weight decay, as PyTorch's `optim.Adam`.
+    Adam,
+}
+
+/// One optimizer's hyper-parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizerConfig {
+    pub kind: OptimizerKind,
+    pub lr: f64,
+    /// SGD momentum (ignored by Adam).
+    pub momentum: f64,
+    pub weight_decay: f64,
+    /// Adam's (beta1, beta2) (ignored by SGD).
+    pub betas: [f64; 2],
+    /// Adam's epsilon (ignored by SGD).
+    pub eps: f64,
+}
+
+/// Hyper-parameters of the training loop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Seeds weight initialization and pair sampling.
+    pub seed: u64,
+    /// Total optimizer steps.
+    pub steps: u64,
+    /// Multi-view samples (frame pairs) per step.
+    pub batch_size: usize,
+    /// Distance between the frames t and t+k of a pair.
+    pub frame_gap: FrameGap,
+    /// Separation and length losses start after this many epochs (epoch = one pass over
+    /// the training pairs).
+    pub constraints_after_epochs: f64,
+    /// Largest total gradient L2 norm; larger gradients are scaled down to it.
+    pub grad_clip: f64,
+    /// A checkpoint every this many steps (and always at the end).
+    pub checkpoint_every: u64,
+    /// Optimizer of the network weights.
+    pub optimizer: OptimizerConfig,
+    /// Optimizer of the learned edge weights (the "edges" sub-path).
+    pub edge_optimizer: OptimizerConfig,
+}
+
+/// A fully resolved configuration: everything a run needs besides the data.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Preset {
+    /// Name of the preset it was built from.
+    pub name: String,
+    pub model: ModelConfig,
+    pub loss: LossConfig,
+    pub train: TrainConfig,
+}
+
+/// Names of the embedded presets.
+pub fn preset_names() -> Vec<&'static str> {
+    PRESETS.iter().map(|(name, _)| *name).collect()
+}
+
+/// The TOML text of the embedded preset `name`.
+pub fn preset_text(name: &str) -> Result<&'static str, PresetError> {
+    PRESETS
+        .iter()
+        .find(|(known, _)| *known == name)
+        .map(|(_, text)| *text)
+        .ok_or_else(|| PresetError::Unknown {
+            name: name.to_string(),
+            known: preset_names().join(", "),
+        })
+}
+
+impl Preset {
+    /// Resolves preset `name`, then the TOML file `config` merged over it, then each
+    /// `key.path=value` of `overrides` (value in TOML syntax; bare words are strings).
+    /// Keys that the preset does not have are errors (typos would otherwise be ignored).
+    pub fn resolve(
+        name: &str,
+        config: Option<&Path>,
+        overrides: &[String],
+    ) -> Result<Preset, PresetError> {
+        let mut table = parse_table(preset_text(name)?, &format!("preset '{name}'"))?;
+        if let Some(path) = config {
+            let text = std::fs::read_to_string(path).map_err(|source| PresetError::Read {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            let origin = path.display().to_string();
+            merge(&mut table, parse_table(&text, &origin)?, "", &origin)?;
+        }
+        for assignment in overrides {
+            apply_override(&mut table, assignment)?;
+        }
+        table.insert("name".into(), toml::Value::String(name.to_string()));
+        Preset::from_table(table)
+    }
+
+    /// Parses a resolved preset as written by [`Preset::to_toml`].
+    pub fn from_toml(text: &str) -> Result<Preset, PresetError> {
+        Preset::from_table(parse_table(text, "resolved preset")?)
+    }
+
+    /// The resolved preset as TOML (what a run's `config.toml` holds).
+    pub fn to_toml(&self) -> Result<String, PresetError> {
+        toml::to_string_pretty(self).map_err(|e| PresetError::Invalid(e.to_string()))
+    }
+
+    fn from_table(table: toml::Table) -> Result<Preset, PresetError> {
+        let preset: Preset = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| PresetError::Invalid(e.to_string()))?;
+        preset.validate()?;
+        Ok(preset)
+    }
+
+    fn validate(&self) -> Result<(), PresetError> {
+        self.model
+            .validate()
+            .and_then(|()| self.loss.validate())
+            .map_err(|e| PresetError::Invalid(e.to_string()))?;
+        let t = &self.train;
+        let problems = [
+            (t.steps == 0, "train.steps must be > 0"),
+            (t.batch_size == 0, "train.batch_size must be > 0"),
+            (
+                t.checkpoint_every == 0,
+                "train.checkpoint_every must be > 0",
+            ),
+            (
+                t.grad_clip.is_nan() || t.grad_clip <= 0.0,
+                "train.grad_clip must be a positive number",
+            ),
+            (
+                !(t.optimizer.lr > 0.0 && t.edge_optimizer.lr > 0.0),
+                "learning rates must be positive numbers",
+            ),
+        ];
+        match problems.iter().find(|(bad, _)| *bad) {
+            Some((_, message)) => Err(PresetError::Invalid(message.to_string())),
+            None => Ok(()),
+        }
+    }
+}
+
+fn parse_table(text: &str, origin: &str) -> Result<toml::Table, PresetError> {
+    text.parse::<toml::Table>().map_err(|e| PresetError::Toml {
+        origin: origin.to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Deep-merges `over` into `base`; every key of `over` must exist in `base`.
+fn merge(
+    base: &mut toml::Table,
+    over: toml::Table,
+    prefix: &str,
+    origin: &str,
+) -> Result<(), PresetError> {
+    for (key, value) in over {
+        let path = format!("{prefix}{key}");
+        match (base.get_mut(&key), value) {
+            (None, _) => {
+                return Err(PresetError::UnknownKey {
+                    key: path,
+                    origin: origin.to_string(),
+                })
+            }
+            (Some(toml::Value::Table(inner)), toml::Value::Table(value))
+                if !is_variant_switch(inner, &value) =>
+            {
+                merge(inner, value, &format!("{path}."), origin)?
+            }
+            (Some(slot), value) => *slot = value,
+        }
+    }
+    Ok(())
+}
+
+/// A one-key table is an enum choice (`frame_gap = { frames = 80 }`): a one-key table
+/// with another key replaces it instead of merging into it.
+fn is_variant_switch(base: &toml::Table, over: &toml::Table) -> bool {
+    base.len() == 1 && over.len() == 1 && base.keys().ne(over.keys())
+}
+
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), PresetError> {
+    let (key, raw) = assignment
+        .split_once('=')
+        .ok_or_else(|| PresetError::OverrideSyntax(assignment.to_string()))?;
+    let (key, raw) = (key.trim(), raw.trim());
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err(PresetError::OverrideSyntax(assignment.to_string()));
+    }
+    let value = format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let nested = key.rsplit('.').fold(value, |inner, part| {
+        toml::Value::Table(toml::Table::from_iter([(part.to_string(), inner)]))
+    });
+    match nested {
+        toml::Value::Table(over) => merge(table, over, "", &format!("--set {assignment}")),
+        _ => Err(PresetError::OverrideSyntax(assignment.to_string())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_embedded_preset_resolves() {
+        for name in preset_names() {
+            let preset = Preset::resolve(name, None, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(preset.name, name);
+        }
+        let paper = Preset::resolve("paper", None, &[]).unwrap();
+        assert_eq!(paper.model.input_size, 256);
+        assert_eq!(paper.model.heatmap_channels, 32);
+        assert_eq!(paper.model.volume_side, 64);
+        assert_eq!(paper.model.keypoints, 15);
+        assert_eq!(paper.train.optimizer.kind, OptimizerKind::Sgd);
+        assert_eq!(paper.train.optimizer.lr, 1e-3);
+        assert_eq!(paper.train.optimizer.momentum, 0.9);
+        assert_eq!(paper.train.optimizer.weight_decay, 1e-4);
+        assert_eq!(paper.train.edge_optimizer.lr, 0.512);
+        assert_eq!(paper.train.grad_clip, 10.0);
+    }
+
+    #[test]
+    fn overrides_are_typed_and_nested() {
+        let sets = [
+            "train.steps=17".to_string(),
+            "train.optimizer.kind=sgd".to_string(),
+            "model.v2v.widths=[4, 8]".to_string(),
+            "train.frame_gap.seconds=0.5".to_string(),
+        ];
+        let preset = Preset::resolve("cpu-small", None, &sets).unwrap();
+        assert_eq!(preset.train.steps, 17);
+        assert_eq!(preset.train.optimizer.kind, OptimizerKind::Sgd);
+        assert_eq!(preset.model.v2v.widths, vec![4, 8]);
+        assert_eq!(preset.train.frame_gap, FrameGap::Seconds(0.5));
+        assert_eq!(preset.train.frame_gap.frames(30.0, 9), 15);
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_syntax_are_errors() {
+        let typo = Preset::resolve("cpu-small", None, &["train.stpes=3".to_string()]);
+        assert!(typo.unwrap_err().to_string().contains("train.stpes"));
+        let syntax = Preset::resolve("cpu-small", None, &["train.steps".to_string()]);
+        assert!(matches!(syntax, Err(PresetError::OverrideSyntax(_))));
+        let invalid = Preset::resolve("cpu-small", None, &["train.steps=0".to_string()]);
+        assert!(invalid.unwrap_err().to_string().contains("train.steps"));
+        assert!(matches!(
+            Preset::resolve("gpu-huge", None, &[]),
+            Err(PresetError::Unknown { .. })
+        ));
+    }
+
+    #[test]
+    fn config_file_merges_over_the_preset_and_overrides_win() {
+        let dir = std::env::temp_dir().join(format!("bkind3d-preset-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("mine.toml");
+        std::fs::write(&file, "[train]\nbatch_size = 3\nsteps = 9\n").unwrap();
+        let preset = Preset::resolve("cpu-small", Some(&file), &["train.steps=11".into()]).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(preset.train.batch_size, 3);
+        assert_eq!(preset.train.steps, 11);
+        let base = Preset::resolve("cpu-small", None, &[]).unwrap();
+        assert_eq!(preset.model, base.model);
+    }
+
+    #[test]
+    fn resolved_preset_round_trips_through_toml() {
+        let preset = Preset::resolve("paper", None, &["train.seed=5".into()]).unwrap();
+        let back = Preset::from_toml(&preset.to_toml().unwrap()).unwrap();
+        assert_eq!(back.model, preset.model);
+        assert_eq!(back.loss, preset.loss);
+        assert_eq!(back.train, preset.train);
+    }
+}

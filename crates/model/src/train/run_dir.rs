@@ -1,0 +1,77 @@
+//! The layout of a run folder: `config.toml` (resolved preset + dataset path),
+//! `metrics.jsonl`, `checkpoints/step-XXXXXX.{safetensors,json}` + `checkpoints/latest`,
+//! and `final.{safetensors,json}`.
+
+use crate::preset::{Preset, PresetError};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What `config.toml` holds.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// The dataset the run was trained on.
+    pub data: PathBuf,
+    pub preset: Preset,
+}
+
+impl RunConfig {
+    /// Reads `config.toml` of the run at `root`.
+    pub fn read(root: &Path) -> Result<RunConfig, PresetError> {
+        let path = RunPaths::new(root).config;
+        let text = std::fs::read_to_string(&path).map_err(|source| PresetError::Read {
+            path: path.clone(),
+            source,
+        })?;
+        toml::from_str(&text).map_err(|e| PresetError::Toml {
+            origin: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// The TOML text of `config.toml`.
+    pub fn to_toml(&self) -> Result<String, PresetError> {
+        toml::to_string_pretty(self).map_err(|e| PresetError::Invalid(e.to_string()))
+    }
+}
+
+/// Paths inside a run folder.
+#[derive(Clone, Debug)]
+pub struct RunPaths {
+    pub root: PathBuf,
+    pub config: PathBuf,
+    pub metrics: PathBuf,
+    pub checkpoints: PathBuf,
+}
+
+impl RunPaths {
+    /// The paths of the run at `root`.
+    pub fn new(root: &Path) -> RunPaths {
+        RunPaths {
+            root: root.to_path_buf(),
+            config: root.join("config.toml"),
+            metrics: root.join("metrics.jsonl"),
+            checkpoints: root.join("checkpoints"),
+        }
+    }
+
+    /// File stem of the checkpoint after `step` steps.
+    pub fn step_stem(step: u64) -> String {
+        format!("step-{step:06}")
+    }
+
+    /// Sidecar of the final weights.
+    pub fn final_sidecar(&self) -> PathBuf {
+        self.root.join("final.json")
+    }
+
+    /// The weights to predict with: `final.json` when training finished, otherwise the
+    /// latest checkpoint.
+    pub fn best_sidecar(&self) -> PathBuf {
+        let final_sidecar = self.final_sidecar();
+        if final_sidecar.exists() {
+            return final_sidecar;
+        }
+        crate::checkpoint::latest(&self.checkpoints).unwrap_or(final_sidecar)
+    }
+}

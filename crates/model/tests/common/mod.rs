@@ -1,0 +1,64 @@
+//! Shared by the training tests: a tiny synthetic dataset from the data crate's generator
+//! and a tiny preset (32 px, J = 4, B = 8) so that a step takes well under a second on CPU.
+
+#![allow(dead_code)]
+
+use model::preset::Preset;
+use std::path::{Path, PathBuf};
+
+/// Generates a tiny rodent dataset (2 sessions of 12 frames, 3 cameras, 32x32 PNG) in
+/// `dir/data` and returns its path.
+pub fn tiny_dataset(dir: &Path) -> PathBuf {
+    tiny_dataset_with(dir, 3, [32, 32])
+}
+
+/// A tiny dataset with `cameras` cameras of `size` pixels.
+pub fn tiny_dataset_with(dir: &Path, cameras: usize, size: [u32; 2]) -> PathBuf {
+    let root = dir.join("data");
+    let config = data::SynthConfig {
+        sessions: 2,
+        test_sessions: Some(1),
+        frames: Some(12),
+        cameras,
+        size,
+        seed: 3,
+        ..data::SynthConfig::default()
+    };
+    data::generate(&config, &root, false, &|_, _| {}).expect("tiny dataset");
+    root
+}
+
+/// `key=value` overrides shrinking cpu-small to a tiny network.
+pub fn tiny_overrides(steps: u64, checkpoint_every: u64) -> Vec<String> {
+    [
+        "model.input_size=32",
+        "model.head_width=8",
+        "model.heatmap_channels=4",
+        "model.volume_side=8",
+        "model.keypoints=4",
+        "model.encoder.small.widths=[4, 8, 8, 8]",
+        "model.decoder_widths=[8, 8, 8, 8, 8]",
+        "model.v2v.widths=[4, 8]",
+        "loss.perceptual_layers=[\"relu1_2\"]",
+        "loss.perceptual_weights=[1.0]",
+        "train.batch_size=2",
+        "train.frame_gap.frames=2",
+        "train.constraints_after_epochs=0.5",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain([
+        format!("train.steps={steps}"),
+        format!("train.checkpoint_every={checkpoint_every}"),
+    ])
+    .collect()
+}
+
+/// The tiny preset.
+pub fn tiny_preset(steps: u64, checkpoint_every: u64) -> Preset {
+    Preset::resolve("cpu-small", None, &tiny_overrides(steps, checkpoint_every))
+        .expect("tiny preset")
+}
+
+/// No progress reporting.
+pub fn quiet(_: usize, _: usize) {}

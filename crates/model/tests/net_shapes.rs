@@ -1,0 +1,245 @@
+//! The whole network and losses at a tiny size: output shapes, gradients reaching every
+//! trainable part but not VGG, the edge weights in their own "edges" path, the length state;
+//! the converted VGG16 against the numpy fixture; the edge renderer's memory.
+
+use geometry::nalgebra::{Point3, Vector3};
+use geometry::{intrinsics, Camera, Rig};
+use model::cameras::CameraTensors;
+use model::config::{Bottleneck, EncoderConfig, LossConfig, ModelConfig, V2vConfig};
+use model::edges::edge_maps;
+use model::losses::{LengthAverages, Losses};
+use model::net::Bkind3d;
+use model::perceptual::{tap_index, Vgg16};
+use tch::{nn, Device, Kind, Tensor};
+
+fn config(bottleneck: Bottleneck) -> ModelConfig {
+    ModelConfig {
+        input_size: 64,
+        encoder: EncoderConfig::Small {
+            widths: vec![8, 8, 16, 16],
+            blocks: vec![1, 1, 1, 1],
+        },
+        head_width: 8,
+        heatmap_channels: 4,
+        volume_side: 8,
+        keypoints: 4,
+        v2v: V2vConfig {
+            front_kernel: 3,
+            widths: vec![4, 8],
+        },
+        softargmax_multiplier: 1.0,
+        bottleneck,
+        edge_variances: vec![0.1, 0.1, 0.01, 0.01, 0.001],
+        decoder_widths: vec![16, 16, 8, 8, 4],
+    }
+}
+
+fn loss_config() -> LossConfig {
+    LossConfig {
+        perceptual_layers: vec!["relu1_2".into(), "relu2_2".into()],
+        perceptual_weights: vec![1.0, 0.5],
+        pixel_weight: 1.0,
+        w_sep: 1.0,
+        sigma_sep: 0.08,
+        w_len: 1.0,
+        length_momentum: 0.99,
+        ssim_window: 11,
+        ssim_sigma: 1.5,
+        blur_sigma: 1.0,
+    }
+}
+
+fn cams(views: usize) -> CameraTensors {
+    let cameras = (0..views)
+        .map(|i| {
+            let angle = i as f64 * 2.0 * std::f64::consts::PI / views as f64;
+            Camera::look_at(
+                &format!("cam_{i}"),
+                [128, 128],
+                intrinsics(110.0, 110.0, 63.5, 63.5),
+                Point3::new(3.0 * angle.cos(), 3.0 * angle.sin(), 2.0),
+                Point3::origin(),
+                Vector3::z(),
+            )
+        })
+        .collect();
+    CameraTensors::from_rig(&Rig::new(cameras).unwrap(), 64, [0.0; 3], 2.0, Device::Cpu).unwrap()
+}
+
+#[test]
+fn forward_train_shapes_and_gradients() {
+    for bottleneck in [Bottleneck::Edge, Bottleneck::Point] {
+        let config = config(bottleneck);
+        config.validate().unwrap();
+        tch::manual_seed(0);
+        let vs = nn::VarStore::new(Device::Cpu);
+        let net = Bkind3d::new(&vs.root(), &config);
+        let cams = cams(3);
+        let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+        let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+        net.check_frames(&frames_t, &cams).unwrap();
+        assert!(net.check_frames(&frames_t.narrow(1, 0, 2), &cams).is_err());
+        let out = net.forward_train(&frames_t, &frames_tk, &cams);
+        assert_eq!(out.reconstruction.size(), [2, 3, 1, 64, 64]);
+        assert_eq!(out.t.keypoints.size(), [2, 4, 3]);
+        assert_eq!(out.tk.normalized.size(), [2, 4, 3]);
+        assert_eq!(out.t.keypoints_2d.size(), [2, 3, 4, 2]);
+        assert_eq!(out.t.confidence.size(), [2, 4]);
+        assert_eq!(out.edge_weights.size(), [6]);
+        assert_eq!(net.edge_pairs().len(), 6);
+        let inside = out.t.normalized.abs().le(1.0).all().int64_value(&[]);
+        assert_eq!(inside, 1, "soft-argmax leaves the cube");
+
+        let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
+        let mut lengths = LengthAverages::new(6);
+        let terms = losses.compute(&out, &frames_t, &frames_tk, true, &mut lengths);
+        assert!(lengths.seen.iter().all(|&s| s), "every pair starts active");
+        for value in [
+            &terms.total,
+            &terms.perceptual,
+            &terms.pixel,
+            &terms.separation,
+        ] {
+            assert!(value.double_value(&[]).is_finite() && value.double_value(&[]) > 0.0);
+        }
+        // The first step sets the averages, so the length term is zero there.
+        assert_eq!(terms.length.double_value(&[]), 0.0);
+        terms.total.backward();
+        let variables = vs.variables();
+        let edges = &variables["edges.raw"];
+        let encoder = &variables["encoder.stem.conv.weight"];
+        assert!(encoder.grad().abs().sum(Kind::Float).double_value(&[]) > 0.0);
+        let edge_grad = edges.grad();
+        assert_eq!(edge_grad.defined(), bottleneck == Bottleneck::Edge);
+        assert!(variables.keys().filter(|k| k.starts_with("edges")).count() == 1);
+    }
+}
+
+#[test]
+fn length_loss_uses_the_previous_average_then_updates_it() {
+    let config = config(Bottleneck::Edge);
+    let vs = nn::VarStore::new(Device::Cpu);
+    let net = Bkind3d::new(&vs.root(), &config);
+    let cams = cams(2);
+    let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
+    let frames = |seed| {
+        tch::manual_seed(seed);
+        Tensor::rand([1, 2, 3, 64, 64], (Kind::Float, Device::Cpu))
+    };
+    let (a, b) = (frames(1), frames(2));
+    let mut state = LengthAverages::new(6);
+    let first = net.forward_train(&a, &b, &cams);
+    let _ = losses.compute(&first, &a, &b, false, &mut state);
+    let after_first = state.clone();
+    let second = net.forward_train(&b, &a, &cams);
+    let terms = losses.compute(&second, &b, &a, false, &mut state);
+    let points = Tensor::cat(&[&second.t.normalized, &second.tk.normalized], 0);
+    let mut expected = 0.0;
+    for (p, &(m, n)) in second.pairs.iter().enumerate() {
+        let l = (points.select(1, m as i64) - points.select(1, n as i64)).norm_scalaropt_dim(
+            2.0,
+            [1],
+            false,
+        );
+        let diff = l - after_first.values[p];
+        expected += diff.square().mean(Kind::Double).double_value(&[]);
+        let mean = Vec::<f64>::try_from(l_mean(&points, m, n)).unwrap()[0];
+        let updated = 0.99 * after_first.values[p] + 0.01 * mean;
+        assert!((state.values[p] - updated).abs() < 1e-9);
+    }
+    assert!((terms.length.double_value(&[]) - expected).abs() < 1e-5 * (1.0 + expected));
+    // Constraints off: the total is the reconstruction alone.
+    assert_eq!(terms.total.double_value(&[]), terms.recon.double_value(&[]));
+}
+
+fn l_mean(points: &Tensor, m: usize, n: usize) -> Tensor {
+    (points.select(1, m as i64) - points.select(1, n as i64))
+        .norm_scalaropt_dim(2.0, [1], false)
+        .mean(Kind::Double)
+        .view([1])
+        .to_kind(Kind::Double)
+}
+
+#[test]
+fn vgg16_matches_the_numpy_fixture() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/vgg16_features.json"
+    ))
+    .unwrap();
+    let fixture: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let side = fixture["side"].as_i64().unwrap();
+    let (c, h, w) = (
+        Tensor::arange(3, (Kind::Double, Device::Cpu)).view([3, 1, 1]),
+        Tensor::arange(side, (Kind::Double, Device::Cpu)).view([1, side, 1]),
+        Tensor::arange(side, (Kind::Double, Device::Cpu)).view([1, 1, side]),
+    );
+    let phase = &h * 0.37 + &w * (&c + 1.0) * 0.23 + &c * 1.3;
+    let image = (phase.sin() * (&h * &w * (0.11 / side as f64)).cos()) * 0.5 + 0.5;
+    let image = image.to_kind(Kind::Float).unsqueeze(0);
+    let vgg = Vgg16::load(Device::Cpu).unwrap();
+    let names = ["relu1_2", "relu2_2", "relu3_2", "relu4_2"];
+    let taps: Vec<usize> = names.iter().map(|n| tap_index(n).unwrap()).collect();
+    let features = vgg.features(&image, &taps);
+    for (name, feature) in names.iter().zip(&features) {
+        let expected = &fixture["features"][name];
+        let shape: Vec<i64> = expected["shape"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_i64().unwrap())
+            .collect();
+        assert_eq!(feature.size()[1..], shape[..], "{name}");
+        let close = |got: f64, key: &str| {
+            let want = expected[key].as_f64().unwrap();
+            assert!(
+                (got - want).abs() < 1e-4 * (1.0 + want.abs()),
+                "{name} {key}: {got} vs {want}"
+            );
+        };
+        let f = feature.to_kind(Kind::Double);
+        close(f.mean(Kind::Double).double_value(&[]), "mean");
+        close(f.std(false).double_value(&[]), "std");
+        close(f.max().double_value(&[]), "max");
+        let means = f
+            .get(0)
+            .narrow(0, 0, 8)
+            .mean_dim(&[1i64, 2][..], false, Kind::Double);
+        for (k, want) in expected["channel_means_first8"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+        {
+            let got = means.double_value(&[k as i64]);
+            let want = want.as_f64().unwrap();
+            assert!(
+                (got - want).abs() < 1e-4 * (1.0 + want.abs()),
+                "{name} channel {k}: {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn vgg16_is_frozen_but_passes_input_gradients() {
+    let vgg = Vgg16::load(Device::Cpu).unwrap();
+    let input = Tensor::rand([1, 1, 16, 16], (Kind::Float, Device::Cpu)).set_requires_grad(true);
+    let features = vgg.features(&input, &[tap_index("relu2_2").unwrap()]);
+    features[0].sum(Kind::Float).backward();
+    assert!(input.grad().abs().sum(Kind::Float).double_value(&[]) > 0.0);
+}
+
+#[test]
+fn edge_maps_memory_grows_as_pairs_h_w() {
+    // One pair on a 2048 x 2048 grid: a pairs x H x W x H tensor would be 8.6e9 floats
+    // (34 GB); the closed form needs a few pairs x H x W = 4.2e6-float tensors.
+    let keypoints = Tensor::from_slice(&[-0.5f32, -0.5, 0.5, 0.25]).view([1, 1, 2, 2]);
+    let weights = Tensor::from_slice(&[2.0f32]);
+    let map = edge_maps(&keypoints, &[(0, 1)], &weights, (2048, 2048), 0.001);
+    assert_eq!(map.size(), [1, 1, 1, 2048, 2048]);
+    // On the segment (its midpoint (0, -0.125) is pixel (1023.5, 895.5)) the map is ~w.
+    let on_line = map.double_value(&[0, 0, 0, 895, 1023]);
+    assert!((on_line - 2.0).abs() < 0.01, "{on_line}");
+    assert!(map.double_value(&[0, 0, 0, 0, 2047]) < 1e-6);
+}

@@ -1,0 +1,195 @@
+//! Exact resume: N steps straight and N/2 + resume + N/2 end with bitwise identical weights
+//! and optimizer state on CPU with a fixed seed; a run killed with SIGKILL after its first
+//! checkpoint resumes from its last checkpoint and completes.
+//!
+//! libtorch runs some CPU kernels with several threads and may then sum in a different order
+//! from run to run; these tests set `tch::set_num_threads(1)` so that the comparison is
+//! bitwise.
+
+mod common;
+
+use common::{quiet, tiny_dataset, tiny_preset};
+use model::checkpoint;
+use model::train::metrics;
+use model::train::{RunEnd, Trainer};
+use std::path::Path;
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use tch::{Device, Tensor};
+
+const STEPS: u64 = 6;
+
+fn final_tensors(run: &Path) -> Vec<(String, Tensor)> {
+    let mut tensors =
+        Tensor::read_safetensors(run.join("final.safetensors")).expect("final weights");
+    tensors.sort_by(|a, b| a.0.cmp(&b.0));
+    tensors
+}
+
+#[test]
+fn interrupted_and_resumed_run_ends_with_the_same_weights() {
+    tch::set_num_threads(1);
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+
+    let straight = dir.path().join("straight");
+    let mut trainer = Trainer::start(
+        &data,
+        tiny_preset(STEPS, 2),
+        Device::Cpu,
+        &straight,
+        &mut quiet,
+    )
+    .unwrap();
+    assert_eq!(
+        trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
+        RunEnd::Finished
+    );
+    drop(trainer);
+
+    let split = dir.path().join("split");
+    let stop = AtomicBool::new(false);
+    let mut first = Trainer::start(
+        &data,
+        tiny_preset(STEPS, 2),
+        Device::Cpu,
+        &split,
+        &mut quiet,
+    )
+    .unwrap();
+    let end = first
+        .run(&stop, &mut |m| {
+            if m.step == STEPS / 2 {
+                stop.store(true, Ordering::SeqCst)
+            }
+        })
+        .unwrap();
+    assert_eq!(end, RunEnd::Interrupted);
+    assert_eq!(first.step(), STEPS / 2);
+    drop(first);
+    assert!(!split.join("final.json").exists());
+    let mut second = Trainer::resume(&split, Device::Cpu, None, &mut quiet).unwrap();
+    assert_eq!(second.step(), STEPS / 2);
+    assert_eq!(
+        second.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
+        RunEnd::Finished
+    );
+
+    let (a, b) = (final_tensors(&straight), final_tensors(&split));
+    assert_eq!(
+        a.iter().map(|(n, _)| n).collect::<Vec<_>>(),
+        b.iter().map(|(n, _)| n).collect::<Vec<_>>()
+    );
+    assert!(a
+        .iter()
+        .any(|(n, _)| n.starts_with("optimizer/network/exp_avg/")));
+    assert!(a.iter().any(|(n, _)| n == "edges.raw"));
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(
+            x.equal(y),
+            "{name} differs between the straight and the resumed run"
+        );
+    }
+    let (log_a, log_b) = (
+        metrics::read(&straight.join("metrics.jsonl")).unwrap(),
+        metrics::read(&split.join("metrics.jsonl")).unwrap(),
+    );
+    assert_eq!(log_a.len(), STEPS as usize);
+    let losses =
+        |log: &[metrics::StepMetrics]| log.iter().map(|m| (m.step, m.total)).collect::<Vec<_>>();
+    assert_eq!(losses(&log_a), losses(&log_b));
+    assert!(log_a.iter().any(|m| m.constraints) && log_a.iter().any(|m| !m.constraints));
+    let sidecar_a = checkpoint::load(&straight.join("final.json"))
+        .unwrap()
+        .sidecar;
+    let sidecar_b = checkpoint::load(&split.join("final.json")).unwrap().sidecar;
+    assert_eq!(sidecar_a.length_averages, sidecar_b.length_averages);
+    assert!(sidecar_a.length_averages.seen.iter().any(|&s| s));
+    assert_eq!(sidecar_a.optimizer_steps, [STEPS, STEPS]);
+}
+
+/// Child side of the kill test: trains the run named by the environment, never returns in
+/// time (many steps), and gets killed.
+#[test]
+#[ignore = "spawned by killed_run_resumes_from_its_last_checkpoint"]
+fn child_training_run() {
+    let (Some(data), Some(run)) = (
+        std::env::var_os("BKIND3D_CHILD_DATA"),
+        std::env::var_os("BKIND3D_CHILD_RUN"),
+    ) else {
+        return;
+    };
+    let mut trainer = Trainer::start(
+        Path::new(&data),
+        tiny_preset(10_000, 2),
+        Device::Cpu,
+        Path::new(&run),
+        &mut quiet,
+    )
+    .unwrap();
+    trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
+}
+
+#[test]
+fn killed_run_resumes_from_its_last_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    let run = dir.path().join("killed");
+    let mut child = Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "child_training_run",
+            "--ignored",
+            "--test-threads=1",
+        ])
+        .env("BKIND3D_CHILD_DATA", &data)
+        .env("BKIND3D_CHILD_RUN", &run)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn the child run");
+    let latest = run.join("checkpoints").join("latest");
+    let started = Instant::now();
+    while !latest.exists() {
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "the child wrote no checkpoint"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the child exited early"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    child.kill().expect("SIGKILL the child");
+    child.wait().unwrap();
+
+    let saved = checkpoint::load(&checkpoint::latest(&run.join("checkpoints")).unwrap()).unwrap();
+    let resumed_from = saved.sidecar.step;
+    assert!(resumed_from >= 2 && resumed_from.is_multiple_of(2));
+    let total = resumed_from + 3;
+    let mut trainer = Trainer::resume(&run, Device::Cpu, Some(total), &mut quiet).unwrap();
+    assert_eq!(trainer.step(), resumed_from);
+    assert_eq!(
+        trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
+        RunEnd::Finished
+    );
+    assert_eq!(
+        checkpoint::load(&run.join("final.json"))
+            .unwrap()
+            .sidecar
+            .step,
+        total
+    );
+    let steps: Vec<u64> = metrics::read(&run.join("metrics.jsonl"))
+        .unwrap()
+        .iter()
+        .map(|m| m.step)
+        .collect();
+    assert_eq!(
+        steps,
+        (1..=total).collect::<Vec<_>>(),
+        "the log holds each step once"
+    );
+}

@@ -1,0 +1,174 @@
+//! Training end to end on a tiny synthetic dataset (run folder, log, checkpoints, prediction
+//! from all cameras and from a subset), and bad input refused with a clear error before any
+//! training step: fewer than 2 cameras, frames of different sizes across views, a cube no
+//! camera sees, a NaN in a camera matrix.
+
+mod common;
+
+use common::{quiet, tiny_dataset, tiny_preset};
+use model::predict::Predictor;
+use model::train::run_dir::RunConfig;
+use model::train::{metrics, RunEnd, Trainer};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use tch::Device;
+
+/// Trainer::start's error on `data`, and a check that no run was begun.
+fn start_error(data: &Path, run: &Path) -> String {
+    let result = Trainer::start(data, tiny_preset(2, 1), Device::Cpu, run, &mut quiet);
+    let message = match result {
+        Ok(_) => panic!("bad input was accepted"),
+        Err(error) => error.to_string(),
+    };
+    assert!(
+        !run.join("checkpoints").exists(),
+        "training began despite: {message}"
+    );
+    message
+}
+
+fn edit(path: &Path, change: impl Fn(&str) -> String) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let changed = change(&text);
+    assert_ne!(
+        text,
+        changed,
+        "the edit of {} changed nothing",
+        path.display()
+    );
+    std::fs::write(path, changed).unwrap();
+}
+
+#[test]
+fn tiny_run_trains_checkpoints_and_predicts() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    let run = dir.path().join("run");
+    let mut trainer =
+        Trainer::start(&data, tiny_preset(4, 2), Device::Cpu, &run, &mut quiet).unwrap();
+    assert!(trainer.frame_bytes() > 0);
+    // One training session of 12 frames, gap 2 -> 10 pairs, batch 2 -> 5 steps per epoch.
+    assert_eq!(trainer.pairs(), (10, 5));
+    assert_eq!(
+        trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
+        RunEnd::Finished
+    );
+    let log = metrics::read(&run.join("metrics.jsonl")).unwrap();
+    assert_eq!(
+        log.iter().map(|m| m.step).collect::<Vec<_>>(),
+        vec![1, 2, 3, 4]
+    );
+    assert!(log.iter().all(|m| m.total.is_finite() && m.recon > 0.0));
+    assert!(run.join("checkpoints/step-000002.json").exists());
+    assert!(run.join("checkpoints/step-000004.safetensors").exists());
+    assert!(run.join("final.json").exists());
+    let config = RunConfig::read(&run).unwrap();
+    assert_eq!(config.data, data);
+    assert_eq!(config.preset.train.steps, 4);
+
+    let predictor = Predictor::load(&run, Device::Cpu).unwrap();
+    assert_eq!(predictor.step, 4);
+    let dataset = data::Dataset::open(&data).unwrap();
+    let all = Predictor::views(&dataset, None).unwrap();
+    let mut done = 0;
+    let predicted = predictor
+        .predict_session(&dataset, 1, &all, 5, &mut |n| done = n)
+        .unwrap();
+    let points = &predicted.positions;
+    assert_eq!(done, 12);
+    assert_eq!(points.len(), 12 * 4);
+    assert!(points.iter().flatten().all(|v| v.is_finite()));
+    assert_eq!(predicted.confidence.len(), points.len());
+    assert!(predicted.confidence.iter().all(|&c| c > 0.0 && c <= 1.0));
+    let names: Vec<String> = dataset.rig.names()[..2]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let two = Predictor::views(&dataset, Some(&names)).unwrap();
+    let from_two = predictor
+        .predict_session(&dataset, 1, &two, 12, &mut |_| {})
+        .unwrap();
+    assert_eq!(from_two.positions.len(), points.len());
+    let one = Predictor::views(&dataset, Some(&names[..1]));
+    assert!(one
+        .expect_err("one camera is refused")
+        .to_string()
+        .contains("2 cameras"));
+    let unknown = Predictor::views(&dataset, Some(&["nope".to_string(), names[0].clone()]));
+    assert!(unknown
+        .expect_err("unknown camera")
+        .to_string()
+        .contains("nope"));
+    assert!(predictor.skeleton().len() <= 6);
+}
+
+#[test]
+fn fewer_than_two_cameras_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    edit(&data.join("calibration/calibration.toml"), |text| {
+        // Keep the first camera's table only.
+        let second = text
+            .match_indices("\n[cam_")
+            .next()
+            .map(|(i, _)| i)
+            .unwrap();
+        text[..second].to_string() + "\n"
+    });
+    let message = start_error(&data, &dir.path().join("run"));
+    assert!(message.contains("2 cameras"), "{message}");
+}
+
+#[test]
+fn frames_of_different_sizes_across_views_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    let dataset = data::Dataset::open(&data).unwrap();
+    let (session, camera) = (
+        &dataset.sessions[0].name,
+        dataset.rig.names()[1].to_string(),
+    );
+    // A middle frame of one view at another size (the dataset checks first and last frames).
+    let frame =
+        data::layout::frame_dir(&data, session, &camera).join(data::layout::frame_file_name(5));
+    image::RgbImage::new(48, 40).save(&frame).unwrap();
+    let message = start_error(&data, &dir.path().join("run"));
+    assert!(
+        message.contains(&camera) && message.contains("48, 40"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_cube_no_camera_sees_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    edit(&data.join("config.toml"), |text| {
+        let start = text.find("cube_centre").unwrap();
+        let end = start + text[start..].find('\n').unwrap();
+        format!(
+            "{}cube_centre = [0.0, 0.0, 1e7]{}",
+            &text[..start],
+            &text[end..]
+        )
+    });
+    let message = start_error(&data, &dir.path().join("run"));
+    assert!(message.contains("cube"), "{message}");
+}
+
+#[test]
+fn a_nan_in_a_camera_matrix_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    // The first matrix entry (fx of the first camera) becomes nan.
+    edit(&data.join("calibration/calibration.toml"), |text| {
+        let start = text.find("matrix = [[").unwrap() + "matrix = [[".len();
+        let end = start + text[start..].find(',').unwrap();
+        format!("{}nan{}", &text[..start], &text[end..])
+    });
+    let message = start_error(&data, &dir.path().join("run"));
+    assert!(
+        message.to_lowercase().contains("nan") || message.contains("finite"),
+        "{message}"
+    );
+}
