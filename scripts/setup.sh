@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what bkind3d needs on a fresh Debian machine (idempotent, quick when done already):
-# libtorch 2.11 from the PyPI torch wheel into .venv, Debian's ffmpeg, then builds the binary.
+# libtorch 2.11 from the PyPI torch wheel into .venv, Debian's ffmpeg and libhdf5-dev (the h36m
+# layout's HDF5 reader), then builds the binary.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,12 +14,12 @@ if ! grep -q "^__version__ = '$TORCH_VERSION" "$TORCH_VERSION_FILE" 2>/dev/null;
     .venv/bin/pip install --quiet --no-deps "torch==$TORCH_VERSION" nvidia-cuda-runtime nvidia-cuda-cupti
 fi
 
-if ! command -v ffmpeg >/dev/null 2>&1; then
-    echo "setup: installing ffmpeg (Debian)"
+if ! command -v ffmpeg >/dev/null 2>&1 || ! dpkg -s libhdf5-dev >/dev/null 2>&1; then
+    echo "setup: installing ffmpeg and libhdf5-dev (Debian)"
     if [ "$(id -u)" = 0 ]; then
-        apt-get update -qq && apt-get install -y -qq ffmpeg >/dev/null
+        apt-get update -qq && apt-get install -y -qq ffmpeg libhdf5-dev >/dev/null
     else
-        sudo apt-get update -qq && sudo apt-get install -y -qq ffmpeg >/dev/null
+        sudo apt-get update -qq && sudo apt-get install -y -qq ffmpeg libhdf5-dev >/dev/null
     fi
 fi
 

@@ -1,5 +1,16 @@
-//! MP4 writing through the `ffmpeg` binary: raw RGB frames piped to libx264, single-threaded
-//! with bit-exact flags so that the same frames give the same file.
+//! Video through the `ffmpeg` / `ffprobe` binaries. This file: MP4 writing (raw RGB frames
+//! piped to libx264, single-threaded with bit-exact flags so that the same frames give the
+//! same file); reading lives in the submodules.
+
+pub mod cache;
+pub mod decode;
+pub mod probe;
+pub mod stream;
+
+pub use cache::FrameCache;
+pub use decode::{decode_range, FrameReader};
+pub use probe::{probe, VideoInfo};
+pub use stream::VideoStream;
 
 use crate::error::DataError;
 use image::RgbImage;

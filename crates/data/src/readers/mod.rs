@@ -1,0 +1,315 @@
+//! The on-disk layouts a dataset is read from, their detection, and what they share
+//! (listing folders, fitting cameras to the frame size, checking ground truth and split).
+
+mod anipose;
+mod anipose_config;
+#[cfg(feature = "h36m")]
+mod h36m;
+mod rat7m;
+mod scene_estimate;
+mod synthetic;
+
+use crate::dataset::{Dataset, OpenOptions, Session};
+use crate::error::DataError;
+use crate::layout::{self, Split};
+use geometry::rig::natural_cmp;
+use geometry::Rig;
+use std::fmt;
+use std::path::Path;
+use std::str::FromStr;
+
+/// A dataset layout, as `--layout` names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// Recognize the layout from the folder's contents.
+    Auto,
+    /// What `bkind3d synth` writes: an Anipose-like project with `frames/` PNG folders
+    /// (or only `videos-raw/`), ground truth, split and a `[bkind3d]` scene section.
+    Synthetic,
+    /// An Anipose project: `config.toml`, `.../videos-raw/*.<ext>`, `calibration/calibration.toml`.
+    Anipose,
+    /// Rat7M: `mocap-sX-dY.mat` and `sX-dY-cameraN-START.mp4` video chunks.
+    Rat7m,
+    /// Human3.6M as h36m-fetch lays it out: `S*/<Action>/annot.h5`, JPEG image sequences,
+    /// per-subject `calibration.toml` (needs the `h36m` feature).
+    H36m,
+}
+
+impl Layout {
+    /// The name `--layout` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Auto => "auto",
+            Layout::Synthetic => "synthetic",
+            Layout::Anipose => "anipose",
+            Layout::Rat7m => "rat7m",
+            Layout::H36m => "h36m",
+        }
+    }
+}
+
+impl fmt::Display for Layout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Layout {
+    type Err = DataError;
+
+    fn from_str(s: &str) -> Result<Layout, DataError> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "auto" => Ok(Layout::Auto),
+            "synthetic" | "synth" => Ok(Layout::Synthetic),
+            "anipose" => Ok(Layout::Anipose),
+            "rat7m" => Ok(Layout::Rat7m),
+            "h36m" | "human36m" => Ok(Layout::H36m),
+            other => Err(DataError::Config(format!(
+                "unknown layout `{other}`: use auto, synthetic, anipose, rat7m or h36m"
+            ))),
+        }
+    }
+}
+
+/// Reads `root` as `options.layout` (detected first when `Auto`).
+pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
+    if !root.is_dir() {
+        return Err(DataError::layout(root, "is not a dataset folder"));
+    }
+    let layout = match options.layout {
+        Layout::Auto => detect(root)?,
+        chosen => chosen,
+    };
+    match layout {
+        Layout::Synthetic => synthetic::open(root, options),
+        Layout::Anipose => anipose::open(root, options, Layout::Anipose),
+        Layout::Rat7m => rat7m::open(root, options),
+        #[cfg(feature = "h36m")]
+        Layout::H36m => h36m::open(root, options),
+        #[cfg(not(feature = "h36m"))]
+        Layout::H36m => Err(DataError::layout(
+            root,
+            "the h36m layout needs bkind3d built with the `h36m` feature (HDF5)",
+        )),
+        Layout::Auto => Err(DataError::layout(root, "layout detection returned auto")),
+    }
+}
+
+/// The layout of `root`, when its contents say so unambiguously.
+pub fn detect(root: &Path) -> Result<Layout, DataError> {
+    let config = root.join(layout::CONFIG);
+    let has_mocap = sorted_entries(root, |p| p.is_file() && rat7m::session_of_mat(p).is_some())?
+        .into_iter()
+        .next()
+        .is_some();
+    if config.is_file() {
+        if has_mocap {
+            return Err(DataError::layout(
+                root,
+                "holds both config.toml (anipose) and mocap-*.mat (Rat7M) files: choose with --layout",
+            ));
+        }
+        let synthetic = anipose_config::read(&config)?.scene.is_some()
+            && root.join(layout::CALIBRATION).is_file()
+            && (root.join(layout::FRAMES).is_dir() || root.join(layout::VIDEOS).is_dir());
+        return Ok(if synthetic {
+            Layout::Synthetic
+        } else {
+            Layout::Anipose
+        });
+    }
+    if has_mocap {
+        return Ok(Layout::Rat7m);
+    }
+    let h36m = sorted_entries(root, |p| p.is_dir())?.iter().any(|s| {
+        s.starts_with('S')
+            && sorted_entries(&root.join(s), |p| p.join("annot.h5").is_file())
+                .is_ok_and(|sessions| !sessions.is_empty())
+    });
+    if h36m {
+        return Ok(Layout::H36m);
+    }
+    Err(DataError::layout(
+        root,
+        "layout not recognized: expected config.toml (anipose / synthetic), mocap-sX-dY.mat (rat7m) or S*/<action>/annot.h5 (h36m)",
+    ))
+}
+
+/// Names of the entries of `dir` that satisfy `keep`, in natural order.
+pub(crate) fn sorted_entries(
+    dir: &Path,
+    keep: impl Fn(&Path) -> bool,
+) -> Result<Vec<String>, DataError> {
+    let entries = std::fs::read_dir(dir).map_err(|e| DataError::io(dir, e))?;
+    let mut names = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| DataError::io(dir, e))?;
+        if keep(&entry.path()) {
+            names.push(entry.file_name().to_string_lossy().into_owned());
+        }
+    }
+    names.sort_by(|a, b| natural_cmp(a, b));
+    Ok(names)
+}
+
+/// `rig` sized like the frames: camera `i` delivers `frame_sizes[i]` (calibrations made at
+/// another resolution of the same aspect are rescaled), then everything is resized to
+/// `target` when given. `calibration` names the file in errors.
+pub(crate) fn fit_rig(
+    rig: &Rig,
+    frame_sizes: &[[u32; 2]],
+    target: Option<[u32; 2]>,
+    calibration: &Path,
+) -> Result<Rig, DataError> {
+    let mut cameras = Vec::with_capacity(rig.len());
+    for (camera, &[w, h]) in rig.cameras().iter().zip(frame_sizes) {
+        let [cw, ch] = camera.size;
+        let aspect = w as f64 / h as f64;
+        if (cw as f64 / ch as f64 - aspect).abs() > 0.01 * aspect {
+            return Err(DataError::Calibration {
+                path: calibration.to_path_buf(),
+                message: format!(
+                    "camera {} is calibrated at {cw}x{ch}, its frames are {w}x{h} (another aspect ratio)",
+                    camera.name
+                ),
+            });
+        }
+        let fitted = if [cw, ch] == [w, h] {
+            camera.clone()
+        } else {
+            camera.resized(w, h)
+        };
+        cameras.push(match target {
+            Some([tw, th]) if [tw, th] != [w, h] => fitted.resized(tw, th),
+            _ => fitted,
+        });
+    }
+    Rig::new(cameras).map_err(|name| DataError::Calibration {
+        path: calibration.to_path_buf(),
+        message: format!("duplicate camera {name}"),
+    })
+}
+
+/// Checks that `split` names only existing sessions; with `skip_bad_sessions`, sessions left
+/// out are dropped from the split with a warning instead.
+pub(crate) fn check_split(
+    root: &Path,
+    split: &mut Option<Split>,
+    sessions: &[Session],
+    options: &OpenOptions,
+    warnings: &mut Vec<String>,
+) -> Result<(), DataError> {
+    let Some(split) = split else {
+        return Ok(());
+    };
+    let path = root.join(layout::SPLIT);
+    for list in [&mut split.train, &mut split.test] {
+        let mut kept = Vec::with_capacity(list.len());
+        for name in list.drain(..) {
+            if sessions.iter().any(|s| s.name == name) {
+                kept.push(name);
+            } else if options.skip_bad_sessions {
+                warnings.push(format!(
+                    "{}: session {name} left out of the split",
+                    path.display()
+                ));
+            } else {
+                return Err(DataError::layout(
+                    &path,
+                    format!("names session {name}, which has no frames"),
+                ));
+            }
+        }
+        *list = kept;
+    }
+    Ok(())
+}
+
+/// Checks that ground truth read from `path` stays within the session's frames.
+pub(crate) fn check_truth_frames(
+    truth: &crate::GroundTruth,
+    frame_count: usize,
+    path: &Path,
+    session: &str,
+) -> Result<(), DataError> {
+    match truth.frames.iter().max() {
+        Some(&last) if last >= frame_count => Err(DataError::layout(
+            path,
+            format!("has frame {last}, session {session} has {frame_count} frames"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The rig of the first session, which [`Dataset::rig`] exposes; a warning when sessions
+/// were calibrated differently.
+pub(crate) fn dataset_rig(sessions: &[Session], warnings: &mut Vec<String>) -> Rig {
+    let first = sessions[0].rig.clone();
+    if sessions.iter().any(|s| s.rig != first) {
+        warnings.push(format!(
+            "sessions have different calibrations; Dataset::rig is session {}'s, use Session::rig",
+            sessions[0].name
+        ));
+    }
+    first
+}
+
+/// Adds a session read to `sessions`; a failure is returned, or recorded in `warnings` when
+/// the options skip bad sessions.
+pub(crate) fn keep_session(
+    session: Result<Session, DataError>,
+    name: &str,
+    options: &OpenOptions,
+    sessions: &mut Vec<Session>,
+    warnings: &mut Vec<String>,
+) -> Result<(), DataError> {
+    match session {
+        Ok(session) => sessions.push(session),
+        Err(error) if options.skip_bad_sessions => {
+            warnings.push(format!("session {name} left out: {error}"))
+        }
+        Err(error) => return Err(error),
+    }
+    Ok(())
+}
+
+/// The error of a dataset whose every session was left out.
+pub(crate) fn no_sessions(root: &Path, problems: &[String]) -> DataError {
+    DataError::layout(
+        root,
+        format!("no session could be read: {}", problems.join("; ")),
+    )
+}
+
+/// Session names split into `(test, train)`: test when `subject_of(name)` is one of
+/// `test_subjects`.
+pub(crate) fn split_by_subject(
+    sessions: &[Session],
+    test_subjects: &[String],
+    subject_of: impl Fn(&str) -> Option<&str>,
+) -> (Vec<String>, Vec<String>) {
+    sessions
+        .iter()
+        .map(|s| s.name.clone())
+        .partition(|n| subject_of(n).is_some_and(|s| test_subjects.iter().any(|t| t == s)))
+}
+
+/// `truth` without its frames at or after `frame_count`.
+pub(crate) fn truth_before(truth: &crate::GroundTruth, frame_count: usize) -> crate::GroundTruth {
+    let joints = truth.joint_names.len();
+    let rows: Vec<usize> = (0..truth.frames.len())
+        .filter(|&r| truth.frames[r] < frame_count)
+        .collect();
+    crate::GroundTruth {
+        joint_names: truth.joint_names.clone(),
+        frames: rows.iter().map(|&r| truth.frames[r]).collect(),
+        positions: rows
+            .iter()
+            .flat_map(|&r| {
+                truth.positions[r * joints..(r + 1) * joints]
+                    .iter()
+                    .copied()
+            })
+            .collect(),
+    }
+}

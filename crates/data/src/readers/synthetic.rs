@@ -1,0 +1,154 @@
+//! The synthetic benchmark's layout (what `bkind3d synth` writes): root calibration,
+//! `config.toml` with `[bkind3d]`, `frames/<session>/<camera>/*.png`, ground truth and split.
+//! Without `frames/` the same project is read from its `videos-raw/` like any anipose one.
+
+use crate::dataset::{Dataset, OpenOptions, Scene, Session};
+use crate::error::DataError;
+use crate::frame_source::FrameSource;
+use crate::ground_truth::read_csv;
+use crate::layout;
+use crate::readers::{
+    anipose, check_split, check_truth_frames, dataset_rig, fit_rig, sorted_entries, Layout,
+};
+use geometry::Rig;
+use std::path::{Path, PathBuf};
+
+pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
+    let frames_root = root.join(layout::FRAMES);
+    if !frames_root.is_dir() {
+        if root.join(layout::VIDEOS).is_dir() {
+            return anipose::open(root, options, Layout::Synthetic);
+        }
+        return Err(DataError::layout(
+            &frames_root,
+            "missing, and there is no videos-raw/ either: frames/<session>/<camera>/*.png or videos-raw/<session>/<camera>.mp4",
+        ));
+    }
+    let section = layout::read_scene_section(root)?;
+    let calibration = root.join(layout::CALIBRATION);
+    let rig = geometry::calib::anipose::read(&calibration).map_err(|e| DataError::Calibration {
+        path: calibration.clone(),
+        message: e.to_string(),
+    })?;
+    if rig.len() < 2 {
+        return Err(DataError::Calibration {
+            path: calibration,
+            message: format!("needs at least 2 cameras, has {}", rig.len()),
+        });
+    }
+    let mut files = Vec::new();
+    for name in sorted_entries(&frames_root, |p| p.is_dir())? {
+        files.push((name.clone(), session_files(root, &name, &rig)?));
+    }
+    if files.is_empty() {
+        return Err(DataError::layout(&frames_root, "has no session folders"));
+    }
+    let size = common_image_size(&files)?;
+    let rig = fit_rig(&rig, &vec![size; rig.len()], options.size, &calibration)?;
+    let mut sessions = Vec::with_capacity(files.len());
+    for (name, views) in files {
+        let frame_count = views[0].len();
+        let truth_path = layout::ground_truth_path(root, &name);
+        let ground_truth = if truth_path.is_file() {
+            let truth = read_csv(&truth_path)?;
+            check_truth_frames(&truth, frame_count, &truth_path, &name)?;
+            Some(truth)
+        } else {
+            None
+        };
+        sessions.push(Session {
+            name,
+            frame_count,
+            ground_truth,
+            rig: rig.clone(),
+            source: FrameSource::ImageFolders {
+                files: views,
+                size: options.size,
+            },
+        });
+    }
+    let mut warnings = Vec::new();
+    let mut split = layout::read_split(root)?;
+    check_split(root, &mut split, &sessions, options, &mut warnings)?;
+    let rig = dataset_rig(&sessions, &mut warnings);
+    Ok(Dataset {
+        root: root.to_path_buf(),
+        layout: Layout::Synthetic,
+        rig,
+        sessions,
+        split,
+        scene: Scene {
+            units: section.units,
+            fps: section.fps,
+            cube_centre: section.cube_centre,
+            cube_side: section.cube_side,
+            frame_gap: section.frame_gap_frames,
+        },
+        warnings,
+    })
+}
+
+/// `files[view][t]` of session `name`: every camera's PNG frames, the same count each.
+fn session_files(root: &Path, name: &str, rig: &Rig) -> Result<Vec<Vec<PathBuf>>, DataError> {
+    let mut files: Vec<Vec<PathBuf>> = Vec::with_capacity(rig.len());
+    for camera in rig.names() {
+        let dir = layout::frame_dir(root, name, camera);
+        if !dir.is_dir() {
+            return Err(DataError::layout(
+                &dir,
+                format!("session {name} has no frames for camera {camera}"),
+            ));
+        }
+        let is_png =
+            |p: &Path| p.is_file() && p.extension().is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        let view: Vec<PathBuf> = sorted_entries(&dir, is_png)?
+            .into_iter()
+            .map(|f| dir.join(f))
+            .collect();
+        if view.is_empty() {
+            return Err(DataError::layout(
+                &dir,
+                format!("session {name}, camera {camera}: no PNG frames"),
+            ));
+        }
+        if let Some(first) = files.first().map(Vec::len) {
+            if view.len() != first {
+                return Err(DataError::layout(
+                    &dir,
+                    format!(
+                        "session {name}: camera {camera} has {} frames, camera {} has {first}",
+                        view.len(),
+                        rig.names()[0]
+                    ),
+                ));
+            }
+        }
+        files.push(view);
+    }
+    Ok(files)
+}
+
+/// The one size of all frames (first and last frame of every view are checked).
+fn common_image_size(sessions: &[(String, Vec<Vec<PathBuf>>)]) -> Result<[u32; 2], DataError> {
+    let mut size: Option<([u32; 2], &PathBuf)> = None;
+    for view in sessions.iter().flat_map(|(_, views)| views) {
+        for path in [&view[0], &view[view.len() - 1]] {
+            let (w, h) = image::image_dimensions(path).map_err(|e| DataError::Image {
+                path: path.clone(),
+                message: e.to_string(),
+            })?;
+            match size {
+                None => size = Some(([w, h], path)),
+                Some((s, first)) if s != [w, h] => {
+                    return Err(DataError::layout(
+                        path,
+                        format!("is {w}x{h}, but {} is {}x{}", first.display(), s[0], s[1]),
+                    ));
+                }
+                _ => {}
+            }
+        }
+    }
+    size.map(|(s, _)| s)
+        .ok_or_else(|| DataError::Config("no frames to size the cameras by".into()))
+}
