@@ -30,6 +30,9 @@ enum Command {
     /// Inspect, check and convert camera calibrations.
     #[command(subcommand)]
     Calib(commands::calib::Command),
+    /// Inspect a dataset folder: sessions, cameras, frames, problems.
+    #[command(subcommand)]
+    Data(commands::data_info::Command),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => commands::evaluate::run(args),
         Command::Report(args) => commands::report::run(args),
         Command::Calib(command) => commands::calib::run(command),
+        Command::Data(command) => commands::data_info::run(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -139,8 +139,8 @@ fn decode_frame_set(
     t: usize,
     views: &[usize],
 ) -> Result<Vec<image::RgbImage>, BatchError> {
-    let cameras = dataset.rig.cameras();
     let session = &dataset.sessions[session];
+    let cameras = session.rig.cameras();
     let frame_error = |message: String| BatchError::Frame {
         session: session.name.clone(),
         frame: t,

@@ -6,14 +6,17 @@ use crate::config::EncoderConfig;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
-/// 2D convolution (no bias: a batch norm follows) + batch norm + optional ReLU (in place:
-/// batch norm keeps its input, not its output, for the backward pass).
+/// Convolution `C` (2D or 3D; no bias: a batch norm follows) + batch norm + optional ReLU
+/// (in place: batch norm keeps its input, not its output, for the backward pass).
 #[derive(Debug)]
-pub struct ConvBn {
-    conv: nn::Conv2D,
-    bn: nn::BatchNorm,
-    relu: bool,
+pub struct ConvBnOf<C> {
+    pub(crate) conv: C,
+    pub(crate) bn: nn::BatchNorm,
+    pub(crate) relu: bool,
 }
+
+/// The 2D [`ConvBnOf`] of the encoder, the head and the decoder.
+pub type ConvBn = ConvBnOf<nn::Conv2D>;
 
 impl ConvBn {
     /// `in_c` -> `out_c` channels, square `kernel`, `stride`, "same" padding.
@@ -45,7 +48,7 @@ impl ConvBn {
     }
 }
 
-impl ModuleT for ConvBn {
+impl<C: nn::Module> ModuleT for ConvBnOf<C> {
     fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
         let mut ys = xs.apply(&self.conv).apply_t(&self.bn, train);
         if self.relu {

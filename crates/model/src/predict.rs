@@ -120,12 +120,13 @@ impl Predictor {
         progress: &mut dyn FnMut(usize),
     ) -> Result<SessionKeypoints, PredictError> {
         let size = self.preset.model.input_size;
+        // Each session's own calibration (recording days of one dataset may differ).
+        let session_rig = &dataset.sessions[session].rig;
         let names: Vec<&str> = views
             .iter()
-            .map(|&v| dataset.rig.cameras()[v].name.as_str())
+            .map(|&v| session_rig.cameras()[v].name.as_str())
             .collect();
-        let rig = dataset
-            .rig
+        let rig = session_rig
             .subset(&names)
             .map_err(|name| PredictError::Input(format!("no camera '{name}' in the dataset")))?;
         let scene = &dataset.scene;

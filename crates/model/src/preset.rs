@@ -1,4 +1,4 @@
-//! Presets as data: named TOML files (`paper`, `cpu-small`) embedded in the binary, merged
+//! Presets as data: named TOML files (`paper`, `cpu-small`, `smoke`) embedded in the binary, merged
 //! with an optional user TOML file and `--set key.path=value` overrides, then resolved into
 //! typed configurations for the network, the losses and the training loop.
 
@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 const PRESETS: &[(&str, &str)] = &[
     ("paper", include_str!("presets/paper.toml")),
     ("cpu-small", include_str!("presets/cpu-small.toml")),
+    ("smoke", include_str!("presets/smoke.toml")),
 ];
 
 /// Why a preset could not be resolved.

@@ -2,17 +2,12 @@
 //! transposed-convolution up, residual skip connections, 1x1x1 output to J channels.
 
 use crate::config::V2vConfig;
-use tch::nn;
-
+use crate::encoder::ConvBnOf;
+use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
 /// 3D convolution + batch norm + optional in-place ReLU ("same" padding).
-#[derive(Debug)]
-struct ConvBn3 {
-    conv: nn::Conv3D,
-    bn: nn::BatchNorm,
-    relu: bool,
-}
+type ConvBn3 = ConvBnOf<nn::Conv3D>;
 
 impl ConvBn3 {
     fn new(vs: &nn::Path, in_c: usize, out_c: usize, kernel: usize, relu: bool) -> Self {
@@ -21,7 +16,7 @@ impl ConvBn3 {
             bias: false,
             ..Default::default()
         };
-        ConvBn3 {
+        ConvBnOf {
             conv: nn::conv3d(
                 vs / "conv",
                 in_c as i64,
@@ -31,15 +26,6 @@ impl ConvBn3 {
             ),
             bn: nn::batch_norm3d(vs / "bn", out_c as i64, Default::default()),
             relu,
-        }
-    }
-
-    fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
-        let mut ys = xs.apply(&self.conv).apply_t(&self.bn, train);
-        if self.relu {
-            ys.relu_()
-        } else {
-            ys
         }
     }
 }

@@ -30,10 +30,10 @@ pub struct Args {
     pub device: String,
 }
 
-/// Dataset and preset overrides of the full demo and of `--quick`.
-fn plan(quick: bool) -> (SynthConfig, Vec<String>) {
+/// The dataset and the preset of the full demo and of `--quick`.
+fn plan(quick: bool) -> (SynthConfig, &'static str) {
     if !quick {
-        return (SynthConfig::default(), Vec::new());
+        return (SynthConfig::default(), "cpu-small");
     }
     let synth = SynthConfig {
         sessions: 2,
@@ -43,30 +43,13 @@ fn plan(quick: bool) -> (SynthConfig, Vec<String>) {
         size: [64, 64],
         ..SynthConfig::default()
     };
-    let overrides = [
-        "model.input_size=32",
-        "model.head_width=8",
-        "model.heatmap_channels=4",
-        "model.volume_side=8",
-        "model.keypoints=4",
-        "model.encoder.small.widths=[8, 8, 16, 16]",
-        "model.decoder_widths=[16, 16, 8, 8, 8]",
-        "model.v2v.widths=[4, 8]",
-        "loss.perceptual_layers=[\"relu1_2\"]",
-        "loss.perceptual_weights=[1.0]",
-        "train.batch_size=2",
-        "train.steps=12",
-        "train.checkpoint_every=6",
-        "train.frame_gap.frames=3",
-        "train.constraints_after_epochs=0.5",
-    ];
-    (synth, overrides.iter().map(|s| s.to_string()).collect())
+    (synth, "smoke")
 }
 
 /// Runs `bkind3d demo`.
 pub fn run(args: Args) -> Result<()> {
     let device = parse_device(&args.device)?;
-    let (synth, overrides) = plan(args.quick);
+    let (synth, preset) = plan(args.quick);
     let data = args.out.join("data");
     let run = args.out.join("run");
     std::fs::create_dir_all(&args.out)
@@ -91,7 +74,7 @@ pub fn run(args: Args) -> Result<()> {
             &mut super::train::loading_bar(),
         )?)
     } else {
-        let preset = Preset::resolve("cpu-small", None, &overrides)?;
+        let preset = Preset::resolve(preset, None, &[])?;
         Some(Trainer::start(
             &data,
             preset,

@@ -66,6 +66,13 @@ pub fn open_checked(
             dataset.rig.len()
         )));
     }
+    if let Some(other) = dataset.sessions.iter().find(|s| s.rig != dataset.rig) {
+        return Err(input(format!(
+            "session {} has another calibration than session {}; training needs one \
+             calibration for all sessions (train on the sessions of one calibration)",
+            other.name, dataset.sessions[0].name
+        )));
+    }
     let scene = &dataset.scene;
     let cameras = CameraTensors::from_rig(
         &dataset.rig,
