@@ -91,11 +91,20 @@ fn anipose_project_trains_predicts_and_evaluates() {
         assert!(info.contains(camera), "camera {camera} missing:\n{info}");
     }
 
+    let wrong = bkind3d(&["data", "info", "project", "--layout", "rat7m"], root);
+    assert!(!wrong.status.success(), "a project read as Rat7M must fail");
+
     succeed(
         &[
-            "train", "--data", "project", "--preset", "smoke", "--device", "cpu", "--out", "run",
+            "train", "--data", "project", "--layout", "anipose", "--preset", "smoke", "--device",
+            "cpu", "--out", "run",
         ],
         root,
+    );
+    let config = std::fs::read_to_string(root.join("run/config.toml")).unwrap();
+    assert!(
+        config.contains("layout = \"anipose\""),
+        "the run keeps how its data was opened:\n{config}"
     );
     let log = std::fs::read_to_string(root.join("run/metrics.jsonl")).unwrap();
     assert_eq!(log.lines().count(), 12, "every step logged");

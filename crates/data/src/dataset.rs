@@ -73,8 +73,9 @@ impl Session {
     }
 }
 
-/// How to open a dataset.
-#[derive(Clone, Debug, PartialEq)]
+/// How to open a dataset (a run's `config.toml` keeps the options it was trained with).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct OpenOptions {
     pub layout: Layout,
     /// Deliver every frame at this `[width, height]` (cameras adjusted to match); `None`:

@@ -8,7 +8,7 @@ use crate::checkpoint::{self, CheckpointError};
 use crate::net::Bkind3d;
 use crate::preset::{Preset, PresetError};
 use crate::train::run_dir::{RunConfig, RunPaths};
-use data::Dataset;
+use data::{Dataset, OpenOptions};
 use std::path::{Path, PathBuf};
 use tch::{nn, Device, Kind, Tensor};
 
@@ -46,8 +46,9 @@ pub struct SessionKeypoints {
 /// A trained network ready for inference.
 pub struct Predictor {
     pub preset: Preset,
-    /// The dataset the run was trained on.
+    /// The dataset the run was trained on, and how it was opened.
     pub trained_on: PathBuf,
+    pub data_options: OpenOptions,
     /// The sidecar of the weights in use.
     pub weights: PathBuf,
     /// Steps the weights were trained for.
@@ -70,6 +71,7 @@ impl Predictor {
         Ok(Predictor {
             preset: config.preset,
             trained_on: config.data,
+            data_options: config.data_options,
             weights,
             step: saved.sidecar.step,
             device,

@@ -9,6 +9,7 @@
 mod common;
 
 use common::{quiet, tiny_dataset, tiny_preset};
+use data::OpenOptions;
 use model::checkpoint;
 use model::train::metrics;
 use model::train::{RunEnd, Trainer};
@@ -36,6 +37,7 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     let straight = dir.path().join("straight");
     let mut trainer = Trainer::start(
         &data,
+        &OpenOptions::default(),
         tiny_preset(STEPS, 2),
         Device::Cpu,
         &straight,
@@ -52,6 +54,7 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     let stop = AtomicBool::new(false);
     let mut first = Trainer::start(
         &data,
+        &OpenOptions::default(),
         tiny_preset(STEPS, 2),
         Device::Cpu,
         &split,
@@ -122,6 +125,7 @@ fn child_training_run() {
     };
     let mut trainer = Trainer::start(
         Path::new(&data),
+        &OpenOptions::default(),
         tiny_preset(10_000, 2),
         Device::Cpu,
         Path::new(&run),

@@ -6,6 +6,7 @@
 mod common;
 
 use common::{quiet, tiny_dataset, tiny_preset};
+use data::OpenOptions;
 use model::predict::Predictor;
 use model::train::run_dir::RunConfig;
 use model::train::{metrics, RunEnd, Trainer};
@@ -15,7 +16,14 @@ use tch::Device;
 
 /// Trainer::start's error on `data`, and a check that no run was begun.
 fn start_error(data: &Path, run: &Path) -> String {
-    let result = Trainer::start(data, tiny_preset(2, 1), Device::Cpu, run, &mut quiet);
+    let result = Trainer::start(
+        data,
+        &OpenOptions::default(),
+        tiny_preset(2, 1),
+        Device::Cpu,
+        run,
+        &mut quiet,
+    );
     let message = match result {
         Ok(_) => panic!("bad input was accepted"),
         Err(error) => error.to_string(),
@@ -44,8 +52,15 @@ fn tiny_run_trains_checkpoints_and_predicts() {
     let dir = tempfile::tempdir().unwrap();
     let data = tiny_dataset(dir.path());
     let run = dir.path().join("run");
-    let mut trainer =
-        Trainer::start(&data, tiny_preset(4, 2), Device::Cpu, &run, &mut quiet).unwrap();
+    let mut trainer = Trainer::start(
+        &data,
+        &OpenOptions::default(),
+        tiny_preset(4, 2),
+        Device::Cpu,
+        &run,
+        &mut quiet,
+    )
+    .unwrap();
     assert!(trainer.frame_bytes() > 0);
     // One training session of 12 frames, gap 2 -> 10 pairs, batch 2 -> 5 steps per epoch.
     assert_eq!(trainer.pairs(), (10, 5));

@@ -1,9 +1,10 @@
-//! `bkind3d data info DIR [--layout L]`: what a dataset folder holds (layout, sessions,
+//! `bkind3d data info DIR [--layout L ...]`: what a dataset folder holds (layout, sessions,
 //! cameras, frame counts, resolution, fps, ground truth) and every problem found.
 
+use super::data_args::DataArgs;
 use anyhow::{bail, Result};
 use data::info::inspect;
-use data::{Layout, OpenOptions};
+use data::OpenOptions;
 use std::path::PathBuf;
 
 /// Dataset subcommands.
@@ -13,9 +14,8 @@ pub enum Command {
     Info {
         /// The dataset folder.
         dir: PathBuf,
-        /// auto, synthetic, anipose, rat7m or h36m.
-        #[arg(long, default_value = "auto")]
-        layout: Layout,
+        #[command(flatten)]
+        data_args: DataArgs,
         /// Fail (exit status 1) when any problem is found, warnings included.
         #[arg(long)]
         strict: bool,
@@ -26,13 +26,10 @@ pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Info {
             dir,
-            layout,
+            data_args,
             strict,
         } => {
-            let options = OpenOptions {
-                layout,
-                ..OpenOptions::default()
-            };
+            let options = data_args.apply(&OpenOptions::default());
             let report = inspect(&dir, &options);
             print!("{report}");
             if report.layout.is_none() {

@@ -2,11 +2,12 @@
 //! absent), train `cpu-small`, predict every frame, evaluate with the paper's protocol, print
 //! the metrics table and write the HTML report. `--quick` is a minute-long smoke run.
 
+use super::data_args::DataArgs;
 use super::evaluate::score_dataset;
 use super::predict::predict;
 use super::train::{parse_device, train};
 use anyhow::{Context, Result};
-use data::{Dataset, SynthConfig};
+use data::{OpenOptions, SynthConfig};
 use eval::EvaluationOptions;
 use model::preset::Preset;
 use model::train::{RunEnd, Trainer};
@@ -77,6 +78,7 @@ pub fn run(args: Args) -> Result<()> {
         let preset = Preset::resolve(preset, None, &[])?;
         Some(Trainer::start(
             &data,
+            &OpenOptions::default(),
             preset,
             device,
             &run,
@@ -95,12 +97,15 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let predictions = run.join("predictions");
-    let poses = predict(&run, Some(&data), None, &predictions, device)?;
-    let report = score_dataset(
-        &Dataset::open(&data)?,
-        &poses,
-        &EvaluationOptions::default(),
+    let (dataset, poses) = predict(
+        &run,
+        Some(&data),
+        &DataArgs::default(),
+        None,
+        &predictions,
+        device,
     )?;
+    let report = score_dataset(&dataset, &poses, &EvaluationOptions::default())?;
     let table = report.to_string();
     println!("{table}");
     let report_path = args.out.join("evaluation.txt");
@@ -110,6 +115,7 @@ pub fn run(args: Args) -> Result<()> {
     super::report::run(super::report::Args {
         run: run.clone(),
         data: Some(data),
+        data_args: DataArgs::default(),
         out: None,
         predictions: Some(predictions),
         frames: 3,

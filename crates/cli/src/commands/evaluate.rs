@@ -2,6 +2,7 @@
 //! ground truth with the paper's regression protocol; prints a table or `--json`.
 //! `--run RUN --data DIR` is the short form that predicts with the run first.
 
+use super::data_args::DataArgs;
 use super::predict::predict;
 use super::train::parse_device;
 use anyhow::{bail, Context, Result};
@@ -45,6 +46,8 @@ pub struct Args {
     /// cpu, cuda, or auto (short form only).
     #[arg(long, default_value = "auto")]
     device: String,
+    #[command(flatten)]
+    data_args: DataArgs,
     /// The regressor, fitted on the train sessions only.
     #[arg(long, value_enum, default_value = "linear")]
     regressor: RegressorKind,
@@ -110,14 +113,15 @@ pub fn run(args: Args) -> Result<()> {
     };
     let report = match (&args.run, &args.data, &args.split) {
         (Some(run), Some(data), _) => {
-            let poses = predict(
+            let (dataset, poses) = predict(
                 run,
                 Some(data),
+                &args.data_args,
                 None,
                 &run.join("predictions"),
                 parse_device(&args.device)?,
             )?;
-            score_dataset(&Dataset::open(data)?, &poses, &options)?
+            score_dataset(&dataset, &poses, &options)?
         }
         (None, None, Some(split_path)) => {
             let split = read_split(split_path)?;

@@ -1,6 +1,7 @@
 //! One module per subcommand: its arguments and the call into the library crates.
 
 pub mod calib;
+pub mod data_args;
 pub mod data_info;
 pub mod demo;
 pub mod evaluate;

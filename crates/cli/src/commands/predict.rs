@@ -7,6 +7,7 @@
 //! the fused 3D volume, with no per-view 2D detection to measure a reprojection error
 //! against.
 
+use super::data_args::DataArgs;
 use super::train::{check_run, parse_device};
 use anyhow::{Context, Result};
 use data::dataset::Dataset;
@@ -39,6 +40,8 @@ pub struct Args {
     /// cpu, cuda, or auto.
     #[arg(long, default_value = "auto")]
     pub device: String,
+    #[command(flatten)]
+    pub data_args: DataArgs,
 }
 
 /// Runs `bkind3d predict`.
@@ -48,9 +51,10 @@ pub fn run(args: Args) -> Result<()> {
         .clone()
         .unwrap_or_else(|| args.run.join("predictions"));
     let device = parse_device(&args.device)?;
-    let written = predict(
+    let (_, written) = predict(
         &args.run,
         args.data.as_deref(),
+        &args.data_args,
         args.cameras.as_deref(),
         &out,
         device,
@@ -63,21 +67,25 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Predicts every session of `data` (default: the run's dataset) and writes the files to
-/// `out`; returns the sessions' poses by name.
+/// Predicts every session of `data` (default: the run's dataset, opened as the run was,
+/// with `data_args` laid over) and writes the files to `out`; returns the dataset and the
+/// sessions' poses by name.
 pub fn predict(
     run: &Path,
     data: Option<&Path>,
+    data_args: &DataArgs,
     cameras: Option<&[String]>,
     out: &Path,
     device: tch::Device,
-) -> Result<Vec<(String, PoseSequence)>> {
+) -> Result<(Dataset, Vec<(String, PoseSequence)>)> {
     check_run(run)?;
     let predictor = Predictor::load(run, device)?;
     let data = data
         .map(Path::to_path_buf)
         .unwrap_or_else(|| predictor.trained_on.clone());
-    let dataset = Dataset::open(&data).with_context(|| format!("dataset {}", data.display()))?;
+    let options = data_args.apply(&predictor.data_options);
+    let dataset = Dataset::open_with(&data, &options)
+        .with_context(|| format!("dataset {}", data.display()))?;
     let views = Predictor::views(&dataset, cameras)?;
     eprintln!(
         "predicting with {} (step {}) from cameras {}",
@@ -143,5 +151,5 @@ pub fn predict(
     let skeleton = Skeleton::measure(&pooled, &edges, &weights)
         .context("skeleton: edge indices out of range")?;
     write_skeleton(&out.join("skeleton.toml"), &skeleton)?;
-    Ok(results)
+    Ok((dataset, results))
 }

@@ -3,6 +3,7 @@
 //! from the run's `metrics.jsonl`, its predictions (`bkind3d predict`) and the dataset;
 //! `--video` adds an mp4 of the overlays through `ffmpeg`.
 
+use super::data_args::DataArgs;
 use super::evaluate::score_dataset;
 use anyhow::{Context, Result};
 use data::dataset::Dataset;
@@ -25,6 +26,8 @@ pub struct Args {
     /// Dataset (default: the one the run was trained on).
     #[arg(long)]
     pub data: Option<PathBuf>,
+    #[command(flatten)]
+    pub data_args: DataArgs,
     /// Output folder (default: RUN/report).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -76,7 +79,8 @@ pub fn run(args: Args) -> Result<()> {
     };
     let steps = loss_curves(&paths.metrics, &mut input);
     input.facts.push(("steps logged".into(), steps.to_string()));
-    let dataset = match Dataset::open(&data_root) {
+    let options = args.data_args.apply(&config.data_options);
+    let dataset = match Dataset::open_with(&data_root, &options) {
         Ok(dataset) => Some(dataset),
         Err(e) => {
             input.notes.push(format!(

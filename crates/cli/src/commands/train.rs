@@ -2,7 +2,9 @@
 //! dataset with a progress bar, checkpoint, and stop cleanly (with a checkpoint) on Ctrl-C;
 //! `--resume RUN` continues a run exactly from its latest checkpoint.
 
+use super::data_args::DataArgs;
 use anyhow::{bail, Context, Result};
+use data::OpenOptions;
 use indicatif::{ProgressBar, ProgressStyle};
 use model::preset::{preset_names, Preset};
 use model::train::metrics::StepMetrics;
@@ -39,6 +41,8 @@ pub struct Args {
     /// Total optimizer steps (overrides train.steps; with --resume, the new total).
     #[arg(long)]
     pub steps: Option<u64>,
+    #[command(flatten)]
+    pub data_args: DataArgs,
 }
 
 /// Runs `bkind3d train`.
@@ -61,7 +65,8 @@ pub fn run(args: Args) -> Result<()> {
             }
             let preset = Preset::resolve(&args.preset, args.config.as_deref(), &overrides)
                 .with_context(|| format!("presets: {}", preset_names().join(", ")))?;
-            Trainer::start(data, preset, device, out, &mut loading_bar())?
+            let options = args.data_args.apply(&OpenOptions::default());
+            Trainer::start(data, &options, preset, device, out, &mut loading_bar())?
         }
         _ => bail!("give --data and --out, or --resume RUN"),
     };

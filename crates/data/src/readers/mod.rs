@@ -19,7 +19,8 @@ use std::path::Path;
 use std::str::FromStr;
 
 /// A dataset layout, as `--layout` names it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Layout {
     /// Recognize the layout from the folder's contents.
     Auto,

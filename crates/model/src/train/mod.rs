@@ -12,6 +12,7 @@ pub mod setup;
 use crate::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
 use crate::preset::Preset;
 use curriculum::Curriculum;
+use data::OpenOptions;
 use metrics::{MetricsLog, StepMetrics};
 use optim::{clip_grad_norm, Optimizer};
 use run_dir::{RunConfig, RunPaths};
@@ -67,10 +68,11 @@ pub struct Trainer {
 
 impl Trainer {
     /// Starts a new run in `run` (which must not hold a run already) on the dataset at
-    /// `data`.
+    /// `data`, opened with `options`.
     /// `progress(done, total)` follows the preloading of frames.
     pub fn start(
         data: &Path,
+        options: &OpenOptions,
         preset: Preset,
         device: tch::Device,
         run: &Path,
@@ -83,13 +85,14 @@ impl Trainer {
                 run.display()
             )));
         }
-        let session = Setup::new(data, preset, device, progress)?;
+        let session = Setup::new(data, options, preset, device, progress)?;
         std::fs::create_dir_all(&paths.checkpoints).map_err(|source| TrainError::Io {
             path: paths.checkpoints.clone(),
             source,
         })?;
         let config = RunConfig {
             data: data.to_path_buf(),
+            data_options: options.clone(),
             preset: session.preset.clone(),
         };
         checkpoint::write_atomic(&paths.config, config.to_toml()?.as_bytes())?;
@@ -111,7 +114,7 @@ impl Trainer {
         if let Some(steps) = steps {
             preset.train.steps = steps;
         }
-        let mut session = Setup::new(&config.data, preset, device, progress)?;
+        let mut session = Setup::new(&config.data, &config.data_options, preset, device, progress)?;
         session.restore(&saved)?;
         let step = saved.sidecar.step;
         let mut trainer = Trainer::assemble(session, paths, step)?;

@@ -3,6 +3,7 @@
 //! and `final.{safetensors,json}`.
 
 use crate::preset::{Preset, PresetError};
+use data::OpenOptions;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -12,6 +13,9 @@ use std::path::{Path, PathBuf};
 pub struct RunConfig {
     /// The dataset the run was trained on.
     pub data: PathBuf,
+    /// How that dataset was opened (layout, frame steps, ...).
+    #[serde(default)]
+    pub data_options: OpenOptions,
     pub preset: Preset,
 }
 

@@ -10,7 +10,7 @@ use crate::checkpoint::Checkpoint;
 use crate::losses::{LengthAverages, LossTerms, Losses};
 use crate::net::Bkind3d;
 use crate::preset::Preset;
-use data::Dataset;
+use data::{Dataset, OpenOptions};
 use std::path::Path;
 use tch::{nn, Device, Tensor};
 
@@ -55,11 +55,12 @@ pub const MIN_VIEWS: usize = 2;
 /// every camera and that some camera sees the cube), before any frame is loaded.
 pub fn open_checked(
     data: &Path,
+    options: &OpenOptions,
     input_size: u32,
     device: Device,
 ) -> Result<(Dataset, CameraTensors), TrainError> {
     let input = |e: String| TrainError::Input(format!("dataset {}: {e}", data.display()));
-    let dataset = Dataset::open(data).map_err(|e| input(e.to_string()))?;
+    let dataset = Dataset::open_with(data, options).map_err(|e| input(e.to_string()))?;
     if dataset.rig.len() < MIN_VIEWS {
         return Err(input(format!(
             "{} camera(s); 3D keypoint discovery needs at least {MIN_VIEWS}",
@@ -90,12 +91,13 @@ impl Setup {
     /// total)` per frame set) and builds the network initialized from the preset's seed.
     pub fn new(
         data: &Path,
+        options: &OpenOptions,
         preset: Preset,
         device: Device,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Setup, TrainError> {
         let size = preset.model.input_size;
-        let (dataset, cameras) = open_checked(data, size, device)?;
+        let (dataset, cameras) = open_checked(data, options, size, device)?;
         let sessions = training_sessions(&dataset);
         if sessions.is_empty() {
             return Err(TrainError::Input(format!(
