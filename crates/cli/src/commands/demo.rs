@@ -1,5 +1,5 @@
-//! `bkind3d demo`: the whole pipeline on the synthetic rodent benchmark: generate it (if
-//! absent), train `cpu-small`, predict every frame, evaluate with the paper's protocol, print
+//! `bkind3d demo`: the whole pipeline on the synthetic rodent benchmark (in a 500 mm arena):
+//! generate it (if absent), train `cpu-small`, predict every frame, evaluate with the paper's protocol, print
 //! the metrics table and write the HTML report. `--quick` is a minute-long smoke run.
 
 use super::data_args::DataArgs;
@@ -31,10 +31,19 @@ pub struct Args {
     pub device: String,
 }
 
+/// Arena side of the demo's rodent benchmark, mm: half the default 1000 mm, so that the rat
+/// spans twice the pixels of cpu-small's 64 px input (in the 1000 mm arena it is ~10 px
+/// long, and cpu-small does not localize it within the demo's time).
+const DEMO_ARENA_MM: f64 = 500.0;
+
 /// The dataset and the preset of the full demo and of `--quick`.
 fn plan(quick: bool) -> (SynthConfig, &'static str) {
     if !quick {
-        return (SynthConfig::default(), "cpu-small");
+        let synth = SynthConfig {
+            arena: Some(DEMO_ARENA_MM),
+            ..SynthConfig::default()
+        };
+        return (synth, "cpu-small");
     }
     let synth = SynthConfig {
         sessions: 2,
