@@ -56,9 +56,14 @@ impl Session {
 
     /// Frame `t` of every view, in rig order (views decoded in parallel).
     pub fn load_frame_set(&self, t: usize) -> Result<Vec<RgbImage>, DataError> {
-        (0..self.view_count())
-            .into_par_iter()
-            .map(|view| self.load_frame(view, t))
+        self.load_views(&(0..self.view_count()).collect::<Vec<_>>(), t)
+    }
+
+    /// Frame `t` of the views `views` (rig indices), in that order, decoded in parallel.
+    pub fn load_views(&self, views: &[usize], t: usize) -> Result<Vec<RgbImage>, DataError> {
+        views
+            .par_iter()
+            .map(|&view| self.load_frame(view, t))
             .collect()
     }
 

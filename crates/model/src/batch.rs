@@ -146,15 +146,11 @@ fn decode_frame_set(
         frame: t,
         message,
     };
-    let mut images = session
-        .load_frame_set(t)
+    let images = session
+        .load_views(views, t)
         .map_err(|e| frame_error(e.to_string()))?;
     let mut chosen = Vec::with_capacity(views.len());
-    for &v in views {
-        if v >= images.len() {
-            return Err(frame_error(format!("no image for view {v}")));
-        }
-        let image = std::mem::take(&mut images[v]);
+    for (&v, image) in views.iter().zip(images) {
         let got = [image.width(), image.height()];
         if got != cameras[v].size {
             return Err(BatchError::Size {
