@@ -2,7 +2,8 @@
 # GPU check, for a machine with an NVIDIA GPU and PyTorch 2.11 in python3: builds bkind3d with
 # --features cuda against that PyTorch's libtorch, synthesizes a small 256 px rodent benchmark,
 # trains 50 steps of the `paper` preset on CUDA and prints the median step time and the peak
-# GPU memory. Fails loudly when CUDA is not usable (e.g. libtorch_cuda not linked).
+# GPU memory, then `bkind3d bench` on CUDA (step time and GFLOP/s of cpu-small and paper).
+# Fails loudly when CUDA is not usable (e.g. libtorch_cuda not linked).
 # Usage: scripts/gpu-check.sh [STEPS]   (default 50; work folder: $BKIND3D_GPU_DIR or /tmp)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -41,3 +42,4 @@ print(f"paper preset, {steps} steps on CUDA: median step {statistics.median(seco
 print(f"peak GPU memory used (nvidia-smi, whole device): {max(memory) if memory else 'n/a'} MiB")
 print(f"final loss {records[-1]['total']:.4f}, first {records[0]['total']:.4f}")
 EOF
+"$BIN" bench --device cuda --preset cpu-small --preset paper --steps 10

@@ -27,6 +27,8 @@ enum Command {
     Evaluate(commands::evaluate::Args),
     /// Write an HTML report with plots and overlays for a run.
     Report(commands::report::Args),
+    /// Measure training and inference speed, memory and GFLOP/s of presets.
+    Bench(commands::bench::Args),
     /// Inspect, check and convert camera calibrations.
     #[command(subcommand)]
     Calib(commands::calib::Command),
@@ -36,6 +38,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    model::process::return_freed_memory_to_os();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(args) => commands::demo::run(args),
@@ -44,6 +47,7 @@ fn main() -> ExitCode {
         Command::Predict(args) => commands::predict::run(args),
         Command::Evaluate(args) => commands::evaluate::run(args),
         Command::Report(args) => commands::report::run(args),
+        Command::Bench(args) => commands::bench::run(args),
         Command::Calib(command) => commands::calib::run(command),
         Command::Data(command) => commands::data_info::run(command),
     };

@@ -35,8 +35,17 @@ pub enum Bottleneck {
 pub struct V2vConfig {
     /// Kernel side of the first 3D convolution (7 in V2V-PoseNet).
     pub front_kernel: usize,
+    /// Output channels of that first convolution, followed by a residual block to
+    /// `widths[0]` (V2V-PoseNet: 16); absent: `widths[0]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub front_width: Option<usize>,
     /// Channel widths per resolution level, finest first; one max-pool between levels.
     pub widths: Vec<usize>,
+    /// Training keeps no activations of the unprojection, view aggregation and V2V: they
+    /// are recomputed stage by stage in the backward pass (one more forward of those
+    /// stages per step, for about 1.5 GB less at the paper's 64^3 cube).
+    #[serde(default)]
+    pub recompute: bool,
 }
 
 /// The whole network.
@@ -95,6 +104,9 @@ impl ModelConfig {
                 "volume_side {} must be divisible by 2^(levels - 1) for {levels} V2V levels",
                 self.volume_side
             ));
+        }
+        if self.v2v.front_width == Some(0) {
+            return bad("v2v.front_width must be > 0".into());
         }
         if self.v2v.front_kernel.is_multiple_of(2) {
             return bad("v2v.front_kernel must be odd".into());

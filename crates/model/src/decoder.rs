@@ -4,6 +4,7 @@
 //! 3x3 convolution to the predicted one-channel spatiotemporal difference at input size.
 
 use crate::encoder::ConvBn;
+use crate::flops;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
@@ -48,6 +49,6 @@ impl Decoder {
                 y.upsample_bilinear2d([2 * size[2], 2 * size[3]], false, None, None)
             },
         );
-        x.apply(&self.out)
+        flops::apply(&x, &self.out)
     }
 }

@@ -3,6 +3,7 @@
 //! head and the reconstruction decoder share.
 
 use crate::config::EncoderConfig;
+use crate::flops;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
@@ -48,9 +49,13 @@ impl ConvBn {
     }
 }
 
-impl<C: nn::Module> ModuleT for ConvBnOf<C> {
+impl<ND> ModuleT for ConvBnOf<nn::Conv<ND>>
+where
+    nn::Conv<ND>: nn::Module,
+    ND: std::fmt::Debug,
+{
     fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
-        let mut ys = xs.apply(&self.conv).apply_t(&self.bn, train);
+        let mut ys = flops::apply(xs, &self.conv).apply_t(&self.bn, train);
         if self.relu {
             ys.relu_()
         } else {

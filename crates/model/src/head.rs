@@ -2,6 +2,7 @@
 //! bilinear upsampling and sums) decoded to C raw heatmap channels at 1/4 of the input.
 
 use crate::encoder::ConvBn;
+use crate::flops;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
@@ -45,6 +46,6 @@ impl GeometryHead {
             });
         }
         let finest = top.expect("the pyramid has four levels");
-        self.smooth.forward_t(&finest, train).apply(&self.out)
+        flops::apply(&self.smooth.forward_t(&finest, train), &self.out)
     }
 }

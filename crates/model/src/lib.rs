@@ -3,18 +3,21 @@
 //! keypoints -> projection -> edge maps -> reconstruction decoder, and the training losses.
 
 pub mod batch;
+pub mod bench;
 pub mod cameras;
 pub mod checkpoint;
 pub mod config;
 pub mod decoder;
 pub mod edges;
 pub mod encoder;
+pub mod flops;
 pub mod head;
 pub mod losses;
 pub mod net;
 pub mod perceptual;
 pub mod predict;
 pub mod preset;
+pub mod process;
 pub mod project;
 pub mod softargmax;
 pub mod ssim;

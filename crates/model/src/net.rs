@@ -44,6 +44,42 @@ pub struct TrainOutput {
     pub raw_edge_weights: Tensor,
     /// The P keypoint pairs, in the order of the weights.
     pub pairs: Vec<(usize, usize)>,
+    /// Set when the V2V activations were not kept (`v2v.recompute`).
+    recompute: Option<Recompute>,
+}
+
+/// What [`Bkind3d::backward`] needs to recompute the volumetric stages that training did
+/// not keep (`v2v.recompute`). The graph is cut at the V2V output, at its input and at the
+/// decoder's encoder features, so backward runs as three passes that each hold one stage's
+/// activations: the loss down to the cuts; V2V again, down to its input; the unprojection
+/// again, into the head and the encoder (which the last two cuts lead back to) once.
+#[derive(Debug)]
+struct Recompute {
+    volumetric: VolumetricCut,
+    /// The encoder's deepest features with their graph, and the leaf the decoder read.
+    features: Tensor,
+    features_leaf: Tensor,
+}
+
+/// The volumetric stages run without autograd.
+#[derive(Debug)]
+struct VolumetricCut {
+    /// Heatmaps `[M, V, C, h, w]` with their graph back to the encoder, and the grid they
+    /// were unprojected with.
+    heatmaps: Tensor,
+    grid: VoxelGrid,
+    /// The aggregated volumes: a leaf that collects the V2V input's gradient.
+    volumes: Tensor,
+    /// The V2V output: a leaf that collects the loss gradient.
+    keypoint_volumes: Tensor,
+}
+
+/// The encoder's deepest features and the keypoints of a batch of frame sets.
+struct Encoded {
+    features: Tensor,
+    keypoints: KeypointOutput,
+    /// Set when the volumetric stages ran without autograd.
+    volumetric_cut: Option<VolumetricCut>,
 }
 
 #[derive(Debug)]
@@ -133,7 +169,7 @@ impl Bkind3d {
 
     /// 3D keypoints of frames `[N, V, 3, H, W]` (float in [0, 1]); see [`KeypointOutput`].
     pub fn keypoints(&self, frames: &Tensor, cams: &CameraTensors, train: bool) -> KeypointOutput {
-        self.encode(frames, cams, train).1
+        self.encode(frames, cams, train).keypoints
     }
 
     /// One training forward pass: frames at t and t+k `[N, V, 3, H, W]` go through the
@@ -146,8 +182,21 @@ impl Bkind3d {
     ) -> TrainOutput {
         let size = frames_t.size();
         let (n, v) = (size[0], size[1]);
-        let (deepest, both) = self.encode(&Tensor::cat(&[frames_t, frames_tk], 0), cams, true);
-        let features_t = deepest.narrow(0, 0, n * v);
+        let encoded = self.encode(&Tensor::cat(&[frames_t, frames_tk], 0), cams, true);
+        let both = encoded.keypoints;
+        let features_t = encoded.features.narrow(0, 0, n * v);
+        let (features_t, recompute) = match encoded.volumetric_cut {
+            None => (features_t, None),
+            Some(volumetric) => {
+                let features_leaf = features_t.detach().set_requires_grad(true);
+                let cut = Recompute {
+                    volumetric,
+                    features: features_t,
+                    features_leaf: features_leaf.shallow_clone(),
+                };
+                (features_leaf, Some(cut))
+            }
+        };
         let (h, w) = (size[3], size[4]);
         let weights = self.edge_weights();
         let drawings: Vec<Tensor> = self
@@ -199,17 +248,47 @@ impl Bkind3d {
             raw_edge_weights: self.raw_edge_weights(),
             edge_weights: weights,
             pairs: self.pairs.clone(),
+            recompute,
         }
     }
 
-    /// Frames `[M, V, 3, H, W]` -> (deepest encoder features `[M V, F, H/32, W/32]`,
-    /// keypoints of the M samples).
-    fn encode(
-        &self,
-        frames: &Tensor,
-        cams: &CameraTensors,
-        train: bool,
-    ) -> (Tensor, KeypointOutput) {
+    /// Back-propagates `loss`, a function of `out`, into every parameter (recomputing the
+    /// volumetric stages on the way when their activations were not kept).
+    pub fn backward(&self, out: &TrainOutput, loss: &Tensor) {
+        loss.backward();
+        let Some(cut) = &out.recompute else {
+            return;
+        };
+        let pull = |with_graph: &Tensor, leaf: &Tensor| {
+            let gradient = leaf.grad();
+            gradient
+                .defined()
+                .then(|| (with_graph * gradient).sum(with_graph.kind()))
+        };
+        let volumetric = &cut.volumetric;
+        let statistics = self.v2v.running_statistics();
+        let again = self.v2v.forward_t(&volumetric.volumes, true);
+        if let Some(surrogate) = pull(&again, &volumetric.keypoint_volumes) {
+            surrogate.backward();
+        }
+        drop(again);
+        self.v2v.restore_running_statistics(&statistics);
+        let volumes = aggregate_views(&unproject(&volumetric.heatmaps, &volumetric.grid));
+        let surrogate = [
+            pull(&volumes, &volumetric.volumes),
+            pull(&cut.features, &cut.features_leaf),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(|a, b| a + b);
+        if let Some(surrogate) = surrogate {
+            surrogate.backward();
+        }
+    }
+
+    /// Frames `[M, V, 3, H, W]` -> deepest encoder features `[M V, F, H/32, W/32]` and
+    /// keypoints of the M samples.
+    fn encode(&self, frames: &Tensor, cams: &CameraTensors, train: bool) -> Encoded {
         let size = frames.size();
         let (m, v) = (size[0], size[1]);
         let images = frames.reshape([m * v, size[2], size[3], size[4]]);
@@ -218,12 +297,25 @@ impl Bkind3d {
         let deepest = pyramid.pop().expect("the encoder returns four levels");
         drop(pyramid);
         let hs = heatmaps.size();
+        let heatmaps = heatmaps.view([m, v, hs[1], hs[2], hs[3]]);
         let grid = VoxelGrid::new(cams, self.config.volume_side);
-        let volumes = aggregate_views(&unproject(
-            &heatmaps.view([m, v, hs[1], hs[2], hs[3]]),
-            &grid,
-        ));
-        let keypoint_volumes = self.v2v.forward_t(&volumes, train);
+        let cut = train && self.config.v2v.recompute && heatmaps.requires_grad();
+        let (keypoint_volumes, volumetric_cut) = if cut {
+            let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid)))
+                .set_requires_grad(true);
+            let output =
+                tch::no_grad(|| self.v2v.forward_t(&volumes, true)).set_requires_grad(true);
+            let cut = VolumetricCut {
+                heatmaps,
+                grid,
+                volumes,
+                keypoint_volumes: output.shallow_clone(),
+            };
+            (output, Some(cut))
+        } else {
+            let volumes = aggregate_views(&unproject(&heatmaps, &grid));
+            (self.v2v.forward_t(&volumes, train), None)
+        };
         let centres = cams.voxel_centres(self.config.volume_side);
         let located = soft_argmax(
             &keypoint_volumes,
@@ -237,6 +329,10 @@ impl Bkind3d {
             keypoints_2d: projection.normalized,
             confidence: located.peak,
         };
-        (deepest, output)
+        Encoded {
+            features: deepest,
+            keypoints: output,
+            volumetric_cut,
+        }
     }
 }

@@ -11,6 +11,7 @@ use tch::Tensor;
 const OUTSIDE: f64 = 3.0;
 
 /// Where the voxel centres of a cube fall in every view.
+#[derive(Debug)]
 pub struct VoxelGrid {
     /// `[V, B^3, 2]` normalized image coordinates of the voxel centres.
     pub normalized: Tensor,

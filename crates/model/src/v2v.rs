@@ -3,6 +3,7 @@
 
 use crate::config::V2vConfig;
 use crate::encoder::ConvBnOf;
+use crate::flops;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
@@ -55,6 +56,13 @@ impl Res3d {
         };
         (body + skip).relu_()
     }
+
+    fn batch_norms(&self) -> impl Iterator<Item = &nn::BatchNorm> {
+        [Some(&self.a), Some(&self.b), self.shortcut.as_ref()]
+            .into_iter()
+            .flatten()
+            .map(|c| &c.bn)
+    }
 }
 
 /// One level below the finest: pool, residual block in, (deeper levels), upsample, skip.
@@ -99,9 +107,10 @@ impl V2v {
             })
             .collect();
         let deepest = w[w.len() - 1];
+        let front = config.front_width.unwrap_or(w[0]);
         V2v {
-            front: ConvBn3::new(&(vs / "front"), in_c, w[0], config.front_kernel, true),
-            front_res: Res3d::new(&(vs / "front_res"), w[0], w[0]),
+            front: ConvBn3::new(&(vs / "front"), in_c, front, config.front_kernel, true),
+            front_res: Res3d::new(&(vs / "front_res"), front, w[0]),
             levels,
             middle: Res3d::new(&(vs / "middle"), deepest, deepest),
             back: ConvBn3::new(&(vs / "back"), w[0], w[0], 1, true),
@@ -115,7 +124,40 @@ impl V2v {
             .front_res
             .forward_t(&self.front.forward_t(volumes, train), train);
         let x = self.level(0, &x, train);
-        self.back.forward_t(&x, train).apply(&self.out)
+        flops::apply(&self.back.forward_t(&x, train), &self.out)
+    }
+
+    /// Every batch norm, whose running statistics a recomputed forward pass must not move.
+    fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
+        let mut norms = vec![&self.front.bn, &self.back.bn];
+        norms.extend(self.front_res.batch_norms());
+        norms.extend(self.middle.batch_norms());
+        for level in &self.levels {
+            norms.push(&level.up_bn);
+            for block in [&level.down, &level.skip, &level.merge] {
+                norms.extend(block.batch_norms());
+            }
+        }
+        norms
+    }
+
+    /// Copies of every batch norm's running mean and variance.
+    pub fn running_statistics(&self) -> Vec<(Tensor, Tensor)> {
+        self.batch_norms()
+            .iter()
+            .map(|bn| (bn.running_mean.copy(), bn.running_var.copy()))
+            .collect()
+    }
+
+    /// Puts back statistics from [`Self::running_statistics`], after a recomputed pass
+    /// (whose backward pass has run: batch norm keeps the statistics for it) moved them.
+    pub fn restore_running_statistics(&self, saved: &[(Tensor, Tensor)]) {
+        tch::no_grad(|| {
+            for (bn, (mean, var)) in self.batch_norms().iter().zip(saved) {
+                bn.running_mean.shallow_clone().copy_(mean);
+                bn.running_var.shallow_clone().copy_(var);
+            }
+        });
     }
 
     /// Encoder-decoder from level `i` (input at that level's resolution and width).
@@ -126,7 +168,9 @@ impl V2v {
         let skip = level.skip.forward_t(x, train);
         let pooled = x.max_pool3d([2, 2, 2], [2, 2, 2], [0, 0, 0], [1, 1, 1], false);
         let deeper = self.level(i + 1, &level.down.forward_t(&pooled, train), train);
-        let up = deeper.apply(&level.up).apply_t(&level.up_bn, train).relu_();
+        let up = flops::apply_transposed(&deeper, &level.up)
+            .apply_t(&level.up_bn, train)
+            .relu_();
         level.merge.forward_t(&(up + skip), train)
     }
 }

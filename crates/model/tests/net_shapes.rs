@@ -2,8 +2,7 @@
 //! trainable part but not VGG, the edge weights in their own "edges" path, the length state;
 //! the converted VGG16 against the numpy fixture; the edge renderer's memory.
 
-use geometry::nalgebra::{Point3, Vector3};
-use geometry::{intrinsics, Camera, Rig};
+use model::bench::ring_rig;
 use model::cameras::CameraTensors;
 use model::config::{Bottleneck, EncoderConfig, LossConfig, ModelConfig, V2vConfig};
 use model::edges::edge_maps;
@@ -25,7 +24,9 @@ fn config(bottleneck: Bottleneck) -> ModelConfig {
         keypoints: 4,
         v2v: V2vConfig {
             front_kernel: 3,
+            front_width: None,
             widths: vec![4, 8],
+            recompute: false,
         },
         softargmax_multiplier: 1.0,
         bottleneck,
@@ -50,20 +51,8 @@ fn loss_config() -> LossConfig {
 }
 
 fn cams(views: usize) -> CameraTensors {
-    let cameras = (0..views)
-        .map(|i| {
-            let angle = i as f64 * 2.0 * std::f64::consts::PI / views as f64;
-            Camera::look_at(
-                &format!("cam_{i}"),
-                [128, 128],
-                intrinsics(110.0, 110.0, 63.5, 63.5),
-                Point3::new(3.0 * angle.cos(), 3.0 * angle.sin(), 2.0),
-                Point3::origin(),
-                Vector3::z(),
-            )
-        })
-        .collect();
-    CameraTensors::from_rig(&Rig::new(cameras).unwrap(), 64, [0.0; 3], 2.0, Device::Cpu).unwrap()
+    let rig = ring_rig(views, 3.0).unwrap();
+    CameraTensors::from_rig(&rig, 64, [0.0; 3], 2.0, Device::Cpu).unwrap()
 }
 
 #[test]
@@ -113,6 +102,66 @@ fn forward_train_shapes_and_gradients() {
         assert_eq!(edge_grad.defined(), bottleneck == Bottleneck::Edge);
         assert!(variables.keys().filter(|k| k.starts_with("edges")).count() == 1);
     }
+}
+
+/// Gradients of every trainable variable and every variable's value after one training
+/// step's forward and backward passes, by name.
+fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
+    tch::manual_seed(0);
+    let vs = nn::VarStore::new(Device::Cpu);
+    let net = Bkind3d::new(&vs.root(), config);
+    let cams = cams(3);
+    let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+    let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+    let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
+    let mut lengths = LengthAverages::new(config.pairs());
+    let out = net.forward_train(&frames_t, &frames_tk, &cams);
+    let terms = losses.compute(&out, &frames_t, &frames_tk, true, &mut lengths);
+    net.backward(&out, &terms.total);
+    let mut state: Vec<(String, Tensor, Tensor)> = vs
+        .variables()
+        .into_iter()
+        .map(|(name, t)| {
+            let grad = if t.requires_grad() {
+                t.grad().copy()
+            } else {
+                t.zeros_like()
+            };
+            (name, t.detach().copy(), grad)
+        })
+        .collect();
+    state.sort_by(|a, b| a.0.cmp(&b.0));
+    state
+}
+
+#[test]
+fn recomputing_v2v_in_backward_gives_the_same_gradients_and_statistics() {
+    let kept = config(Bottleneck::Edge);
+    let mut recomputed = kept.clone();
+    recomputed.v2v.recompute = true;
+    let (a, b) = (step_state(&kept), step_state(&recomputed));
+    assert_eq!(a.len(), b.len());
+    let mut v2v_gradients = 0;
+    for ((name, value_a, grad_a), (_, value_b, grad_b)) in a.iter().zip(&b) {
+        // Running statistics moved once, as without recomputation.
+        assert!(value_a.allclose(value_b, 1e-6, 1e-7, false), "{name} value");
+        assert!(
+            grad_a.allclose(grad_b, 1e-4, 1e-7, false),
+            "{name} gradient"
+        );
+        if name.starts_with("v2v.") && grad_a.abs().sum(Kind::Float).double_value(&[]) > 0.0 {
+            v2v_gradients += 1;
+        }
+    }
+    assert!(
+        v2v_gradients > 10,
+        "{v2v_gradients} V2V gradients are non-zero"
+    );
+    let encoder = a
+        .iter()
+        .find(|(n, ..)| n == "encoder.stem.conv.weight")
+        .unwrap();
+    assert!(encoder.2.abs().sum(Kind::Float).double_value(&[]) > 0.0);
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! One module per subcommand: its arguments and the call into the library crates.
 
+pub mod bench;
 pub mod calib;
 pub mod data_args;
 pub mod data_info;

@@ -200,10 +200,9 @@ impl Trainer {
         let constraints = self.curriculum.constraints_on(epoch);
         tch::manual_seed(step_seed(self.session.preset.train.seed, self.step));
         let batch = self.sampler.batch(self.step);
-        let terms = self.session.losses(&batch, constraints)?;
         self.network_optimizer.zero_grad();
         self.edge_optimizer.zero_grad();
-        terms.total.backward();
+        let terms = self.session.forward_backward(&batch, constraints)?;
         let grad_norm = clip_grad_norm(
             self.network_optimizer
                 .params()

@@ -146,28 +146,25 @@ impl Setup {
 
     /// Trainable variables by name, split into (network, edge weights), each sorted by name.
     pub fn parameter_groups(&self) -> (NamedTensors, NamedTensors) {
-        let mut variables: Vec<(String, Tensor)> = self
-            .vs
-            .variables()
-            .into_iter()
-            .filter(|(_, t)| t.requires_grad())
-            .collect();
-        variables.sort_by(|a, b| a.0.cmp(&b.0));
-        variables
-            .into_iter()
-            .partition(|(name, _)| !is_edge_variable(name))
+        parameter_groups(&self.vs)
     }
 
-    /// Loss terms for one batch of pairs (forward pass with graph).
-    pub fn losses(&mut self, batch: &[Pair], constraints: bool) -> Result<LossTerms, TrainError> {
+    /// Loss terms for one batch of pairs, back-propagated into the parameters' gradients.
+    pub fn forward_backward(
+        &mut self,
+        batch: &[Pair],
+        constraints: bool,
+    ) -> Result<LossTerms, TrainError> {
         let first: Vec<i64> = batch.iter().map(|p| p.first).collect();
         let second: Vec<i64> = batch.iter().map(|p| p.second).collect();
         let frames_t = self.frames.gather(&first, self.device);
         let frames_tk = self.frames.gather(&second, self.device);
         let out = self.net.forward_train(&frames_t, &frames_tk, &self.cameras);
-        Ok(self
-            .losses
-            .compute(&out, &frames_t, &frames_tk, constraints, &mut self.lengths))
+        let terms =
+            self.losses
+                .compute(&out, &frames_t, &frames_tk, constraints, &mut self.lengths);
+        self.net.backward(&out, &terms.total);
+        Ok(terms)
     }
 
     /// Edges whose raw weight is > 0 (the learned skeleton).
@@ -203,6 +200,20 @@ impl Setup {
         self.lengths = lengths.clone();
         Ok(())
     }
+}
+
+/// The trainable variables of `vs` by name, split into (network, edge weights), each
+/// sorted by name: the two optimizers' groups.
+pub fn parameter_groups(vs: &nn::VarStore) -> (NamedTensors, NamedTensors) {
+    let mut variables: Vec<(String, Tensor)> = vs
+        .variables()
+        .into_iter()
+        .filter(|(_, t)| t.requires_grad())
+        .collect();
+    variables.sort_by(|a, b| a.0.cmp(&b.0));
+    variables
+        .into_iter()
+        .partition(|(name, _)| !is_edge_variable(name))
 }
 
 fn is_edge_variable(name: &str) -> bool {
