@@ -115,9 +115,7 @@ pub fn run(
     let mut train_step = || {
         network_optimizer.zero_grad();
         edge_optimizer.zero_grad();
-        let out = net.forward_train(&frames_t, &frames_tk, &cams);
-        let terms = losses.compute(&out, &frames_t, &frames_tk, true, &mut lengths);
-        net.backward(&out, &terms.total);
+        losses.backpropagate(&net, &cams, &frames_t, &frames_tk, true, &mut lengths);
         clip_grad_norm(
             network_optimizer.params().chain(edge_optimizer.params()),
             preset.train.grad_clip,

@@ -2,8 +2,9 @@
 //! target summed over views, separation and learned-length constraints in cube-normalized
 //! units, and the curriculum that switches the constraints on.
 
+use crate::cameras::CameraTensors;
 use crate::config::LossConfig;
-use crate::net::TrainOutput;
+use crate::net::{Bkind3d, TrainOutput};
 use crate::perceptual::{tap_index, Vgg16};
 use crate::ssim::frame_pair_target;
 use crate::ModelError;
@@ -125,6 +126,23 @@ impl Losses {
             separation,
             length,
         }
+    }
+
+    /// One training pass of `net` on frames `[N, V, 3, H, W]` at t and t+k: forward, the
+    /// loss terms (see [`Self::compute`]), and their gradients in every parameter.
+    pub fn backpropagate(
+        &self,
+        net: &Bkind3d,
+        cams: &CameraTensors,
+        frames_t: &Tensor,
+        frames_tk: &Tensor,
+        constraints_on: bool,
+        length_state: &mut LengthAverages,
+    ) -> LossTerms {
+        let out = net.forward_train(frames_t, frames_tk, cams);
+        let terms = self.compute(&out, frames_t, frames_tk, constraints_on, length_state);
+        net.backward(&out, &terms.total);
+        terms
     }
 
     /// (perceptual, pixel) between `reconstruction` and `target`, both `[N, V, 1, H, W]`:

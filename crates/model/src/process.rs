@@ -3,11 +3,13 @@
 
 /// glibc serves blocks below its mmap threshold from heaps it seldom shrinks, and raises
 /// that threshold (up to 32 MiB) whenever a large block is freed, so one step's freed
-/// activations stay resident into the next and fragment. A fixed 4 MiB threshold maps
-/// every activation-sized block on its own and returns it on free. Measured on CPU, peak
-/// resident memory of the paper preset's training step: 6.1 GiB -> 4.8 GiB; step times of
-/// the paper and cpu-small presets unchanged (256 KiB gave 5.0 GiB but made cpu-small's
-/// steps 1.7x slower from the page faults of re-mapping its many mid-sized blocks).
+/// activations stay resident into the next and fragment. A fixed threshold maps every
+/// activation-sized block on its own and returns it on free. Measured on CPU: the paper
+/// preset's step (then with a 32-channel V2V front) peaked at 6.1 GiB by default and at
+/// 5.0 GiB with a 256 KiB threshold, but 256 KiB made cpu-small's steps 1.7x slower from
+/// the page faults of re-mapping its many mid-sized blocks; 4 MiB keeps cpu-small at its
+/// default speed (0.21 s/step) and the paper preset (16-channel front, no recompute) at
+/// 5.2 GiB.
 pub fn return_freed_memory_to_os() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only changes an allocator parameter.

@@ -115,9 +115,7 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
     let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
     let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
     let mut lengths = LengthAverages::new(config.pairs());
-    let out = net.forward_train(&frames_t, &frames_tk, &cams);
-    let terms = losses.compute(&out, &frames_t, &frames_tk, true, &mut lengths);
-    net.backward(&out, &terms.total);
+    losses.backpropagate(&net, &cams, &frames_t, &frames_tk, true, &mut lengths);
     let mut state: Vec<(String, Tensor, Tensor)> = vs
         .variables()
         .into_iter()

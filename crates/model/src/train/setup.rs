@@ -159,12 +159,14 @@ impl Setup {
         let second: Vec<i64> = batch.iter().map(|p| p.second).collect();
         let frames_t = self.frames.gather(&first, self.device);
         let frames_tk = self.frames.gather(&second, self.device);
-        let out = self.net.forward_train(&frames_t, &frames_tk, &self.cameras);
-        let terms =
-            self.losses
-                .compute(&out, &frames_t, &frames_tk, constraints, &mut self.lengths);
-        self.net.backward(&out, &terms.total);
-        Ok(terms)
+        Ok(self.losses.backpropagate(
+            &self.net,
+            &self.cameras,
+            &frames_t,
+            &frames_tk,
+            constraints,
+            &mut self.lengths,
+        ))
     }
 
     /// Edges whose raw weight is > 0 (the learned skeleton).
