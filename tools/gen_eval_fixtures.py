@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Reference values for the eval crate's tests, computed with numpy / scipy (run once; the
-outputs are committed under crates/eval/tests/fixtures/ so the tests need no Python).
+"""Reference values for the eval and pose crates' tests, computed with numpy / scipy (run once;
+the outputs are committed under crates/eval/tests/fixtures/ (metrics, regression) and
+crates/pose/tests/fixtures/ (npz archives) so the tests need no Python).
 
     python tools/gen_eval_fixtures.py                 # writes the fixtures
     python tools/gen_eval_fixtures.py --check-rust    # numpy loads the Rust-written .npz
@@ -24,7 +25,9 @@ import numpy as np
 from scipy.linalg import orthogonal_procrustes
 from scipy.spatial.transform import Rotation
 
-OUT = pathlib.Path(__file__).resolve().parent.parent / "crates" / "eval" / "tests" / "fixtures"
+CRATES = pathlib.Path(__file__).resolve().parent.parent / "crates"
+OUT = CRATES / "eval" / "tests" / "fixtures"
+POSE_OUT = CRATES / "pose" / "tests" / "fixtures"
 
 
 def frame_metrics(p, g):
@@ -124,8 +127,8 @@ def json_ready(arrays):
 
 def check_rust():
     """numpy loads the archive the Rust writer produced from numpy_written.npz (committed by
-    the eval tests) and finds the same arrays."""
-    with np.load(OUT / "rust_written.npz") as rust, np.load(OUT / "numpy_written.npz") as ref:
+    the pose tests) and finds the same arrays."""
+    with np.load(POSE_OUT / "rust_written.npz") as rust, np.load(POSE_OUT / "numpy_written.npz") as ref:
         assert sorted(rust.files) == sorted(ref.files), (rust.files, ref.files)
         for name in ref.files:
             a, b = rust[name], ref[name]
@@ -140,13 +143,14 @@ def main():
         return
     rng = np.random.default_rng(20230501)
     OUT.mkdir(parents=True, exist_ok=True)
+    POSE_OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "metrics_cases.json").write_text(json.dumps(metrics_cases(rng)))
     (OUT / "regression_case.json").write_text(json.dumps(regression_case(rng)))
     archive = keypoint_archive(rng)
-    np.savez(OUT / "numpy_written.npz", **archive)
-    np.savez_compressed(OUT / "numpy_written_compressed.npz", **archive)
-    (OUT / "numpy_written.json").write_text(json.dumps(json_ready(archive)))
-    print(f"wrote fixtures to {OUT}")
+    np.savez(POSE_OUT / "numpy_written.npz", **archive)
+    np.savez_compressed(POSE_OUT / "numpy_written_compressed.npz", **archive)
+    (POSE_OUT / "numpy_written.json").write_text(json.dumps(json_ready(archive)))
+    print(f"wrote fixtures to {OUT} and {POSE_OUT}")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,12 @@
-//! The `bkind3d` command line: argument parsing and wiring of the library crates, no logic of its own.
+//! The `bkind3d` command line: argument parsing and dispatch to the library crates; the
+//! modules beside `commands` hold what several commands share (arguments, progress bars,
+//! signal handling, training with a progress bar).
 
+mod args;
 mod commands;
+mod interrupt;
+mod progress;
+mod training;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -38,7 +44,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    model::process::return_freed_memory_to_os();
+    model::bench::process::return_freed_memory_to_os();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(args) => commands::demo::run(args),
@@ -53,6 +59,9 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(error) if error.is::<interrupt::Interrupted>() => {
+            ExitCode::from(interrupt::INTERRUPTED_STATUS)
+        }
         Err(error) => {
             eprintln!("error: {error:#}");
             ExitCode::FAILURE

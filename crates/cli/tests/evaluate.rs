@@ -111,14 +111,14 @@ fn write_npz(dir: &Path, session: &str, frames: &[(usize, [[f64; 3]; 4])]) {
         positions,
     )
     .unwrap();
-    let archive = eval::formats::KeypointArchive {
+    let archive = pose::KeypointArchive {
         keypoints,
         edges: vec![[0, 1]],
         edge_weights: vec![1.0],
         cameras: vec![],
     };
     let path = dir.join("pred").join(format!("{session}.npz"));
-    eval::formats::write_keypoint_archive(&path, &archive).unwrap();
+    pose::write_keypoint_archive(&path, &archive).unwrap();
 }
 
 /// s1, s2 train (CSV and npz predictions), s3 test (CSV).

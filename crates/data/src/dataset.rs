@@ -4,13 +4,13 @@
 
 use crate::error::DataError;
 use crate::frame_source::FrameSource;
-use crate::ground_truth::GroundTruth;
-use crate::layout::Split;
-use crate::readers::{self, Layout};
+use crate::options::Layout;
+use crate::project::Split;
 use geometry::Rig;
 use image::RgbImage;
+use pose::PoseSequence;
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// What the model needs to know about the recorded volume (`config.toml` `[bkind3d]`, or
 /// derived from the recording when a layout has no such section).
@@ -31,7 +31,7 @@ pub struct Session {
     pub frame_count: usize,
     /// Ground truth; its `frames` are session frame indices (what [`Session::load_frame`]
     /// takes).
-    pub ground_truth: Option<GroundTruth>,
+    pub ground_truth: Option<PoseSequence>,
     /// This session's cameras, sized like the frames [`Session::load_frame`] returns (layouts
     /// with one calibration per recording day, such as Rat7M, differ between sessions).
     pub rig: Rig,
@@ -78,46 +78,6 @@ impl Session {
     }
 }
 
-/// How to open a dataset (a run's `config.toml` keeps the options it was trained with).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct OpenOptions {
-    pub layout: Layout,
-    /// Deliver every frame at this `[width, height]` (cameras adjusted to match); `None`:
-    /// the recorded size.
-    pub size: Option<[u32; 2]>,
-    /// Byte budget of the decoded-frame cache shared by all video sessions.
-    pub cache_bytes: usize,
-    /// Side of the reconstruction cube when the layout does not give one (world units).
-    pub cube_side: Option<f64>,
-    /// Subjects of the test split for layouts that derive it from subject names (Rat7M:
-    /// `s5`, Human3.6M: `S9`, `S11`); `None`: the paper's.
-    pub test_subjects: Option<Vec<String>>,
-    /// Rat7M: keep every n-th mocap sample (the paper evaluates every 240th); 1 keeps all.
-    pub rat7m_frame_step: usize,
-    /// Human3.6M: keep every n-th annotated frame of test-subject sessions (the paper: 16);
-    /// 1 keeps all.
-    pub h36m_test_frame_step: usize,
-    /// Leave out sessions that cannot be read, recording why in [`Dataset::warnings`],
-    /// instead of failing (what `data info` does to list every problem).
-    pub skip_bad_sessions: bool,
-}
-
-impl Default for OpenOptions {
-    fn default() -> Self {
-        OpenOptions {
-            layout: Layout::Auto,
-            size: None,
-            cache_bytes: 512 << 20,
-            cube_side: None,
-            test_subjects: None,
-            rat7m_frame_step: 1,
-            h36m_test_frame_step: 1,
-            skip_bad_sessions: false,
-        }
-    }
-}
-
 /// A whole dataset.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dataset {
@@ -135,16 +95,6 @@ pub struct Dataset {
 }
 
 impl Dataset {
-    /// Opens and validates the dataset at `root`, detecting its layout.
-    pub fn open(root: &Path) -> Result<Dataset, DataError> {
-        Dataset::open_with(root, &OpenOptions::default())
-    }
-
-    /// Opens and validates the dataset at `root` as `options` say.
-    pub fn open_with(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
-        readers::open(root, options)
-    }
-
     /// The session called `name`.
     pub fn session(&self, name: &str) -> Option<&Session> {
         self.sessions.iter().find(|s| s.name == name)

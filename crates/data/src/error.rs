@@ -12,6 +12,9 @@ pub enum DataError {
         #[source]
         source: std::io::Error,
     },
+    /// A file could not be written (atomically: nothing half-written is left).
+    #[error(transparent)]
+    Write(#[from] files::WriteError),
     /// A TOML file could not be parsed or does not have the expected fields.
     #[error("{path}: invalid TOML: {message}")]
     Toml { path: PathBuf, message: String },
@@ -21,9 +24,9 @@ pub enum DataError {
         source_name: String,
         message: String,
     },
-    /// A preset name that is neither built in nor an existing file.
-    #[error("unknown preset `{0}`: use `rodent`, `human` or the path of a skeleton TOML file")]
-    UnknownPreset(String),
+    /// A skeleton name that is neither built in nor an existing file.
+    #[error("unknown skeleton `{0}`: use `rodent`, `human` or the path of a skeleton TOML file")]
+    UnknownSkeleton(String),
     /// A generator setting is out of range.
     #[error("invalid setting: {0}")]
     Config(String),
@@ -33,12 +36,9 @@ pub enum DataError {
     /// A calibration file could not be read or written.
     #[error("{path}: calibration: {message}")]
     Calibration { path: PathBuf, message: String },
-    /// A ground-truth CSV file is malformed or could not be written.
+    /// A ground-truth CSV or split file is malformed or could not be written.
     #[error(transparent)]
-    PoseFile(#[from] eval::formats::FormatError),
-    /// The split file is malformed.
-    #[error(transparent)]
-    SplitFile(#[from] eval::input::InputError),
+    PoseFile(#[from] pose::FormatError),
     /// The dataset folder does not have the expected layout or contents.
     #[error("{path}: {message}")]
     Layout { path: PathBuf, message: String },

@@ -1,10 +1,11 @@
 //! `bkind3d data info`: what a dataset folder holds (layout, sessions, cameras, frame counts,
 //! resolution, frame rate, ground truth) and every problem found while reading it.
 
-use crate::dataset::{Dataset, OpenOptions, Scene};
+use crate::dataset::{Dataset, Scene};
 use crate::frame_source::FrameSource;
-use crate::layout::Split;
-use crate::readers::Layout;
+use crate::options::Layout;
+use crate::options::OpenOptions;
+use crate::project::Split;
 use std::fmt;
 use std::path::{Path, PathBuf};
 

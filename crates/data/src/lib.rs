@@ -1,30 +1,31 @@
-//! Datasets for bkind3d: the synthetic multi-view behavioural benchmark (skeletons, motion,
-//! scene, cameras, CPU renderer, Anipose-like layout), video decoding, and the readers of the
-//! layouts users have (synthetic, anipose, Rat7M) into one in-memory dataset type.
+//! Datasets for bkind3d: the readers of the layouts users have (synthetic, anipose, Rat7M,
+//! Human3.6M) into one in-memory [`Dataset`], video decoding and encoding through ffmpeg, and
+//! the synthetic multi-view behavioural benchmark (skeletons, motion, arena, cameras, CPU
+//! renderer, Anipose-like project).
 
+pub mod arena;
 pub mod contact_sheet;
 pub mod dataset;
 pub mod error;
 mod frame_source;
-pub mod ground_truth;
 pub mod info;
-pub mod layout;
+pub mod kinematics;
 pub mod motion;
-pub mod pose;
+pub mod options;
+pub mod project;
 mod readers;
 mod readme;
 pub mod render;
 pub mod rig_builder;
 pub mod rng;
-pub mod scene;
 pub mod skeleton;
 pub mod subject;
 pub mod synth;
 pub mod video;
 
-pub use dataset::{Dataset, OpenOptions, Scene, Session};
+pub use dataset::{Dataset, Scene, Session};
 pub use error::DataError;
-pub use ground_truth::GroundTruth;
-pub use layout::Split;
-pub use readers::{detect, Layout};
+pub use options::{Layout, OpenOptions};
+pub use project::Split;
+pub use readers::detect;
 pub use synth::{generate, SynthConfig, SynthSummary};

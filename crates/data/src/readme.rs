@@ -1,6 +1,6 @@
 //! The `README.md` written with every synthetic dataset: what it contains and how it is laid out.
 
-use crate::layout::Split;
+use crate::project::Split;
 use crate::synth::Generator;
 use std::fmt::Write as _;
 

@@ -1,9 +1,9 @@
 //! Calibrated virtual cameras around and above the arena, framed so that the roaming area
 //! fills the image, with realistic intrinsics and optional lens distortion.
 
+use crate::arena::Arena;
 use crate::error::DataError;
 use crate::rng::Rng;
-use crate::scene::Arena;
 use geometry::{intrinsics, Camera, Distortion, Rig};
 use nalgebra::{Point3, Vector3};
 use std::f64::consts::TAU;
@@ -129,7 +129,7 @@ mod tests {
     #[test]
     fn cameras_see_the_roaming_area_inside_the_image() {
         for preset in ["rodent", "human"] {
-            let skeleton = Skeleton::from_preset_or_file(preset).unwrap();
+            let skeleton = Skeleton::builtin_or_file(preset).unwrap();
             let arena = Arena::from_defaults(&skeleton.scene, None);
             let spec = RigSpec {
                 cameras: 4,
@@ -165,7 +165,7 @@ mod tests {
 
     #[test]
     fn too_few_cameras_or_bad_sizes_are_rejected() {
-        let skeleton = Skeleton::from_preset_or_file("rodent").unwrap();
+        let skeleton = Skeleton::builtin_or_file("rodent").unwrap();
         let arena = Arena::from_defaults(&skeleton.scene, None);
         let mut spec = RigSpec {
             cameras: 1,

@@ -97,7 +97,7 @@ mod tests {
 
     #[test]
     fn drawn_subjects_stay_within_the_variation_and_differ() {
-        let skeleton = Skeleton::from_preset_or_file("rodent").unwrap();
+        let skeleton = Skeleton::builtin_or_file("rodent").unwrap();
         let mut rng = Rng::new(3);
         let a = Subject::draw(&skeleton, "a", &mut rng);
         let b = Subject::draw(&skeleton, "b", &mut rng);

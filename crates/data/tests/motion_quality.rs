@@ -5,7 +5,7 @@ use data::synth::{Generator, SynthConfig};
 
 fn generator(preset: &str) -> Generator {
     Generator::new(&SynthConfig {
-        preset: preset.into(),
+        skeleton: preset.into(),
         size: [32, 32],
         ..SynthConfig::default()
     })

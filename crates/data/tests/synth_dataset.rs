@@ -9,7 +9,7 @@ use std::path::Path;
 
 fn small_config(preset: &str, frames: usize, size: [u32; 2]) -> SynthConfig {
     SynthConfig {
-        preset: preset.into(),
+        skeleton: preset.into(),
         sessions: 2,
         frames: Some(frames),
         size,
@@ -139,12 +139,12 @@ fn bad_input_gives_clear_errors_and_writes_nothing() {
     };
     assert!(error(
         SynthConfig {
-            preset: "zebra".into(),
+            skeleton: "zebra".into(),
             ..base.clone()
         },
         &out
     )
-    .contains("unknown preset `zebra`"));
+    .contains("unknown skeleton `zebra`"));
     assert!(error(
         SynthConfig {
             cameras: 0,
@@ -162,14 +162,14 @@ fn bad_input_gives_clear_errors_and_writes_nothing() {
     )
     .contains("size"));
     let cyclic = dir.path().join("cyclic.toml");
-    let rodent = data::skeleton::PRESETS[0].1.replace(
+    let rodent = data::skeleton::BUILTIN[0].1.replace(
         "parent = \"spine_front\"\noffset = [40.0",
         "parent = \"head\"\noffset = [40.0",
     );
     std::fs::write(&cyclic, rodent).unwrap();
     let message = error(
         SynthConfig {
-            preset: cyclic.display().to_string(),
+            skeleton: cyclic.display().to_string(),
             ..base.clone()
         },
         &out,

@@ -2,7 +2,7 @@
 //! `cargo run --release -p bkind3d-eval --example bench_evaluate`.
 
 use eval::metrics::score;
-use eval::{evaluate, EvaluationOptions, PoseSequence, Session};
+use eval::{evaluate, EvaluationOptions, PoseSequence, SessionPoses};
 use std::time::Instant;
 
 const FRAMES: usize = 100_000;
@@ -23,7 +23,7 @@ fn stream(seed: u64) -> impl FnMut() -> f64 {
 
 /// A wandering body of `JOINTS` joints (the same template in every session) and a noisy,
 /// mixed image of it as the prediction.
-fn session(name: &str, seed: u64) -> Session {
+fn session(name: &str, seed: u64) -> SessionPoses {
     let mut template_random = stream(7);
     let template: Vec<[f64; 3]> = (0..JOINTS)
         .map(|_| {
@@ -57,7 +57,7 @@ fn session(name: &str, seed: u64) -> Session {
         }
     }
     let frames: Vec<usize> = (0..FRAMES).collect();
-    Session {
+    SessionPoses {
         name: name.to_string(),
         truth: PoseSequence::new(PoseSequence::keypoint_names(JOINTS), frames.clone(), truth)
             .expect("consistent shapes"),

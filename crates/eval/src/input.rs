@@ -1,34 +1,9 @@
 //! Finds the per-session files `evaluate` is pointed at: folders holding `<session>.csv`
 //! (ground truth) or `<session>.npz` / `<session>.csv` (predictions), or the files themselves
-//! (the session is the file stem); and the split file naming the train and test sessions.
+//! (the session is the file stem).
 
-use crate::formats::{read_keypoint_archive, read_pose_csv, FormatError};
-use crate::pose::PoseSequence;
-use serde::Deserialize;
+use pose::{read_keypoint_archive, read_pose_csv, FormatError, PoseSequence};
 use std::path::{Path, PathBuf};
-
-/// `split.toml`: `train = ["s1", ...]` and `test = ["s3", ...]` session names (a missing
-/// list is empty; other keys are ignored).
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-pub struct SessionSplit {
-    /// Sessions the regressor is fitted on.
-    #[serde(default)]
-    pub train: Vec<String>,
-    /// Sessions that are scored.
-    #[serde(default)]
-    pub test: Vec<String>,
-}
-
-/// Reads `split.toml`.
-pub fn read_split(path: &Path) -> Result<SessionSplit, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
-    toml::from_str(&text).map_err(|e| {
-        InputError::Format(FormatError::invalid(
-            path,
-            format!("not a split (train = [...], test = [...]): {e}"),
-        ))
-    })
-}
 
 /// A session file that cannot be found or read.
 #[derive(Debug, thiserror::Error)]

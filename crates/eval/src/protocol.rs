@@ -4,18 +4,18 @@
 
 use crate::body::{body_extent, BODY_LENGTH_DEFINITION};
 use crate::error::EvalError;
-use crate::metrics::score;
-use crate::pose::{PoseSequence, ShapeError};
-use crate::regress::Regressor;
-use crate::report::{
-    BodyLength, MethodResult, Report, SplitSummary, CENTROID_ROW, MODEL_ROW, TRUTH_ROW,
+use crate::evaluation::{
+    BodyLength, Evaluation, MethodResult, SplitSummary, CENTROID_ROW, MODEL_ROW, TRUTH_ROW,
 };
+use crate::metrics::score;
+use crate::regress::Regressor;
 use nalgebra::DMatrix;
+use pose::{PoseSequence, ShapeError};
 use std::collections::HashSet;
 
 /// One recording: what a method predicted and the ground truth.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Session {
+pub struct SessionPoses {
     /// Session name (as in `split.toml`).
     pub name: String,
     /// Predicted keypoints, any number of joints (the same in every session).
@@ -54,10 +54,10 @@ impl SplitFrames {
 /// (extra prediction frames are counted and ignored). Frames whose ground truth has a NaN
 /// joint, or whose prediction has a NaN keypoint, are excluded and counted.
 pub fn evaluate(
-    train: &[Session],
-    test: &[Session],
+    train: &[SessionPoses],
+    test: &[SessionPoses],
     options: &EvaluationOptions,
-) -> Result<Report, EvalError> {
+) -> Result<Evaluation, EvalError> {
     check_sessions(train, test)?;
     let train_frames = collect_split("train", train)?;
     let test_frames = collect_split("test", test)?;
@@ -97,7 +97,7 @@ pub fn evaluate(
         row(CENTROID_ROW, &centroid),
         row(TRUTH_ROW, &from_matrix(&sanity)),
     ];
-    Ok(Report {
+    Ok(Evaluation {
         regressor: options.regressor.describe(),
         joint_names: reference.truth.joint_names.clone(),
         prediction_joints: pred_joints,
@@ -109,7 +109,7 @@ pub fn evaluate(
 }
 
 /// Non-empty splits, unique names, the same joints in every session.
-fn check_sessions(train: &[Session], test: &[Session]) -> Result<(), EvalError> {
+fn check_sessions(train: &[SessionPoses], test: &[SessionPoses]) -> Result<(), EvalError> {
     if train.is_empty() {
         return Err(EvalError::EmptyTrain);
     }
@@ -145,10 +145,11 @@ fn check_sessions(train: &[Session], test: &[Session]) -> Result<(), EvalError> 
 }
 
 /// Matches every session's frames and keeps the complete ones.
-fn collect_split(split: &'static str, sessions: &[Session]) -> Result<SplitFrames, EvalError> {
+fn collect_split(split: &'static str, sessions: &[SessionPoses]) -> Result<SplitFrames, EvalError> {
     let rows: usize = sessions.iter().map(|s| s.truth.num_frames()).sum();
-    let joints =
-        |pick: fn(&Session) -> &PoseSequence| sessions.first().map_or(0, |s| pick(s).num_joints());
+    let joints = |pick: fn(&SessionPoses) -> &PoseSequence| {
+        sessions.first().map_or(0, |s| pick(s).num_joints())
+    };
     let mut frames = SplitFrames {
         prediction: Vec::with_capacity(rows * joints(|s| &s.prediction)),
         truth: Vec::with_capacity(rows * joints(|s| &s.truth)),
@@ -209,7 +210,7 @@ fn collect_split(split: &'static str, sessions: &[Session]) -> Result<SplitFrame
 }
 
 /// [`body_extent`] over the complete ground-truth frames of the train sessions.
-fn measured_body_length(train: &[Session], joints: usize) -> Result<BodyLength, EvalError> {
+fn measured_body_length(train: &[SessionPoses], joints: usize) -> Result<BodyLength, EvalError> {
     let complete: Vec<[f64; 3]> = train
         .iter()
         .flat_map(|s| {

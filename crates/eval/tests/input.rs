@@ -1,8 +1,8 @@
-//! Finding session files and reading the split.
+//! Finding session files.
 
-use eval::formats::write_pose_csv;
-use eval::input::{find_session_file, read_prediction, read_split, InputError, SessionSplit};
+use eval::input::{find_session_file, read_prediction, InputError};
 use eval::PoseSequence;
+use pose::write_pose_csv;
 use std::path::PathBuf;
 
 fn scratch(name: &str) -> PathBuf {
@@ -56,34 +56,4 @@ fn predictions_read_from_csv_and_errors_name_the_file() {
     std::fs::write(dir.join("bad.npz"), "not a zip").unwrap();
     let error = read_prediction(&folder, "bad").unwrap_err().to_string();
     assert!(error.contains("bad.npz"), "{error}");
-}
-
-#[test]
-fn splits_read_and_bad_splits_are_reported() {
-    let dir = scratch("split");
-    let path = dir.join("split.toml");
-    std::fs::write(
-        &path,
-        "train = [\"a\", \"b\"]\ntest = [\"c\"]\nnote = \"ignored\"\n",
-    )
-    .unwrap();
-    assert_eq!(
-        read_split(&path).unwrap(),
-        SessionSplit {
-            train: vec!["a".into(), "b".into()],
-            test: vec!["c".into()]
-        }
-    );
-    std::fs::write(&path, "test = [\"c\"]\n").unwrap();
-    assert!(read_split(&path).unwrap().train.is_empty());
-    std::fs::write(&path, "train = \"a\"\n").unwrap();
-    let error = read_split(&path).unwrap_err().to_string();
-    assert!(
-        error.contains("split.toml") && error.contains("not a split"),
-        "{error}"
-    );
-    let error = read_split(&dir.join("absent.toml"))
-        .unwrap_err()
-        .to_string();
-    assert!(error.contains("absent.toml"), "{error}");
 }

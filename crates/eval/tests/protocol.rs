@@ -1,8 +1,8 @@
 //! The evaluation protocol end to end on built sessions with known answers, and its errors.
 
 use approx::assert_relative_eq;
-use eval::report::{CENTROID_ROW, MODEL_ROW, TRUTH_ROW};
-use eval::{evaluate, EvalError, EvaluationOptions, PoseSequence, Regressor, Session};
+use eval::evaluation::{CENTROID_ROW, MODEL_ROW, TRUTH_ROW};
+use eval::{evaluate, EvalError, EvaluationOptions, PoseSequence, Regressor, SessionPoses};
 
 /// Two zero-centroid poses of 4 joints; both have extent 4.
 const POSE_A: [[f64; 3]; 4] = [
@@ -49,16 +49,16 @@ fn predicted(truth: &PoseSequence) -> PoseSequence {
     .unwrap()
 }
 
-fn session(name: &str, first: usize, n: usize) -> Session {
+fn session(name: &str, first: usize, n: usize) -> SessionPoses {
     let truth = truth(first, n);
-    Session {
+    SessionPoses {
         name: name.to_string(),
         prediction: predicted(&truth),
         truth,
     }
 }
 
-fn splits() -> (Vec<Session>, Vec<Session>) {
+fn splits() -> (Vec<SessionPoses>, Vec<SessionPoses>) {
     (
         vec![session("s1", 0, 40), session("s2", 100, 30)],
         vec![session("s3", 7, 20)],

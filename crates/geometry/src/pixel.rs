@@ -23,6 +23,13 @@ pub fn rescale_pixel(u: f64, from: u32, to: u32) -> f64 {
     (u + 0.5) * (to as f64 / from as f64) - 0.5
 }
 
+/// True when pixel `(u, v)` falls on an image of `size` `[width, height]`: the half-open
+/// span `[-0.5, W - 0.5) x [-0.5, H - 0.5)` that the image's pixels cover (so the right and
+/// bottom edges belong to the next image of a tiling, never to two).
+pub fn inside_image(u: f64, v: f64, size: [u32; 2]) -> bool {
+    (-0.5..size[0] as f64 - 0.5).contains(&u) && (-0.5..size[1] as f64 - 0.5).contains(&v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -34,6 +41,15 @@ mod tests {
         assert_eq!(pixel_to_normalized(0.0, 4), -0.75);
         assert_eq!(pixel_to_normalized(1.5, 4), 0.0);
         assert_eq!(normalized_to_pixel(0.75, 4), 3.0);
+    }
+
+    #[test]
+    fn the_image_is_half_open() {
+        assert!(inside_image(-0.5, -0.5, [4, 3]));
+        assert!(inside_image(3.49, 2.49, [4, 3]));
+        assert!(!inside_image(3.5, 0.0, [4, 3]));
+        assert!(!inside_image(0.0, 2.5, [4, 3]));
+        assert!(!inside_image(f64::NAN, 0.0, [4, 3]));
     }
 
     #[test]

@@ -2,18 +2,18 @@
 //! preset's size, with the peak memory each adds, to see where a training step goes:
 //! `cargo run --release -p bkind3d-model --example stage_time -- paper [key.path=value ..]`.
 
+use model::bench::process;
 use model::bench::ring_rig;
-use model::cameras::CameraTensors;
-use model::decoder::Decoder;
-use model::edges::{edge_maps, keypoint_pairs};
-use model::encoder::Encoder;
-use model::head::GeometryHead;
-use model::perceptual::Vgg16;
+use model::loss::perceptual::Vgg16;
+use model::network::decoder::Decoder;
+use model::network::encoder::Encoder;
+use model::network::head::GeometryHead;
+use model::network::v2v::V2v;
 use model::preset::Preset;
-use model::process;
-use model::softargmax::soft_argmax;
-use model::unproject::{aggregate_views, unproject, VoxelGrid};
-use model::v2v::V2v;
+use model::volume::cameras::CameraTensors;
+use model::volume::edges::{edge_maps, keypoint_pairs};
+use model::volume::softargmax::soft_argmax;
+use model::volume::unproject::{aggregate_views, unproject, VoxelGrid};
 use std::time::Instant;
 use tch::{nn, Device, Kind, Tensor};
 
@@ -92,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .loss
         .perceptual_layers
         .iter()
-        .filter_map(|l| model::perceptual::tap_index(l))
+        .filter_map(|l| model::loss::perceptual::tap_index(l))
         .collect();
     time_stage("vgg", || {
         vgg.features(&recon, &taps)

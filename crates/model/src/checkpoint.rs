@@ -4,7 +4,7 @@
 //! renamed into place, sidecar last, so a checkpoint whose sidecar exists is complete; the
 //! length and checksum catch a tensor file damaged afterwards.
 
-use crate::losses::LengthAverages;
+use crate::loss::LengthAverages;
 use crate::preset::Preset;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;

@@ -2,12 +2,12 @@
 //! final (or latest) weights, 3D keypoints for every frame of a session from any subset of
 //! the cameras, and the learned skeleton (active edges and their weights).
 
-use crate::batch::{frame_set_tensor, BatchError};
-use crate::cameras::CameraTensors;
 use crate::checkpoint::{self, CheckpointError};
-use crate::net::Bkind3d;
+use crate::frames::{frame_set_tensor, BatchError};
+use crate::network::Bkind3d;
 use crate::preset::{Preset, PresetError};
 use crate::train::run_dir::{RunConfig, RunPaths};
+use crate::volume::cameras::CameraTensors;
 use data::{Dataset, OpenOptions};
 use std::path::{Path, PathBuf};
 use tch::{nn, Device, Kind, Tensor};
@@ -23,6 +23,18 @@ pub enum PredictError {
     Frames(#[from] BatchError),
     #[error("{0}")]
     Input(String),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Write(#[from] files::WriteError),
+    #[error(transparent)]
+    Format(#[from] pose::FormatError),
+    #[error(transparent)]
+    Data(#[from] data::DataError),
 }
 
 /// One learned edge of the skeleton.

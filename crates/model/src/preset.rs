@@ -2,7 +2,8 @@
 //! with an optional user TOML file and `--set key.path=value` overrides, then resolved into
 //! typed configurations for the network, the losses and the training loop.
 
-use crate::config::{LossConfig, ModelConfig};
+use crate::loss::config::LossConfig;
+use crate::network::config::ModelConfig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

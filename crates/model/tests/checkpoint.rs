@@ -2,7 +2,7 @@
 //! file (truncated, or a flipped byte) is refused with an error naming the file.
 
 use model::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
-use model::losses::LengthAverages;
+use model::loss::LengthAverages;
 use model::preset::Preset;
 use std::path::Path;
 use tch::{Kind, Tensor};

@@ -5,11 +5,11 @@
 use geometry::nalgebra::{Point3, Vector3};
 use geometry::pixel::pixel_to_normalized;
 use geometry::{intrinsics, Camera, Distortion, Rig};
-use model::cameras::CameraTensors;
-use model::edges::{edge_maps, point_maps};
-use model::project::project_points;
-use model::softargmax::soft_argmax;
-use model::unproject::{unproject, VoxelGrid};
+use model::volume::cameras::CameraTensors;
+use model::volume::edges::{edge_maps, point_maps};
+use model::volume::project::project_points;
+use model::volume::softargmax::soft_argmax;
+use model::volume::unproject::{unproject, VoxelGrid};
 use model::ModelError;
 use tch::{Device, Kind, Tensor};
 

@@ -4,12 +4,12 @@
 
 use geometry::nalgebra::{Point3, Vector3};
 use geometry::{intrinsics, Camera, Distortion, Rig};
-use model::cameras::CameraTensors;
-use model::edges::{edge_maps, point_maps};
-use model::project::project_points;
-use model::softargmax::soft_argmax;
-use model::ssim::structure_target;
-use model::unproject::{aggregate_views, unproject, VoxelGrid};
+use model::loss::ssim::structure_target;
+use model::volume::cameras::CameraTensors;
+use model::volume::edges::{edge_maps, point_maps};
+use model::volume::project::project_points;
+use model::volume::softargmax::soft_argmax;
+use model::volume::unproject::{aggregate_views, unproject, VoxelGrid};
 use tch::{Device, Kind, Tensor};
 
 const STEP: f64 = 1e-6;

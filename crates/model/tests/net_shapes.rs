@@ -3,12 +3,13 @@
 //! the converted VGG16 against the numpy fixture; the edge renderer's memory.
 
 use model::bench::ring_rig;
-use model::cameras::CameraTensors;
-use model::config::{Bottleneck, EncoderConfig, LossConfig, ModelConfig, V2vConfig};
-use model::edges::edge_maps;
-use model::losses::{LengthAverages, Losses};
-use model::net::Bkind3d;
-use model::perceptual::{tap_index, Vgg16};
+use model::loss::config::LossConfig;
+use model::loss::perceptual::{tap_index, Vgg16};
+use model::loss::{LengthAverages, Losses};
+use model::network::config::{Bottleneck, EncoderConfig, ModelConfig, V2vConfig};
+use model::network::Bkind3d;
+use model::volume::cameras::CameraTensors;
+use model::volume::edges::edge_maps;
 use tch::{nn, Device, Kind, Tensor};
 
 fn config(bottleneck: Bottleneck) -> ModelConfig {

@@ -145,7 +145,7 @@ fn frames_of_different_sizes_across_views_are_refused() {
     );
     // A middle frame of one view at another size (the dataset checks first and last frames).
     let frame =
-        data::layout::frame_dir(&data, session, &camera).join(data::layout::frame_file_name(5));
+        data::project::frame_dir(&data, session, &camera).join(data::project::frame_file_name(5));
     image::RgbImage::new(48, 40).save(&frame).unwrap();
     let message = start_error(&data, &dir.path().join("run"));
     assert!(

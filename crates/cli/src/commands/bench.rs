@@ -1,43 +1,44 @@
 //! `bkind3d bench`: seconds per training step, peak memory, inference frame sets per second
 //! and achieved GFLOP/s of presets on synthetic input, as a Markdown table (and JSON).
 
-use super::train::parse_device;
+use crate::args::Device;
 use anyhow::{Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use model::bench::{BenchOptions, BenchResult};
-use model::preset::Preset;
+use model::Preset;
 use std::path::PathBuf;
 
+/// Arguments of `bkind3d bench`.
 #[derive(Parser)]
 pub struct Args {
     /// Presets to measure, in order (repeatable).
     #[arg(long, default_values_t = ["cpu-small".to_string(), "paper".to_string()])]
-    pub preset: Vec<String>,
+    preset: Vec<String>,
     /// Override one value of every preset, e.g. --set model.input_size=128 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    overrides: Vec<String>,
     /// Camera views per frame set.
     #[arg(long, default_value_t = 4)]
-    pub views: usize,
+    views: usize,
     /// Multi-view samples per training step (default: each preset's batch size).
     #[arg(long)]
-    pub batch: Option<usize>,
+    batch: Option<usize>,
     /// Timed training steps and inference batches (medians are reported).
     #[arg(long, default_value_t = 5)]
-    pub steps: usize,
+    steps: usize,
     /// Frame sets per inference batch.
     #[arg(long, default_value_t = 8)]
-    pub inference_batch: usize,
+    inference_batch: usize,
     /// libtorch intra-op threads (default: libtorch's choice, one per core).
     #[arg(long)]
-    pub threads: Option<i32>,
-    /// cpu, cuda, or auto (cuda when available).
-    #[arg(long, default_value = "auto")]
-    pub device: String,
+    threads: Option<i32>,
+    /// Where to run.
+    #[arg(long, value_enum, default_value_t)]
+    device: Device,
     /// Also write the results as a JSON array to this file.
     #[arg(long)]
-    pub json: Option<PathBuf>,
+    json: Option<PathBuf>,
 }
 
 /// Runs `bkind3d bench`.
@@ -50,7 +51,7 @@ pub fn run(args: Args) -> Result<()> {
         batch: args.batch,
         steps: args.steps.max(1),
         inference_batch: args.inference_batch.max(1),
-        device: parse_device(&args.device)?,
+        device: args.device.resolve()?,
     };
     let presets = args
         .preset
@@ -73,7 +74,7 @@ pub fn run(args: Args) -> Result<()> {
     print!("{}", table(&results, &args.overrides));
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&results)?;
-        model::checkpoint::write_atomic(path, text.as_bytes())?;
+        files::write_atomic(path, text.as_bytes())?;
     }
     Ok(())
 }

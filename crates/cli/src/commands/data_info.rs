@@ -1,7 +1,7 @@
 //! `bkind3d data info DIR [--layout L ...]`: what a dataset folder holds (layout, sessions,
 //! cameras, frame counts, resolution, fps, ground truth) and every problem found.
 
-use super::data_args::DataArgs;
+use crate::args::DataArgs;
 use anyhow::{bail, Result};
 use data::info::inspect;
 use data::OpenOptions;
@@ -22,6 +22,7 @@ pub enum Command {
     },
 }
 
+/// Runs a dataset subcommand.
 pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Info {

@@ -1,40 +1,38 @@
 //! `bkind3d demo`: the whole pipeline on the synthetic rodent benchmark (in a 500 mm arena):
-//! generate it (if absent), train `cpu-small`, predict every frame, evaluate with the paper's protocol, print
-//! the metrics table and write the HTML report. `--quick` is a minute-long smoke run.
+//! generate it (if absent), train `cpu-small`, predict every frame, evaluate with the paper's
+//! protocol, print the metrics table and write the HTML report; an interrupted demo continues
+//! where it stopped. `--quick` is a minute-long smoke run.
 
-use super::data_args::DataArgs;
-use super::evaluate::score_dataset;
-use super::predict::predict;
-use super::train::{parse_device, train};
+use crate::args::Device;
+use crate::progress;
+use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
 use data::{OpenOptions, SynthConfig};
 use eval::EvaluationOptions;
-use model::preset::Preset;
-use model::train::{RunEnd, Trainer};
+use model::{predict_run, PredictRun, Preset, RunPaths, Trainer};
+use report::{score_dataset, write_run_report, RunReportOptions};
 use std::path::PathBuf;
-use std::time::Instant;
 
 /// Steps timed before the duration estimate (the first one also warms libtorch up).
 const TIMED_STEPS: u64 = 3;
+
+/// Arena side of the demo's rodent benchmark, mm: half the default 1000 mm, so that the rat
+/// spans twice the pixels of cpu-small's 64 px input.
+const DEMO_ARENA_MM: f64 = 500.0;
 
 /// Arguments of `bkind3d demo`.
 #[derive(clap::Args)]
 pub struct Args {
     /// A minute-long smoke run: tiny dataset, tiny network, a few steps.
     #[arg(long)]
-    pub quick: bool,
+    quick: bool,
     /// Folder for the dataset (`data/`), the run (`run/`) and the evaluation.
     #[arg(long, default_value = "bkind3d-demo")]
-    pub out: PathBuf,
-    /// cpu, cuda, or auto.
-    #[arg(long, default_value = "auto")]
-    pub device: String,
+    out: PathBuf,
+    /// Where to train and predict.
+    #[arg(long, value_enum, default_value_t)]
+    device: Device,
 }
-
-/// Arena side of the demo's rodent benchmark, mm: half the default 1000 mm, so that the rat
-/// spans twice the pixels of cpu-small's 64 px input (in the 1000 mm arena it is ~10 px
-/// long, and cpu-small does not localize it within the demo's time).
-const DEMO_ARENA_MM: f64 = 500.0;
 
 /// The dataset and the preset of the full demo and of `--quick`.
 fn plan(quick: bool) -> (SynthConfig, &'static str) {
@@ -58,97 +56,73 @@ fn plan(quick: bool) -> (SynthConfig, &'static str) {
 
 /// Runs `bkind3d demo`.
 pub fn run(args: Args) -> Result<()> {
-    let device = parse_device(&args.device)?;
+    let device = args.device.resolve()?;
     let (synth, preset) = plan(args.quick);
     let data = args.out.join("data");
-    let run = args.out.join("run");
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    if !data.join("config.toml").exists() {
+    let paths = RunPaths::new(&args.out.join("run"));
+    if !data.join(data::project::CONFIG).exists() {
         eprintln!(
             "generating the synthetic rodent benchmark in {}",
             data.display()
         );
-        let started = Instant::now();
         data::generate(&synth, &data, false, &|_, _| {}).context("generating the benchmark")?;
-        eprintln!("generated in {:.0} s", started.elapsed().as_secs_f64());
     }
-    let mut trainer = if run.join("final.json").exists() {
+    let mut loading = progress::callback("loading frames", "frame sets");
+    let trainer = if paths.final_sidecar().exists() {
+        eprintln!("{} is trained already", paths.root.display());
         None
-    } else if run.join("config.toml").exists() {
-        eprintln!("continuing the run in {}", run.display());
-        Some(Trainer::resume(
-            &run,
-            device,
-            None,
-            &mut super::train::loading_bar(),
-        )?)
+    } else if paths.config.exists() {
+        eprintln!("continuing the run in {}", paths.root.display());
+        Some(Trainer::resume(&paths.root, device, None, &mut loading)?)
     } else {
         let preset = Preset::resolve(preset, None, &[])?;
+        let options = OpenOptions::default();
         Some(Trainer::start(
             &data,
-            &OpenOptions::default(),
+            &options,
             preset,
             device,
-            &run,
-            &mut super::train::loading_bar(),
+            &paths.root,
+            &mut loading,
         )?)
     };
-    if let Some(trainer) = trainer.as_mut() {
-        announce_duration(trainer)?;
-        if train(trainer, device)? == RunEnd::Interrupted {
-            return Ok(());
-        }
-    } else {
-        eprintln!(
-            "{} is trained already; predicting and evaluating",
-            run.display()
-        );
+    if let Some(mut trainer) = trainer {
+        announce_duration(&mut trainer, TIMED_STEPS)?;
+        train_to_end(&mut trainer)?;
     }
-    let predictions = run.join("predictions");
-    let (dataset, poses) = predict(
-        &run,
-        Some(&data),
-        &DataArgs::default(),
-        None,
-        &predictions,
-        device,
-    )?;
-    let report = score_dataset(&dataset, &poses, &EvaluationOptions::default())?;
-    let table = report.to_string();
-    println!("{table}");
-    let report_path = args.out.join("evaluation.txt");
-    std::fs::write(&report_path, &table)
-        .with_context(|| format!("writing {}", report_path.display()))?;
-    eprintln!("metrics table written to {}", report_path.display());
-    super::report::run(super::report::Args {
-        run: run.clone(),
-        data: Some(data),
-        data_args: DataArgs::default(),
+    let request = PredictRun {
+        run: paths.root.clone(),
+        data: Some(data.clone()),
+        data_options: None,
+        cameras: None,
         out: None,
-        predictions: Some(predictions),
+        batch_size: model::predictions::BATCH,
+    };
+    let predicted = predict_run(
+        &request,
+        device,
+        &mut progress::announce_prediction,
+        &mut progress::callback("predicting", "frame sets"),
+    )?;
+    let evaluation = score_dataset(
+        &predicted.dataset,
+        &predicted.poses(),
+        &EvaluationOptions::default(),
+    )?;
+    let table = evaluation.to_string();
+    println!("{table}");
+    let table_path = args.out.join("evaluation.txt");
+    files::write_atomic(&table_path, table.as_bytes())?;
+    eprintln!("metrics table written to {}", table_path.display());
+    let summary = write_run_report(&RunReportOptions {
+        run: paths.root.clone(),
+        data: Some(data),
+        data_options: None,
+        out: None,
+        predictions: None,
         frames: 3,
         video: false,
-    })
-}
-
-/// Times the first steps and prints how long training will take.
-fn announce_duration(trainer: &mut Trainer) -> Result<()> {
-    let remaining = trainer.total_steps().saturating_sub(trainer.step());
-    if remaining <= TIMED_STEPS {
-        return Ok(());
-    }
-    let mut seconds = Vec::new();
-    for _ in 0..TIMED_STEPS {
-        seconds.push(trainer.train_step()?.seconds);
-    }
-    // The first step pays for libtorch's warm-up; the others are typical.
-    let typical = seconds[1..].iter().sum::<f64>() / (seconds.len() - 1) as f64;
-    let estimate = typical * (remaining - TIMED_STEPS) as f64;
-    eprintln!(
-        "training: {remaining} steps at {typical:.2} s/step: about {:.0} min {:.0} s, then prediction and evaluation",
-        (estimate / 60.0).floor(),
-        estimate % 60.0
-    );
+    })?;
+    eprintln!("report: {}", summary.written.index.display());
     Ok(())
 }

@@ -2,18 +2,17 @@
 //! ground truth with the paper's regression protocol; prints a table or `--json`.
 //! `--run RUN --data DIR` is the short form that predicts with the run first.
 
-use super::data_args::DataArgs;
-use super::predict::predict;
-use super::train::parse_device;
+use crate::args::{DataArgs, Device};
+use crate::progress;
 use anyhow::{bail, Context, Result};
-use data::Dataset;
-use eval::input::{read_prediction, read_split, read_truth};
-use eval::{evaluate, EvaluationOptions, MlpOptions, PoseSequence, Regressor, Report, Session};
+use eval::input::{read_prediction, read_truth};
+use eval::{evaluate, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
+use model::{predict_run, PredictRun, RunConfig};
 use std::path::PathBuf;
 
 /// Which regressor maps the predicted keypoints to the ground-truth joints.
 #[derive(Clone, Copy, clap::ValueEnum)]
-pub enum RegressorKind {
+enum RegressorKind {
     /// Least squares without a bias term (the paper).
     Linear,
     /// Ridge with an intercept (the authors' Human3.6M script; see --alpha).
@@ -29,8 +28,8 @@ pub struct Args {
     /// ground-truth layout), or such files (the session is the file stem). Repeatable.
     #[arg(long, num_args = 1.., required_unless_present = "run", conflicts_with = "run")]
     pred: Vec<PathBuf>,
-    /// Ground truth: folders holding `<session>.csv` (`frame`, `<joint>_x/_y/_z`), or such files.
-    /// Repeatable.
+    /// Ground truth: folders holding `<session>.csv` (`frame`, `<joint>_x/_y/_z`), or such
+    /// files. Repeatable.
     #[arg(long, num_args = 1.., required_unless_present = "run", conflicts_with = "run")]
     gt: Vec<PathBuf>,
     /// split.toml naming the sessions: `train = [...]`, `test = [...]`.
@@ -43,9 +42,9 @@ pub struct Args {
     /// Dataset of the short form (`--run RUN --data DIR`).
     #[arg(long, value_name = "DIR", requires = "run")]
     data: Option<PathBuf>,
-    /// cpu, cuda, or auto (short form only).
-    #[arg(long, default_value = "auto")]
-    device: String,
+    /// Where to run the network (short form only).
+    #[arg(long, value_enum, default_value_t)]
+    device: Device,
     #[command(flatten)]
     data_args: DataArgs,
     /// The regressor, fitted on the train sessions only.
@@ -76,8 +75,8 @@ pub struct Args {
 }
 
 impl Args {
-    fn regressor(&self) -> Regressor {
-        match self.regressor {
+    fn options(&self) -> EvaluationOptions {
+        let regressor = match self.regressor {
             RegressorKind::Linear => Regressor::Linear,
             RegressorKind::Ridge => Regressor::Ridge { alpha: self.alpha },
             RegressorKind::Mlp => Regressor::Mlp(MlpOptions {
@@ -87,15 +86,19 @@ impl Args {
                 seed: self.seed,
                 ..MlpOptions::default()
             }),
+        };
+        EvaluationOptions {
+            regressor,
+            body_length: self.body_length,
         }
     }
 
-    fn sessions(&self, names: &[String]) -> Result<Vec<Session>> {
+    fn sessions(&self, names: &[String]) -> Result<Vec<SessionPoses>> {
         names
             .iter()
             .map(|name| {
                 let truth = read_truth(&self.gt, name)?;
-                Ok(Session {
+                Ok(SessionPoses {
                     name: name.clone(),
                     prediction: read_prediction(&self.pred, name)?,
                     truth,
@@ -107,76 +110,41 @@ impl Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    let options = EvaluationOptions {
-        regressor: args.regressor(),
-        body_length: args.body_length,
-    };
-    let report = match (&args.run, &args.data, &args.split) {
+    let options = args.options();
+    let evaluation = match (&args.run, &args.data, &args.split) {
         (Some(run), Some(data), _) => {
-            let (dataset, poses) = predict(
-                run,
-                Some(data),
-                &args.data_args,
-                None,
-                &run.join("predictions"),
-                parse_device(&args.device)?,
+            let config = RunConfig::read(run)?;
+            let request = PredictRun {
+                run: run.clone(),
+                data: Some(data.clone()),
+                data_options: Some(args.data_args.apply(&config.data_options)),
+                cameras: None,
+                out: None,
+                batch_size: model::predictions::BATCH,
+            };
+            let predicted = predict_run(
+                &request,
+                args.device.resolve()?,
+                &mut progress::announce_prediction,
+                &mut progress::callback("predicting", "frame sets"),
             )?;
-            score_dataset(&dataset, &poses, &options)?
+            report::score_dataset(&predicted.dataset, &predicted.poses(), &options)?
         }
         (None, None, Some(split_path)) => {
-            let split = read_split(split_path)?;
-            let train = args.sessions(&split.train)?;
-            let test = args.sessions(&split.test)?;
-            evaluate(&train, &test, &options)
-                .with_context(|| format!("evaluating with split {}", split_path.display()))?
+            let split = pose::read_split(split_path)?;
+            evaluate(
+                &args.sessions(&split.train)?,
+                &args.sessions(&split.test)?,
+                &options,
+            )
+            .with_context(|| format!("evaluating with split {}", split_path.display()))?
         }
         _ => bail!("give --pred, --gt and --split, or --run RUN --data DIR"),
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        println!("{}", serde_json::to_string_pretty(&evaluation)?);
     } else {
-        print!("{report}");
+        print!("{evaluation}");
     }
     Ok(())
-}
-
-/// The paper's protocol on a dataset's own split and ground truth: the regressor is fitted
-/// on the train sessions and scored on the test sessions; `poses` are the predictions by
-/// session name.
-pub fn score_dataset(
-    dataset: &Dataset,
-    poses: &[(String, PoseSequence)],
-    options: &EvaluationOptions,
-) -> Result<Report> {
-    let root = &dataset.root;
-    let Some(split) = &dataset.split else {
-        bail!("{}: no train/test split to evaluate with", root.display());
-    };
-    let sessions = |names: &[String]| -> Result<Vec<Session>> {
-        names
-            .iter()
-            .map(|name| {
-                let truth = dataset
-                    .session(name)
-                    .with_context(|| format!("{}: no session {name}", root.display()))?
-                    .ground_truth
-                    .clone()
-                    .with_context(|| {
-                        format!("{}: session {name} has no ground truth", root.display())
-                    })?;
-                let prediction = poses
-                    .iter()
-                    .find(|(n, _)| n == name)
-                    .map(|(_, p)| p.clone())
-                    .with_context(|| format!("no prediction for session {name}"))?;
-                Ok(Session {
-                    name: name.clone(),
-                    prediction,
-                    truth,
-                })
-            })
-            .collect()
-    };
-    evaluate(&sessions(&split.train)?, &sessions(&split.test)?, options)
-        .with_context(|| format!("evaluating on {}", root.display()))
 }

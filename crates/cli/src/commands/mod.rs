@@ -1,8 +1,7 @@
-//! One module per subcommand: its arguments and the call into the library crates.
+//! One module per subcommand: its arguments, parsed, and the one library call it makes.
 
 pub mod bench;
 pub mod calib;
-pub mod data_args;
 pub mod data_info;
 pub mod demo;
 pub mod evaluate;

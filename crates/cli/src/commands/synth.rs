@@ -1,6 +1,7 @@
 //! `bkind3d synth`: generate a synthetic multi-view behavioural dataset with exact 3D truth.
 
-use anyhow::{bail, Context};
+use crate::args::parse_size;
+use anyhow::Context;
 use data::SynthConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -21,65 +22,47 @@ pub enum Output {
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Built-in skeleton (`rodent`, `human`) or the path of a skeleton TOML file.
-    #[arg(long, default_value = "rodent")]
-    pub preset: String,
+    #[arg(long, visible_alias = "preset", default_value = "rodent")]
+    skeleton: String,
     /// Sessions to generate, one subject each.
     #[arg(long, default_value_t = 6)]
-    pub sessions: usize,
+    sessions: usize,
     /// Sessions in the test split (default: a third, at least one).
     #[arg(long)]
-    pub test_sessions: Option<usize>,
-    /// Frames per session (default: the preset's, 900 for rodent).
+    test_sessions: Option<usize>,
+    /// Frames per session (default: the skeleton's, 900 for rodent).
     #[arg(long)]
-    pub frames: Option<usize>,
+    frames: Option<usize>,
     /// Number of cameras (>= 2).
     #[arg(long, default_value_t = 4)]
-    pub cameras: usize,
+    cameras: usize,
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = "128x128", allow_hyphen_values = true)]
-    pub size: String,
+    size: String,
     /// Random seed; the same seed and version give byte-identical files.
     #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    seed: u64,
     /// Add lens distortion to the cameras.
     #[arg(long)]
-    pub distortion: bool,
-    /// Arena side in world units (default: the preset's, 1000 mm for rodent, 7500 mm for human).
+    distortion: bool,
+    /// Arena side in world units (default: the skeleton's, 1000 mm for rodent, 7500 mm for human).
     #[arg(long)]
-    pub arena: Option<f64>,
+    arena: Option<f64>,
     /// Frame outputs.
     #[arg(long, value_enum, default_value = "png")]
-    pub output: Output,
+    output: Output,
     /// Replace the output folder if it exists.
     #[arg(long)]
-    pub force: bool,
-    /// Output folder (default: `synth-<preset>`).
+    force: bool,
+    /// Output folder (default: `synth-<skeleton>`).
     #[arg(long)]
-    pub out: Option<PathBuf>,
-}
-
-/// Parses `WIDTHxHEIGHT`.
-pub fn parse_size(text: &str) -> anyhow::Result<[u32; 2]> {
-    let (w, h) = text
-        .split_once(['x', 'X'])
-        .with_context(|| format!("size `{text}` must look like 128x128"))?;
-    let parse = |v: &str| -> anyhow::Result<u32> {
-        let n: i64 = v
-            .trim()
-            .parse()
-            .with_context(|| format!("size `{text}`: `{v}` is not a whole number"))?;
-        if n <= 0 {
-            bail!("size `{text}`: width and height must be positive");
-        }
-        u32::try_from(n).with_context(|| format!("size `{text}` is too large"))
-    };
-    Ok([parse(w)?, parse(h)?])
+    out: Option<PathBuf>,
 }
 
 /// The generator settings of these arguments.
 pub fn config(args: &Args) -> anyhow::Result<SynthConfig> {
     Ok(SynthConfig {
-        preset: args.preset.clone(),
+        skeleton: args.skeleton.clone(),
         sessions: args.sessions,
         test_sessions: args.test_sessions,
         frames: args.frames,
@@ -97,7 +80,7 @@ pub fn config(args: &Args) -> anyhow::Result<SynthConfig> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let config = config(&args)?;
     let out = args.out.clone().unwrap_or_else(|| {
-        let stem = PathBuf::from(&args.preset)
+        let stem = PathBuf::from(&args.skeleton)
             .file_stem()
             .map_or("custom".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from(format!("synth-{stem}"))
@@ -131,21 +114,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn sizes_parse_and_bad_ones_are_refused() {
-        assert_eq!(parse_size("128x96").unwrap(), [128, 96]);
-        assert_eq!(parse_size("1328X1048").unwrap(), [1328, 1048]);
-        assert!(parse_size("-128x128")
-            .unwrap_err()
-            .to_string()
-            .contains("positive"));
-        assert!(parse_size("128").is_err());
-        assert!(parse_size("0x5").is_err());
-    }
 }

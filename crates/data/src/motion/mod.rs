@@ -4,9 +4,9 @@
 
 pub mod behaviour;
 
-use crate::pose::{forward_kinematics, Pose};
+use crate::arena::Arena;
+use crate::kinematics::{forward_kinematics, Pose};
 use crate::rng::Rng;
-use crate::scene::Arena;
 use crate::skeleton::Skeleton;
 use crate::subject::Subject;
 use behaviour::Signals;

@@ -4,11 +4,11 @@
 //! `calibration/calibration.toml` of the nearest folder at or above the videos, up to the
 //! project root, as anipose looks for it. Cropped videos (`offset`) get cropped cameras.
 
-use crate::dataset::{Dataset, OpenOptions, Session};
+use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
 use crate::frame_source::{FrameSource, VideoFrames, VideoView};
-use crate::ground_truth::read_csv;
-use crate::layout;
+use crate::options::OpenOptions;
+use crate::project;
 use crate::readers::anipose_config::{self, AniposeConfig};
 use crate::readers::scene_estimate::{self, SceneInputs};
 use crate::readers::{
@@ -17,6 +17,7 @@ use crate::readers::{
 };
 use crate::video::{FrameCache, VideoStream};
 use geometry::{Camera, Rig};
+use pose::read_pose_csv;
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -29,7 +30,7 @@ pub(crate) fn open(
     options: &OpenOptions,
     layout: Layout,
 ) -> Result<Dataset, DataError> {
-    let config = anipose_config::read(&root.join(layout::CONFIG))?;
+    let config = anipose_config::read(&root.join(project::CONFIG))?;
     let mut folders = Vec::new();
     video_folders(root, &config, 0, false, &mut folders)?;
     if folders.is_empty() {
@@ -70,7 +71,7 @@ pub(crate) fn open(
     if sessions.is_empty() {
         return Err(no_sessions(root, &warnings));
     }
-    let mut split = layout::read_split(root)?;
+    let mut split = project::read_split(root)?;
     check_split(root, &mut split, &sessions, options, &mut warnings)?;
     let rig = dataset_rig(&sessions, &mut warnings);
     let fps = match &sessions[0].source {
@@ -288,9 +289,9 @@ fn open_session(
     }
     let sizes: Vec<[u32; 2]> = streams.iter().map(VideoStream::size).collect();
     let rig = fit_rig(rig, &sizes, options.size, calibration)?;
-    let truth_path = layout::ground_truth_path(root, &name);
+    let truth_path = project::ground_truth_path(root, &name);
     let ground_truth = if truth_path.is_file() {
-        let mut truth = read_csv(&truth_path)?;
+        let mut truth = read_pose_csv(&truth_path)?;
         let longest = counts.iter().copied().max().unwrap_or(0);
         check_truth_frames(&truth, longest, &truth_path, &name)?;
         if truth.frames.iter().any(|&f| f >= frame_count) {

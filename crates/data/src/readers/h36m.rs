@@ -7,17 +7,18 @@
 //! camera with an image in every camera. Ground truth: the 17 standard joints, taken to
 //! world coordinates with the first camera's extrinsics.
 
-use crate::dataset::{Dataset, OpenOptions, Session};
+use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
 use crate::frame_source::FrameSource;
-use crate::ground_truth::GroundTruth;
-use crate::layout::Split;
+use crate::options::OpenOptions;
+use crate::project::Split;
 use crate::readers::scene_estimate::{self, SceneInputs};
 use crate::readers::{
     dataset_rig, fit_rig, keep_session, no_sessions, sorted_entries, split_by_subject, Layout,
 };
 use geometry::nalgebra::Vector3;
 use geometry::Rig;
+use pose::PoseSequence;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -269,7 +270,7 @@ fn world_truth(
     frames: &[i64],
     annot: &Path,
     warnings: &mut Vec<String>,
-) -> GroundTruth {
+) -> PoseSequence {
     let world = |view: usize, row: usize, joint: usize| {
         let camera = &rig.cameras()[view];
         let at = (row * ALL_JOINTS + joint) * 3;
@@ -294,7 +295,7 @@ fn world_truth(
             annot.display()
         ));
     }
-    GroundTruth {
+    PoseSequence {
         joint_names: JOINTS.iter().map(|(_, n)| n.to_string()).collect(),
         frames: (0..frames.len()).collect(),
         positions,

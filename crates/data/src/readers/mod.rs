@@ -9,71 +9,29 @@ mod rat7m;
 mod scene_estimate;
 mod synthetic;
 
-use crate::dataset::{Dataset, OpenOptions, Session};
+use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
-use crate::layout::{self, Split};
+use crate::options::{Layout, OpenOptions};
+use crate::project::{self, Split};
 use geometry::rig::natural_cmp;
 use geometry::Rig;
-use std::fmt;
+use pose::PoseSequence;
 use std::path::Path;
-use std::str::FromStr;
 
-/// A dataset layout, as `--layout` names it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Layout {
-    /// Recognize the layout from the folder's contents.
-    Auto,
-    /// What `bkind3d synth` writes: an Anipose-like project with `frames/` PNG folders
-    /// (or only `videos-raw/`), ground truth, split and a `[bkind3d]` scene section.
-    Synthetic,
-    /// An Anipose project: `config.toml`, `.../videos-raw/*.<ext>`, `calibration/calibration.toml`.
-    Anipose,
-    /// Rat7M: `mocap-sX-dY.mat` and `sX-dY-cameraN-START.mp4` video chunks.
-    Rat7m,
-    /// Human3.6M as h36m-fetch lays it out: `S*/<Action>/annot.h5`, JPEG image sequences,
-    /// per-subject `calibration.toml` (needs the `h36m` feature).
-    H36m,
-}
+impl Dataset {
+    /// Opens and validates the dataset at `root`, detecting its layout.
+    pub fn open(root: &Path) -> Result<Dataset, DataError> {
+        Dataset::open_with(root, &OpenOptions::default())
+    }
 
-impl Layout {
-    /// The name `--layout` takes.
-    pub fn name(self) -> &'static str {
-        match self {
-            Layout::Auto => "auto",
-            Layout::Synthetic => "synthetic",
-            Layout::Anipose => "anipose",
-            Layout::Rat7m => "rat7m",
-            Layout::H36m => "h36m",
-        }
+    /// Opens and validates the dataset at `root` as `options` say (its layout detected first
+    /// when `Auto`).
+    pub fn open_with(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
+        open(root, options)
     }
 }
 
-impl fmt::Display for Layout {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Layout {
-    type Err = DataError;
-
-    fn from_str(s: &str) -> Result<Layout, DataError> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "auto" => Ok(Layout::Auto),
-            "synthetic" | "synth" => Ok(Layout::Synthetic),
-            "anipose" => Ok(Layout::Anipose),
-            "rat7m" => Ok(Layout::Rat7m),
-            "h36m" | "human36m" => Ok(Layout::H36m),
-            other => Err(DataError::Config(format!(
-                "unknown layout `{other}`: use auto, synthetic, anipose, rat7m or h36m"
-            ))),
-        }
-    }
-}
-
-/// Reads `root` as `options.layout` (detected first when `Auto`).
-pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
+fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
     if !root.is_dir() {
         return Err(DataError::layout(root, "is not a dataset folder"));
     }
@@ -98,7 +56,7 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
 
 /// The layout of `root`, when its contents say so unambiguously.
 pub fn detect(root: &Path) -> Result<Layout, DataError> {
-    let config = root.join(layout::CONFIG);
+    let config = root.join(project::CONFIG);
     let has_mocap = sorted_entries(root, |p| p.is_file() && rat7m::session_of_mat(p).is_some())?
         .into_iter()
         .next()
@@ -111,8 +69,8 @@ pub fn detect(root: &Path) -> Result<Layout, DataError> {
             ));
         }
         let synthetic = anipose_config::read(&config)?.scene.is_some()
-            && root.join(layout::CALIBRATION).is_file()
-            && (root.join(layout::FRAMES).is_dir() || root.join(layout::VIDEOS).is_dir());
+            && root.join(project::CALIBRATION).is_file()
+            && (root.join(project::FRAMES).is_dir() || root.join(project::VIDEOS).is_dir());
         return Ok(if synthetic {
             Layout::Synthetic
         } else {
@@ -203,7 +161,7 @@ pub(crate) fn check_split(
     let Some(split) = split else {
         return Ok(());
     };
-    let path = root.join(layout::SPLIT);
+    let path = root.join(project::SPLIT);
     for list in [&mut split.train, &mut split.test] {
         let mut kept = Vec::with_capacity(list.len());
         for name in list.drain(..) {
@@ -228,7 +186,7 @@ pub(crate) fn check_split(
 
 /// Checks that ground truth read from `path` stays within the session's frames.
 pub(crate) fn check_truth_frames(
-    truth: &crate::GroundTruth,
+    truth: &PoseSequence,
     frame_count: usize,
     path: &Path,
     session: &str,
@@ -296,12 +254,12 @@ pub(crate) fn split_by_subject(
 }
 
 /// `truth` without its frames at or after `frame_count`.
-pub(crate) fn truth_before(truth: &crate::GroundTruth, frame_count: usize) -> crate::GroundTruth {
+pub(crate) fn truth_before(truth: &PoseSequence, frame_count: usize) -> PoseSequence {
     let joints = truth.joint_names.len();
     let rows: Vec<usize> = (0..truth.frames.len())
         .filter(|&r| truth.frames[r] < frame_count)
         .collect();
-    crate::GroundTruth {
+    PoseSequence {
         joint_names: truth.joint_names.clone(),
         frames: rows.iter().map(|&r| truth.frames[r]).collect(),
         positions: rows

@@ -7,17 +7,18 @@
 //! `t`-th kept mocap sample (every `rat7m_frame_step`-th one whose frame exists in every
 //! camera's videos).
 
-use crate::dataset::{Dataset, OpenOptions, Session};
+use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
 use crate::frame_source::{FrameSource, VideoFrames, VideoView};
-use crate::ground_truth::GroundTruth;
-use crate::layout::Split;
+use crate::options::OpenOptions;
+use crate::project::Split;
 use crate::readers::scene_estimate::{self, SceneInputs};
 use crate::readers::{
     dataset_rig, fit_rig, keep_session, no_sessions, sorted_entries, split_by_subject, Layout,
 };
 use crate::video::{probe, FrameCache, VideoInfo, VideoStream};
 use geometry::matv5::{self, MatFile, StructArray, Value};
+use pose::PoseSequence;
 use rayon::prelude::*;
 use regex::Regex;
 use std::collections::BTreeMap;
@@ -220,7 +221,7 @@ fn open_session(
     for &i in &kept {
         positions.extend(markers.iter().map(|m| m[i]));
     }
-    let ground_truth = GroundTruth {
+    let ground_truth = PoseSequence {
         joint_names,
         frames: (0..kept.len()).collect(),
         positions,

@@ -7,10 +7,10 @@
 //! - fps: the videos'; frame gap: a quarter of a second (at least one frame).
 
 use crate::dataset::Scene;
-use crate::ground_truth::GroundTruth;
 use crate::readers::anipose_config::SceneOverrides;
 use geometry::nalgebra::{Matrix3, Point3, Vector3};
 use geometry::Rig;
+use pose::PoseSequence;
 
 /// What the scene is derived from.
 pub(crate) struct SceneInputs<'a> {
@@ -20,7 +20,7 @@ pub(crate) struct SceneInputs<'a> {
     pub rig: &'a Rig,
     pub fps: f64,
     pub units: &'a str,
-    pub truths: Vec<&'a GroundTruth>,
+    pub truths: Vec<&'a PoseSequence>,
 }
 
 /// The scene of a recording (see the module notes for the order of sources).
@@ -49,7 +49,7 @@ pub(crate) fn derive(inputs: &SceneInputs) -> Scene {
 }
 
 /// Centre and 1.2 x largest side of the 1st..99th percentile box of the finite positions.
-fn truth_box(truths: &[&GroundTruth]) -> Option<([f64; 3], f64)> {
+fn truth_box(truths: &[&PoseSequence]) -> Option<([f64; 3], f64)> {
     let mut axes: [Vec<f64>; 3] = Default::default();
     for p in truths.iter().flat_map(|t| &t.positions) {
         if p.iter().all(|v| v.is_finite()) {
@@ -157,7 +157,7 @@ mod tests {
     #[test]
     fn ground_truth_and_options_take_precedence_over_the_cameras() {
         let rig = ring();
-        let truth = GroundTruth {
+        let truth = PoseSequence {
             joint_names: vec!["a".into(), "b".into(), "c".into()],
             frames: vec![0],
             positions: vec![[0.0, 0.0, 0.0], [10.0, 4.0, f64::NAN], [10.0, 4.0, 2.0]],

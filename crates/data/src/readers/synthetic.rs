@@ -2,21 +2,22 @@
 //! `config.toml` with `[bkind3d]`, `frames/<session>/<camera>/*.png`, ground truth and split.
 //! Without `frames/` the same project is read from its `videos-raw/` like any anipose one.
 
-use crate::dataset::{Dataset, OpenOptions, Scene, Session};
+use crate::dataset::{Dataset, Scene, Session};
 use crate::error::DataError;
 use crate::frame_source::FrameSource;
-use crate::ground_truth::read_csv;
-use crate::layout;
+use crate::options::OpenOptions;
+use crate::project;
 use crate::readers::{
     anipose, check_split, check_truth_frames, dataset_rig, fit_rig, sorted_entries, Layout,
 };
 use geometry::Rig;
+use pose::read_pose_csv;
 use std::path::{Path, PathBuf};
 
 pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
-    let frames_root = root.join(layout::FRAMES);
+    let frames_root = root.join(project::FRAMES);
     if !frames_root.is_dir() {
-        if root.join(layout::VIDEOS).is_dir() {
+        if root.join(project::VIDEOS).is_dir() {
             return anipose::open(root, options, Layout::Synthetic);
         }
         return Err(DataError::layout(
@@ -24,8 +25,8 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
             "missing, and there is no videos-raw/ either: frames/<session>/<camera>/*.png or videos-raw/<session>/<camera>.mp4",
         ));
     }
-    let section = layout::read_scene_section(root)?;
-    let calibration = root.join(layout::CALIBRATION);
+    let section = project::read_scene_section(root)?;
+    let calibration = root.join(project::CALIBRATION);
     let rig = geometry::calib::anipose::read(&calibration).map_err(|e| DataError::Calibration {
         path: calibration.clone(),
         message: e.to_string(),
@@ -48,9 +49,9 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
     let mut sessions = Vec::with_capacity(files.len());
     for (name, views) in files {
         let frame_count = views[0].len();
-        let truth_path = layout::ground_truth_path(root, &name);
+        let truth_path = project::ground_truth_path(root, &name);
         let ground_truth = if truth_path.is_file() {
-            let truth = read_csv(&truth_path)?;
+            let truth = read_pose_csv(&truth_path)?;
             check_truth_frames(&truth, frame_count, &truth_path, &name)?;
             Some(truth)
         } else {
@@ -68,7 +69,7 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
         });
     }
     let mut warnings = Vec::new();
-    let mut split = layout::read_split(root)?;
+    let mut split = project::read_split(root)?;
     check_split(root, &mut split, &sessions, options, &mut warnings)?;
     let rig = dataset_rig(&sessions, &mut warnings);
     Ok(Dataset {
@@ -92,7 +93,7 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
 fn session_files(root: &Path, name: &str, rig: &Rig) -> Result<Vec<Vec<PathBuf>>, DataError> {
     let mut files: Vec<Vec<PathBuf>> = Vec::with_capacity(rig.len());
     for camera in rig.names() {
-        let dir = layout::frame_dir(root, name, camera);
+        let dir = project::frame_dir(root, name, camera);
         if !dir.is_dir() {
             return Err(DataError::layout(
                 &dir,

@@ -2,7 +2,7 @@
 //! sized and coloured by the subject, with a texture frame that moves with the bone.
 
 use super::primitives::{Shape, V3};
-use crate::pose::Pose;
+use crate::kinematics::Pose;
 use crate::skeleton::{Part, Skeleton, Texture};
 use crate::subject::Subject;
 use nalgebra::{Matrix3, Vector3};
@@ -124,12 +124,12 @@ fn ellipsoid_around_bone(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::pose::forward_kinematics;
+    use crate::kinematics::forward_kinematics;
 
     #[test]
     fn every_joint_lies_inside_some_body_part_of_the_rest_pose() {
         for preset in ["rodent", "human"] {
-            let skeleton = Skeleton::from_preset_or_file(preset).unwrap();
+            let skeleton = Skeleton::builtin_or_file(preset).unwrap();
             let subject = Subject::reference(&skeleton);
             let angles = vec![[0.0; 3]; skeleton.len()];
             let pose = forward_kinematics(&skeleton, &subject, Vector3::zeros(), 0.3, &angles);

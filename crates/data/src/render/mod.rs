@@ -7,7 +7,7 @@ pub mod primitives;
 pub mod surface;
 mod view;
 
-use crate::scene::Arena;
+use crate::arena::Arena;
 use body::Primitive;
 use geometry::Rig;
 use image::RgbImage;

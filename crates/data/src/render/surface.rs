@@ -3,7 +3,7 @@
 
 use super::body::Primitive;
 use super::primitives::V3;
-use crate::scene::Arena;
+use crate::arena::Arena;
 use crate::skeleton::Texture;
 
 /// Direction towards the key light (above, slightly to one side).
@@ -189,7 +189,7 @@ mod tests {
 
     #[test]
     fn rays_find_floor_walls_and_sky() {
-        let skeleton = crate::skeleton::Skeleton::from_preset_or_file("rodent").unwrap();
+        let skeleton = crate::skeleton::Skeleton::builtin_or_file("rodent").unwrap();
         let arena = Arena::from_defaults(&skeleton.scene, None);
         let backdrop = Backdrop::new(&arena);
         let eye = V3::new(0.0, 0.0, 800.0);

@@ -9,9 +9,9 @@ use validate::{order_parents_first, validate_values};
 mod validate;
 
 /// Built-in skeletons: (name, TOML text).
-pub const PRESETS: [(&str, &str); 2] = [
-    ("rodent", include_str!("../../presets/rodent.toml")),
-    ("human", include_str!("../../presets/human.toml")),
+pub const BUILTIN: [(&str, &str); 2] = [
+    ("rodent", include_str!("../../skeletons/rodent.toml")),
+    ("human", include_str!("../../skeletons/human.toml")),
 ];
 
 /// The body part drawn for a joint: it spans the bone from the parent joint to this joint.
@@ -198,17 +198,17 @@ pub struct Skeleton {
 }
 
 impl Skeleton {
-    /// A built-in preset by name, or a skeleton TOML file when `preset` is an existing path.
-    pub fn from_preset_or_file(preset: &str) -> Result<Skeleton, DataError> {
-        if let Some((_, text)) = PRESETS.iter().find(|(name, _)| *name == preset) {
-            return Skeleton::parse(text, preset);
+    /// A built-in skeleton by name, or a skeleton TOML file when `name` is an existing path.
+    pub fn builtin_or_file(name: &str) -> Result<Skeleton, DataError> {
+        if let Some((_, text)) = BUILTIN.iter().find(|(builtin, _)| *builtin == name) {
+            return Skeleton::parse(text, name);
         }
-        let path = Path::new(preset);
+        let path = Path::new(name);
         if path.is_file() {
             let text = std::fs::read_to_string(path).map_err(|e| DataError::io(path, e))?;
-            return Skeleton::parse(&text, preset);
+            return Skeleton::parse(&text, name);
         }
-        Err(DataError::UnknownPreset(preset.to_string()))
+        Err(DataError::UnknownSkeleton(name.to_string()))
     }
 
     /// Parses and validates a skeleton TOML text; `source_name` names it in errors.
@@ -257,9 +257,9 @@ mod tests {
 
     #[test]
     fn presets_parse_with_expected_joint_counts() {
-        let rodent = Skeleton::from_preset_or_file("rodent").unwrap();
+        let rodent = Skeleton::builtin_or_file("rodent").unwrap();
         assert!((18..=22).contains(&rodent.len()), "{}", rodent.len());
-        let human = Skeleton::from_preset_or_file("human").unwrap();
+        let human = Skeleton::builtin_or_file("human").unwrap();
         assert_eq!(human.len(), 17);
         for skeleton in [&rodent, &human] {
             assert_eq!(skeleton.parents[0], None);
@@ -270,7 +270,7 @@ mod tests {
     }
 
     fn with_joints(joints: &str) -> String {
-        let rodent = PRESETS[0].1;
+        let rodent = BUILTIN[0].1;
         let head = rodent.split("[[joints]]").next().unwrap();
         format!("{head}{joints}")
     }
@@ -312,9 +312,7 @@ mod tests {
 
     #[test]
     fn unknown_preset_names_the_choices() {
-        let error = Skeleton::from_preset_or_file("zebra")
-            .unwrap_err()
-            .to_string();
+        let error = Skeleton::builtin_or_file("zebra").unwrap_err().to_string();
         assert!(
             error.contains("zebra") && error.contains("rodent"),
             "{error}"

@@ -1,14 +1,14 @@
 //! The synthetic benchmark generator: settings, and the writing of a whole dataset (built in
 //! a temporary folder next to the target, renamed into place only when complete).
 
+use crate::arena::Arena;
 use crate::error::DataError;
-use crate::layout::{SceneSection, Split};
 use crate::motion::{self, Motion};
+use crate::project::{SceneSection, Split};
 use crate::render::body::build_body;
 use crate::render::Renderer;
 use crate::rig_builder::{build_rig, RigSpec};
 use crate::rng::Rng;
-use crate::scene::Arena;
 use crate::skeleton::Skeleton;
 use crate::subject::Subject;
 use crate::video::ffmpeg_available;
@@ -22,7 +22,7 @@ mod write;
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthConfig {
     /// `rodent`, `human` or the path of a skeleton TOML file.
-    pub preset: String,
+    pub skeleton: String,
     /// Sessions, one subject each.
     pub sessions: usize,
     /// Sessions in the test split (`None`: a third, at least one).
@@ -46,7 +46,7 @@ pub struct SynthConfig {
 impl Default for SynthConfig {
     fn default() -> Self {
         SynthConfig {
-            preset: "rodent".into(),
+            skeleton: "rodent".into(),
             sessions: 6,
             test_sessions: None,
             frames: None,
@@ -87,7 +87,7 @@ pub struct Generator {
 impl Generator {
     /// Validates the settings and builds the scene; writes nothing.
     pub fn new(config: &SynthConfig) -> Result<Generator, DataError> {
-        let skeleton = Skeleton::from_preset_or_file(&config.preset)?;
+        let skeleton = Skeleton::builtin_or_file(&config.skeleton)?;
         if config.sessions < 2 {
             return Err(DataError::Config(format!(
                 "need at least 2 sessions (train and test), got {}",

@@ -4,24 +4,15 @@
 use super::{session_name, sheet_frames, Generator, SynthSummary};
 use crate::contact_sheet::{contact_sheet, Overlay};
 use crate::error::DataError;
-use crate::ground_truth::{write_csv, GroundTruth};
-use crate::layout;
 use crate::motion::Motion;
+use crate::project;
 use crate::subject::Subject;
-use crate::video::VideoWriter;
+use crate::video::{OddSize, VideoWriter};
+use pose::{write_pose_csv, PoseSequence};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-
-/// The error for a folder the dataset cannot be staged in.
-fn unwritable(parent: &Path, error: std::io::Error) -> DataError {
-    let cause = std::io::Error::new(
-        error.kind(),
-        format!("cannot create the dataset here ({})", error.kind()),
-    );
-    DataError::io(parent, cause)
-}
 
 /// Frames rendered in parallel before they are handed to the video encoders.
 const CHUNK: usize = 64;
@@ -41,28 +32,11 @@ impl Generator {
                 out.display()
             )));
         }
-        let parent = match out.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let staging = tempfile::Builder::new()
-            .prefix(".bkind3d-synth-partial-")
-            .tempdir_in(&parent)
-            .map_err(|e| unwritable(&parent, e))?;
+        // Leftovers of a killed earlier run (its staging folder) go first.
+        files::remove_stale(files::parent_of(out))?;
+        let staging = files::StagedDir::new(out)?;
         let summary = self.write_into(staging.path(), progress)?;
-        if out.exists() {
-            let trash = tempfile::Builder::new()
-                .prefix(".bkind3d-synth-old-")
-                .tempdir_in(&parent)
-                .map_err(|e| unwritable(&parent, e))?;
-            let old = trash.path().join("old");
-            std::fs::rename(out, &old).map_err(|e| DataError::io(out, e))?;
-        }
-        let staged = staging.keep();
-        if let Err(e) = std::fs::rename(&staged, out) {
-            let _ = std::fs::remove_dir_all(&staged);
-            return Err(DataError::io(out, e));
-        }
+        staging.commit()?;
         Ok(SynthSummary {
             root: out.to_path_buf(),
             ..summary
@@ -76,8 +50,8 @@ impl Generator {
     ) -> Result<SynthSummary, DataError> {
         let mkdir = |p: &Path| std::fs::create_dir_all(p).map_err(|e| DataError::io(p, e));
         mkdir(&root.join("calibration"))?;
-        mkdir(&root.join(layout::GROUND_TRUTH))?;
-        let calibration = root.join(layout::CALIBRATION);
+        mkdir(&root.join(project::GROUND_TRUTH))?;
+        let calibration = root.join(project::CALIBRATION);
         geometry::calib::anipose::write(&self.rig, &calibration).map_err(|e| {
             DataError::Calibration {
                 path: calibration.clone(),
@@ -94,9 +68,9 @@ impl Generator {
             let name = session_name(index);
             let (subject, motion) = self.session(index);
             subjects.insert(name.clone(), subject.name.clone());
-            write_csv(
+            write_pose_csv(
+                &project::ground_truth_path(root, &name),
                 &self.ground_truth(&motion),
-                &layout::ground_truth_path(root, &name),
             )?;
             self.write_session_frames(root, &name, &subject, &motion, &done, total, progress)?;
             if index == 0 {
@@ -125,22 +99,22 @@ impl Generator {
             rig: &self.rig,
         });
         let sheet = contact_sheet(&sheet_rows, overlay);
-        let sheet_path = root.join(layout::CONTACT_SHEET);
+        let sheet_path = root.join(project::CONTACT_SHEET);
         sheet.save(&sheet_path).map_err(|e| DataError::Image {
             path: sheet_path,
             message: e.to_string(),
         })?;
         let scene = self.scene_section();
-        layout::write_config(
+        project::write_config(
             root,
             &format!("bkind3d-synth-{}", self.skeleton.name),
             &scene,
         )?;
-        layout::write_split(root, &split, &subjects)?;
-        let skeleton_path = root.join(layout::SKELETON);
+        project::write_split(root, &split, &subjects)?;
+        let skeleton_path = root.join(project::SKELETON);
         std::fs::write(&skeleton_path, &self.skeleton.source)
             .map_err(|e| DataError::io(&skeleton_path, e))?;
-        let readme_path = root.join(layout::README);
+        let readme_path = root.join(project::README);
         std::fs::write(&readme_path, crate::readme::readme(self, &split))
             .map_err(|e| DataError::io(&readme_path, e))?;
         Ok(SynthSummary {
@@ -153,8 +127,8 @@ impl Generator {
         })
     }
 
-    fn ground_truth(&self, motion: &Motion) -> GroundTruth {
-        GroundTruth {
+    fn ground_truth(&self, motion: &Motion) -> PoseSequence {
+        PoseSequence {
             joint_names: self.skeleton.joint_names(),
             frames: (0..self.frames).collect(),
             positions: motion
@@ -179,7 +153,7 @@ impl Generator {
         let names = self.rig.names();
         let dirs: Vec<PathBuf> = names
             .iter()
-            .map(|c| layout::frame_dir(root, session, c))
+            .map(|c| project::frame_dir(root, session, c))
             .collect();
         if self.config.png {
             dirs.iter()
@@ -187,13 +161,14 @@ impl Generator {
         }
         let mut videos = Vec::new();
         if self.config.video {
-            let dir = root.join(layout::VIDEOS).join(session);
+            let dir = root.join(project::VIDEOS).join(session);
             std::fs::create_dir_all(&dir).map_err(|e| DataError::io(&dir, e))?;
             for camera in &names {
                 videos.push(VideoWriter::spawn(
                     &dir.join(format!("{camera}.mp4")),
                     self.config.size,
                     self.fps,
+                    OddSize::FullChroma,
                 )?);
             }
         }
@@ -205,7 +180,7 @@ impl Generator {
                     let images = self.render_frame(subject, motion, t);
                     if self.config.png {
                         for (image, dir) in images.iter().zip(&dirs) {
-                            layout::write_png(image, &dir.join(layout::frame_file_name(t)))?;
+                            project::write_png(image, &dir.join(project::frame_file_name(t)))?;
                         }
                     }
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -222,6 +197,8 @@ impl Generator {
                 }
             }
         }
-        videos.into_iter().try_for_each(VideoWriter::finish)
+        videos
+            .into_iter()
+            .try_for_each(|video| video.finish().map(drop))
     }
 }

@@ -4,7 +4,7 @@
 
 pub mod matv5;
 
-use data::video::VideoWriter;
+use data::video::{OddSize, VideoWriter};
 use image::RgbImage;
 use std::path::Path;
 use std::process::Command;
@@ -33,7 +33,7 @@ pub fn pattern_frames(n: usize, [w, h]: [u32; 2]) -> Vec<RgbImage> {
 pub fn encode(path: &Path, frames: &[RgbImage], fps: f64) {
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     let size = [frames[0].width(), frames[0].height()];
-    let mut writer = VideoWriter::spawn(path, size, fps).unwrap();
+    let mut writer = VideoWriter::spawn(path, size, fps, OddSize::FullChroma).unwrap();
     for frame in frames {
         writer.push(frame).unwrap();
     }

@@ -5,6 +5,7 @@
 pub mod anipose;
 pub mod dannce;
 mod error;
+pub mod inspect;
 mod mat_camera;
 pub mod pose2sim;
 pub mod rat7m;

@@ -33,7 +33,7 @@ pub enum TrainError {
     #[error(transparent)]
     Preset(#[from] crate::preset::PresetError),
     #[error(transparent)]
-    Frames(#[from] crate::batch::BatchError),
+    Frames(#[from] crate::frames::BatchError),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,
@@ -56,7 +56,7 @@ pub enum RunEnd {
 
 /// A training run in progress.
 pub struct Trainer {
-    session: Setup,
+    setup: Setup,
     sampler: PairSampler,
     curriculum: Curriculum,
     network_optimizer: Optimizer,
@@ -85,7 +85,7 @@ impl Trainer {
                 run.display()
             )));
         }
-        let session = Setup::new(data, options, preset, device, progress)?;
+        let setup = Setup::new(data, options, preset, device, progress)?;
         std::fs::create_dir_all(&paths.checkpoints).map_err(|source| TrainError::Io {
             path: paths.checkpoints.clone(),
             source,
@@ -93,10 +93,10 @@ impl Trainer {
         let config = RunConfig {
             data: data.to_path_buf(),
             data_options: options.clone(),
-            preset: session.preset.clone(),
+            preset: setup.preset.clone(),
         };
         checkpoint::write_atomic(&paths.config, config.to_toml()?.as_bytes())?;
-        Trainer::assemble(session, paths, 0)
+        Trainer::assemble(setup, paths, 0)
     }
 
     /// Resumes the run in `run` from its latest checkpoint; `steps` extends or shortens
@@ -114,10 +114,10 @@ impl Trainer {
         if let Some(steps) = steps {
             preset.train.steps = steps;
         }
-        let mut session = Setup::new(&config.data, &config.data_options, preset, device, progress)?;
-        session.restore(&saved)?;
+        let mut setup = Setup::new(&config.data, &config.data_options, preset, device, progress)?;
+        setup.restore(&saved)?;
         let step = saved.sidecar.step;
-        let mut trainer = Trainer::assemble(session, paths, step)?;
+        let mut trainer = Trainer::assemble(setup, paths, step)?;
         let lookup = |name: &str| saved.tensors.get(name).map(Tensor::shallow_clone);
         let [network_steps, edge_steps] = saved.sidecar.optimizer_steps;
         let corrupt = |message: String| CheckpointError::Sidecar {
@@ -135,16 +135,16 @@ impl Trainer {
         Ok(trainer)
     }
 
-    fn assemble(session: Setup, paths: RunPaths, step: u64) -> Result<Trainer, TrainError> {
-        let train = session.preset.train.clone();
-        let sampler = session.sampler();
+    fn assemble(setup: Setup, paths: RunPaths, step: u64) -> Result<Trainer, TrainError> {
+        let train = setup.preset.train.clone();
+        let sampler = setup.sampler();
         if sampler.is_empty() {
             return Err(TrainError::Input(format!(
                 "no training pair: every training session is shorter than the frame gap + 1 ({} frames)",
-                session.gap + 1
+                setup.gap + 1
             )));
         }
-        let (network, edges) = session.parameter_groups();
+        let (network, edges) = setup.parameter_groups();
         let log = MetricsLog::open(&paths.metrics, step).map_err(|source| TrainError::Io {
             path: paths.metrics.clone(),
             source,
@@ -156,7 +156,7 @@ impl Trainer {
             network_optimizer: Optimizer::new(train.optimizer.clone(), network),
             edge_optimizer: Optimizer::new(train.edge_optimizer.clone(), edges),
             sampler,
-            session,
+            setup,
             step,
             paths,
             log,
@@ -165,7 +165,7 @@ impl Trainer {
 
     /// The resolved preset.
     pub fn preset(&self) -> &Preset {
-        &self.session.preset
+        &self.setup.preset
     }
 
     /// Steps completed.
@@ -175,7 +175,7 @@ impl Trainer {
 
     /// Planned total of steps.
     pub fn total_steps(&self) -> u64 {
-        self.session.preset.train.steps
+        self.setup.preset.train.steps
     }
 
     /// Training pairs and steps per epoch.
@@ -185,7 +185,7 @@ impl Trainer {
 
     /// Bytes of preloaded frames.
     pub fn frame_bytes(&self) -> usize {
-        self.session.frames.bytes()
+        self.setup.frames.bytes()
     }
 
     /// The run folder's paths.
@@ -198,16 +198,16 @@ impl Trainer {
         let started = Instant::now();
         let epoch = self.sampler.epoch_of(self.step);
         let constraints = self.curriculum.constraints_on(epoch);
-        tch::manual_seed(step_seed(self.session.preset.train.seed, self.step));
+        tch::manual_seed(step_seed(self.setup.preset.train.seed, self.step));
         let batch = self.sampler.batch(self.step);
         self.network_optimizer.zero_grad();
         self.edge_optimizer.zero_grad();
-        let terms = self.session.forward_backward(&batch, constraints)?;
+        let terms = self.setup.forward_backward(&batch, constraints)?;
         let grad_norm = clip_grad_norm(
             self.network_optimizer
                 .params()
                 .chain(self.edge_optimizer.params()),
-            self.session.preset.train.grad_clip,
+            self.setup.preset.train.grad_clip,
         );
         let total = terms.total.double_value(&[]);
         if !total.is_finite() || !grad_norm.is_finite() {
@@ -231,7 +231,7 @@ impl Trainer {
             length: value(&terms.length),
             grad_norm,
             constraints,
-            active_edges: self.session.active_edges(),
+            active_edges: self.setup.active_edges(),
             seconds: started.elapsed().as_secs_f64(),
         };
         self.log.append(&metrics).map_err(|source| TrainError::Io {
@@ -249,7 +249,7 @@ impl Trainer {
         stop: &AtomicBool,
         on_step: &mut dyn FnMut(&StepMetrics),
     ) -> Result<RunEnd, TrainError> {
-        let every = self.session.preset.train.checkpoint_every;
+        let every = self.setup.preset.train.checkpoint_every;
         while self.step < self.total_steps() {
             if stop.load(Ordering::SeqCst) {
                 self.save_checkpoint()?;
@@ -279,16 +279,16 @@ impl Trainer {
     }
 
     fn save(&self, dir: &Path, stem: &str) -> Result<PathBuf, TrainError> {
-        let mut tensors = self.session.weights();
+        let mut tensors = self.setup.weights();
         tensors.extend(self.network_optimizer.state_tensors("optimizer/network/"));
         tensors.extend(self.edge_optimizer.state_tensors("optimizer/edges/"));
         let sidecar = Sidecar {
             format: FORMAT_VERSION,
             step: self.step,
-            seed: self.session.preset.train.seed,
+            seed: self.setup.preset.train.seed,
             optimizer_steps: [self.network_optimizer.steps(), self.edge_optimizer.steps()],
-            length_averages: self.session.lengths.clone(),
-            preset: self.session.preset.clone(),
+            length_averages: self.setup.lengths.clone(),
+            preset: self.setup.preset.clone(),
             tensors: TensorFile {
                 file: String::new(),
                 bytes: 0,

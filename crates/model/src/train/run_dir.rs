@@ -1,6 +1,7 @@
-//! The layout of a run folder: `config.toml` (resolved preset + dataset path),
-//! `metrics.jsonl`, `checkpoints/step-XXXXXX.{safetensors,json}` + `checkpoints/latest`,
-//! and `final.{safetensors,json}`.
+//! The layout of a run folder, its one description: `config.toml` (resolved preset + dataset
+//! path), `metrics.jsonl`, `checkpoints/step-XXXXXX.{safetensors,json}` +
+//! `checkpoints/latest`, `final.{safetensors,json}`, and what later commands add:
+//! `predictions/` and `report/`.
 
 use crate::preset::{Preset, PresetError};
 use data::OpenOptions;
@@ -46,6 +47,10 @@ pub struct RunPaths {
     pub config: PathBuf,
     pub metrics: PathBuf,
     pub checkpoints: PathBuf,
+    /// `bkind3d predict`'s default output folder.
+    pub predictions: PathBuf,
+    /// `bkind3d report`'s default output folder.
+    pub report: PathBuf,
 }
 
 impl RunPaths {
@@ -56,6 +61,8 @@ impl RunPaths {
             config: root.join("config.toml"),
             metrics: root.join("metrics.jsonl"),
             checkpoints: root.join("checkpoints"),
+            predictions: root.join("predictions"),
+            report: root.join("report"),
         }
     }
 

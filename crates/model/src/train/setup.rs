@@ -4,12 +4,12 @@
 
 use super::sampling::{Pair, PairSampler};
 use super::TrainError;
-use crate::batch::FrameStore;
-use crate::cameras::CameraTensors;
 use crate::checkpoint::Checkpoint;
-use crate::losses::{LengthAverages, LossTerms, Losses};
-use crate::net::Bkind3d;
+use crate::frames::FrameStore;
+use crate::loss::{LengthAverages, LossTerms, Losses};
+use crate::network::Bkind3d;
 use crate::preset::Preset;
+use crate::volume::cameras::CameraTensors;
 use data::{Dataset, OpenOptions};
 use std::path::Path;
 use tch::{nn, Device, Tensor};

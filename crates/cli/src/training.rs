@@ -1,0 +1,88 @@
+//! Training with a progress bar and a clean stop: what `train` and `demo` run once their
+//! trainer is built.
+
+use crate::interrupt::{stop_flag, Interrupted};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use model::train::metrics::StepMetrics;
+use model::{RunEnd, Trainer};
+use std::time::Instant;
+
+/// Trains to the planned total with a progress bar. On the first SIGINT / SIGTERM it saves
+/// a checkpoint and returns [`Interrupted`].
+pub fn train_to_end(trainer: &mut Trainer) -> Result<()> {
+    let (pairs, per_epoch) = trainer.pairs();
+    eprintln!(
+        "{}: {pairs} training pairs, {per_epoch} steps per epoch, {:.1} MiB of preloaded frames",
+        trainer.paths().root.display(),
+        trainer.frame_bytes() as f64 / (1 << 20) as f64,
+    );
+    let bar = ProgressBar::new(trainer.total_steps()).with_position(trainer.step());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}] {msg}",
+        )
+        .context("progress bar template")?,
+    );
+    let started = Instant::now();
+    let first = trainer.step();
+    let end = trainer.run(stop_flag(), &mut |m: &StepMetrics| {
+        let rate = (m.step - first) as f64 / started.elapsed().as_secs_f64();
+        bar.set_position(m.step);
+        bar.set_message(step_summary(m, rate));
+    })?;
+    bar.finish();
+    match end {
+        RunEnd::Finished => {
+            eprintln!(
+                "finished {} steps; weights in {}",
+                trainer.step(),
+                trainer.paths().final_sidecar().display()
+            );
+            Ok(())
+        }
+        RunEnd::Interrupted => {
+            eprintln!(
+                "interrupted at step {}; checkpoint saved, continue with: bkind3d train --resume {}",
+                trainer.step(),
+                trainer.paths().root.display()
+            );
+            Err(Interrupted.into())
+        }
+    }
+}
+
+/// One line of loss terms and speed.
+fn step_summary(m: &StepMetrics, steps_per_second: f64) -> String {
+    format!(
+        "loss {:.4} (recon {:.4} sep {:.4} len {:.4}) edges {} {:.2} steps/s{}",
+        m.total,
+        m.recon,
+        m.separation,
+        m.length,
+        m.active_edges,
+        steps_per_second,
+        if m.constraints { "" } else { " [recon only]" }
+    )
+}
+
+/// Times the first steps and prints how long the rest will take.
+pub fn announce_duration(trainer: &mut Trainer, timed_steps: u64) -> Result<()> {
+    let remaining = trainer.total_steps().saturating_sub(trainer.step());
+    if remaining <= timed_steps || timed_steps < 2 {
+        return Ok(());
+    }
+    let mut seconds = Vec::new();
+    for _ in 0..timed_steps {
+        seconds.push(trainer.train_step()?.seconds);
+    }
+    // The first step pays for libtorch's warm-up; the others are typical.
+    let typical = seconds[1..].iter().sum::<f64>() / (seconds.len() - 1) as f64;
+    let estimate = typical * (remaining - timed_steps) as f64;
+    eprintln!(
+        "training: {remaining} steps at {typical:.2} s/step: about {:.0} min {:.0} s",
+        (estimate / 60.0).floor(),
+        estimate % 60.0
+    );
+    Ok(())
+}

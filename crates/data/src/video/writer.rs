@@ -1,0 +1,181 @@
+//! The project's one MP4 writer: raw RGB frames piped to ffmpeg's libx264 (single-threaded,
+//! bit-exact flags, so that the same frames give the same file), written to a temporary beside
+//! the target and renamed into place when complete.
+
+use crate::error::DataError;
+use image::RgbImage;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// What to do with an odd width or height, which 4:2:0 chroma cannot encode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OddSize {
+    /// Keep the exact size with 4:4:4 chroma (frames decode back at the size written: what
+    /// datasets need; fewer players show it).
+    FullChroma,
+    /// Pad to even sides with white and use 4:2:0 (plays in every browser: what pictures for
+    /// people need). Even sizes are never padded.
+    PadWhite,
+}
+
+/// One video being encoded.
+pub struct VideoWriter {
+    child: Option<Child>,
+    temporary: PathBuf,
+    path: PathBuf,
+    size: [u32; 2],
+    encoded: [u32; 2],
+}
+
+impl VideoWriter {
+    /// Starts encoding frames of `size` (`[width, height]`) at `fps` into `path` (its
+    /// temporary, until [`VideoWriter::finish`]).
+    pub fn spawn(
+        path: &Path,
+        size: [u32; 2],
+        fps: f64,
+        odd: OddSize,
+    ) -> Result<VideoWriter, DataError> {
+        let fail = |message: String| DataError::Video {
+            path: path.to_path_buf(),
+            message,
+        };
+        if size.contains(&0) || !(fps.is_finite() && fps > 0.0) {
+            return Err(fail(format!(
+                "cannot encode {}x{} frames at {fps} fps",
+                size[0], size[1]
+            )));
+        }
+        let even = size.iter().all(|s| s.is_multiple_of(2));
+        let (encoded, pixel_format) = match (even, odd) {
+            (true, _) => (size, "yuv420p"),
+            (false, OddSize::FullChroma) => (size, "yuv444p"),
+            (false, OddSize::PadWhite) => (size.map(|s| s.div_ceil(2) * 2), "yuv420p"),
+        };
+        let temporary = files::temporary_path(path);
+        let child = Command::new("ffmpeg")
+            .args([
+                "-hide_banner",
+                "-loglevel",
+                "error",
+                "-y",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgb24",
+            ])
+            .args([
+                "-s",
+                &format!("{}x{}", encoded[0], encoded[1]),
+                "-r",
+                &format!("{fps}"),
+                "-i",
+                "-",
+            ])
+            .args([
+                "-c:v",
+                "libx264",
+                "-preset",
+                "medium",
+                "-crf",
+                "15",
+                "-pix_fmt",
+                pixel_format,
+                "-threads",
+                "1",
+            ])
+            .args([
+                "-fflags",
+                "+bitexact",
+                "-flags:v",
+                "+bitexact",
+                "-map_metadata",
+                "-1",
+            ])
+            .arg(&temporary)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| {
+                fail(format!(
+                    "cannot run ffmpeg ({e}); install it (e.g. `apt-get install ffmpeg`)"
+                ))
+            })?;
+        Ok(VideoWriter {
+            child: Some(child),
+            temporary,
+            path: path.to_path_buf(),
+            size,
+            encoded,
+        })
+    }
+
+    /// Appends one frame, which must have the size the writer was started with.
+    pub fn push(&mut self, frame: &RgbImage) -> Result<(), DataError> {
+        let fail = |message: String| DataError::Video {
+            path: self.path.clone(),
+            message,
+        };
+        if [frame.width(), frame.height()] != self.size {
+            return Err(fail(format!(
+                "frame of {}x{} pixels in a {}x{} video",
+                frame.width(),
+                frame.height(),
+                self.size[0],
+                self.size[1]
+            )));
+        }
+        let stdin = self
+            .child
+            .as_mut()
+            .and_then(|c| c.stdin.as_mut())
+            .ok_or_else(|| fail("ffmpeg input closed".into()))?;
+        let written = if self.encoded == self.size {
+            stdin.write_all(frame.as_raw())
+        } else {
+            let mut canvas =
+                RgbImage::from_pixel(self.encoded[0], self.encoded[1], image::Rgb([255; 3]));
+            image::imageops::replace(&mut canvas, frame, 0, 0);
+            stdin.write_all(canvas.as_raw())
+        };
+        written.map_err(|e| fail(format!("ffmpeg stopped reading frames: {e}")))
+    }
+
+    /// Closes the input, waits for ffmpeg to finish the file and renames it into place.
+    pub fn finish(mut self) -> Result<PathBuf, DataError> {
+        let fail = |message: String| DataError::Video {
+            path: self.path.clone(),
+            message,
+        };
+        let mut child = self
+            .child
+            .take()
+            .ok_or_else(|| fail("already finished".into()))?;
+        drop(child.stdin.take());
+        let output = child
+            .wait_with_output()
+            .map_err(|e| fail(format!("waiting for ffmpeg: {e}")))?;
+        if !output.status.success() {
+            let _ = std::fs::remove_file(&self.temporary);
+            return Err(fail(format!(
+                "ffmpeg failed: {}",
+                String::from_utf8_lossy(&output.stderr).trim()
+            )));
+        }
+        files::commit(&self.temporary, &self.path)?;
+        Ok(self.path.clone())
+    }
+}
+
+impl Drop for VideoWriter {
+    /// An unfinished video (an error or an interrupt midway) leaves no file behind.
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+            let _ = std::fs::remove_file(&self.temporary);
+        }
+    }
+}

@@ -1,0 +1,161 @@
+//! The outcome of an evaluation: metric rows (model, centroid baseline, truth -> truth), per-joint
+//! tables and frame counts; serializable (`--json`, the `report` command) and printable.
+
+use crate::metrics::{ErrorTable, Metrics};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Name of the row of the chosen regressor applied to the predictions.
+pub const MODEL_ROW: &str = "model";
+/// Name of the reference row: the mean training pose placed at the true centroid.
+pub const CENTROID_ROW: &str = "centroid baseline";
+/// Name of the sanity row: the regressor fitted from the ground truth to itself.
+pub const TRUTH_ROW: &str = "truth -> truth";
+
+/// The whole evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// The regressor, described (see `Regressor::describe`).
+    pub regressor: String,
+    /// Ground-truth joint names, the order of every per-joint table, `[J_true]`.
+    pub joint_names: Vec<String>,
+    /// Joints per predicted pose (the regressor's input is `3 *` this).
+    pub prediction_joints: usize,
+    /// The body length errors are expressed against.
+    pub body_length: BodyLength,
+    /// Frames of the train split (the regressors are fitted on these only).
+    pub train: SplitSummary,
+    /// Frames of the test split (every metric is computed on these only).
+    pub test: SplitSummary,
+    /// One row per method: [`MODEL_ROW`], [`CENTROID_ROW`], [`TRUTH_ROW`].
+    pub rows: Vec<MethodResult>,
+}
+
+/// The body length and where it came from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BodyLength {
+    /// In world units.
+    pub value: f64,
+    /// How it was obtained.
+    pub definition: String,
+}
+
+/// Frame counts of one split.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SplitSummary {
+    /// SessionPoses names.
+    pub sessions: Vec<String>,
+    /// Ground-truth frames in these sessions.
+    pub truth_frames: usize,
+    /// Frames used (complete ground truth and a complete prediction).
+    pub used_frames: usize,
+    /// Frames excluded because a ground-truth joint is NaN.
+    pub excluded_truth_nan: usize,
+    /// Frames with complete ground truth excluded because a predicted keypoint is NaN.
+    pub excluded_prediction_nan: usize,
+    /// Prediction frames that have no ground-truth frame (ignored).
+    pub unmatched_prediction_frames: usize,
+}
+
+/// The errors of one method on the test split.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MethodResult {
+    /// [`MODEL_ROW`], [`CENTROID_ROW`] or [`TRUTH_ROW`].
+    pub name: String,
+    /// Errors in world units, per joint and averaged.
+    pub errors: ErrorTable,
+    /// The averaged errors in % of the body length.
+    pub percent_of_body_length: Metrics,
+}
+
+impl Evaluation {
+    /// The row of the given name.
+    pub fn row(&self, name: &str) -> Option<&MethodResult> {
+        self.rows.iter().find(|r| r.name == name)
+    }
+
+    /// The row of the model ([`MODEL_ROW`]).
+    pub fn model(&self) -> Option<&MethodResult> {
+        self.row(MODEL_ROW)
+    }
+}
+
+fn metric_values(m: &Metrics) -> [f64; 4] {
+    [m.mpjpe, m.mean_shift_mpjpe, m.pmpjpe, m.n_mpjpe]
+}
+
+const HEADERS: [&str; 4] = ["MPJPE", "MPJPE-ms", "PMPJPE", "N-MPJPE"];
+
+fn write_split(f: &mut fmt::Formatter<'_>, name: &str, s: &SplitSummary) -> fmt::Result {
+    writeln!(
+        f,
+        "{name}: {} session(s) [{}]: {} ground-truth frames, {} used, {} excluded for NaN \
+         ground truth, {} excluded for NaN prediction; {} prediction frames without ground truth",
+        s.sessions.len(),
+        s.sessions.join(", "),
+        s.truth_frames,
+        s.used_frames,
+        s.excluded_truth_nan,
+        s.excluded_prediction_nan,
+        s.unmatched_prediction_frames
+    )
+}
+
+fn write_row(f: &mut fmt::Formatter<'_>, label: &str, units: &Metrics, body: f64) -> fmt::Result {
+    write!(f, "{label:<20}")?;
+    for v in metric_values(units) {
+        write!(f, " {v:>10.3}")?;
+    }
+    write!(f, "  |")?;
+    for v in metric_values(&units.scaled(100.0 / body)) {
+        write!(f, " {v:>9.2}%")?;
+    }
+    writeln!(f)
+}
+
+fn write_header(f: &mut fmt::Formatter<'_>, first: &str) -> fmt::Result {
+    write!(f, "{first:<20}")?;
+    for h in HEADERS {
+        write!(f, " {h:>10}")?;
+    }
+    write!(f, "  |")?;
+    for h in HEADERS {
+        write!(f, " {h:>10}")?;
+    }
+    writeln!(f)
+}
+
+impl fmt::Display for Evaluation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "regressor: {}", self.regressor)?;
+        write_split(f, "train", &self.train)?;
+        write_split(f, "test", &self.test)?;
+        writeln!(
+            f,
+            "body length: {:.3} world units ({})",
+            self.body_length.value, self.body_length.definition
+        )?;
+        writeln!(
+            f,
+            "MPJPE-ms: MPJPE after removing the mean shift (the paper's MPJPE); PMPJPE: after \
+             similarity alignment without reflection; N-MPJPE: after the optimal scale\n"
+        )?;
+        writeln!(f, "test split, world units | % of body length")?;
+        write_header(f, "method")?;
+        let body = self.body_length.value;
+        for row in &self.rows {
+            write_row(f, &row.name, &row.errors.mean, body)?;
+        }
+        if let Some(model) = self.row(MODEL_ROW) {
+            writeln!(
+                f,
+                "\nper joint ({MODEL_ROW}), world units | % of body length"
+            )?;
+            write_header(f, "joint")?;
+            for (name, m) in self.joint_names.iter().zip(&model.errors.per_joint) {
+                write_row(f, name, m, body)?;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,57 @@
+//! Configuration of the losses: the `[loss]` table of a preset.
+
+use crate::network::config::positive;
+use crate::ModelError;
+use serde::{Deserialize, Serialize};
+
+/// Weights and shapes of the losses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LossConfig {
+    /// VGG16 layers of the perceptual loss, among relu1_2, relu2_2, relu3_2, relu4_2.
+    pub perceptual_layers: Vec<String>,
+    /// Weight of each layer's feature MSE (the authors' 1 / fixed scale), same order.
+    pub perceptual_weights: Vec<f64>,
+    /// Weight of the pixel MSE between target and reconstruction.
+    pub pixel_weight: f64,
+    /// Weight w_s of the separation loss.
+    pub w_sep: f64,
+    /// sigma_s of the separation loss, cube-normalized units ([-1, 1] over the cube).
+    pub sigma_sep: f64,
+    /// Weight w_r of the length loss.
+    pub w_len: f64,
+    /// Momentum of the running average of edge lengths (0.99).
+    pub length_momentum: f64,
+    /// SSIM Gaussian window side (11) and sigma (1.5).
+    pub ssim_window: usize,
+    pub ssim_sigma: f64,
+    /// Sigma of the Gaussian blur of the structure map (1).
+    pub blur_sigma: f64,
+}
+
+impl LossConfig {
+    /// Checks layers and weights pair up and the numbers make sense.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let bad = |m: String| Err(ModelError::Config(m));
+        if self.perceptual_layers.len() != self.perceptual_weights.len() {
+            return bad("perceptual_layers and perceptual_weights differ in length".into());
+        }
+        if let Some(l) = self
+            .perceptual_layers
+            .iter()
+            .find(|l| crate::loss::perceptual::tap_index(l).is_none())
+        {
+            return bad(format!("unknown perceptual layer '{l}'"));
+        }
+        if self.ssim_window.is_multiple_of(2)
+            || !positive(self.ssim_sigma)
+            || !positive(self.blur_sigma)
+        {
+            return bad("ssim_window must be odd and the sigmas positive".into());
+        }
+        if !positive(self.sigma_sep) || !(0.0..1.0).contains(&self.length_momentum) {
+            return bad("sigma_sep must be > 0 and length_momentum in [0, 1)".into());
+        }
+        Ok(())
+    }
+}

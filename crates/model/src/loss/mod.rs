@@ -1,0 +1,239 @@
+//! Training losses: perceptual (frozen VGG16) + pixel reconstruction of the SSIM structure
+//! target summed over views, separation and learned-length constraints in cube-normalized
+//! units, and the curriculum that switches the constraints on.
+
+pub mod config;
+pub mod perceptual;
+pub mod ssim;
+
+use crate::loss::config::LossConfig;
+use crate::loss::perceptual::{tap_index, Vgg16};
+use crate::loss::ssim::frame_pair_target;
+use crate::network::{Bkind3d, TrainOutput};
+use crate::volume::cameras::CameraTensors;
+use crate::ModelError;
+use serde::{Deserialize, Serialize};
+use tch::{Device, Kind, Tensor};
+
+/// Running average of each pair's 3D length (cube-normalized units), plain numbers with no
+/// autograd history; the trainer checkpoints it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LengthAverages {
+    /// Average length per pair (meaningful where `seen`).
+    pub values: Vec<f64>,
+    /// Whether the pair has had a first (active) sample.
+    pub seen: Vec<bool>,
+}
+
+impl LengthAverages {
+    /// No sample yet for `pairs` pairs.
+    pub fn new(pairs: usize) -> Self {
+        LengthAverages {
+            values: vec![0.0; pairs],
+            seen: vec![false; pairs],
+        }
+    }
+
+    /// avg <- momentum avg + (1 - momentum) batch_mean for active pairs (the first sample
+    /// sets the average).
+    pub fn update(&mut self, batch_means: &[f64], active: &[bool], momentum: f64) {
+        for p in 0..self.values.len() {
+            if active[p] {
+                self.values[p] = if self.seen[p] {
+                    momentum * self.values[p] + (1.0 - momentum) * batch_means[p]
+                } else {
+                    batch_means[p]
+                };
+                self.seen[p] = true;
+            }
+        }
+    }
+}
+
+/// The loss terms of one step, each a scalar tensor (`total` carries the gradient).
+#[derive(Debug)]
+pub struct LossTerms {
+    pub total: Tensor,
+    /// perceptual + pixel.
+    pub recon: Tensor,
+    pub perceptual: Tensor,
+    pub pixel: Tensor,
+    /// Computed every step for logging; in `total` only when the constraints are on.
+    pub separation: Tensor,
+    pub length: Tensor,
+}
+
+/// The losses with their frozen VGG16.
+#[derive(Debug)]
+pub struct Losses {
+    vgg: Vgg16,
+    taps: Vec<usize>,
+    config: LossConfig,
+}
+
+impl Losses {
+    /// Checks `config` and loads the VGG16 weights on `device` (outside any VarStore: they
+    /// are neither trained nor checkpointed).
+    pub fn new(config: &LossConfig, device: Device) -> Result<Self, ModelError> {
+        config.validate()?;
+        let mut taps: Vec<usize> = config
+            .perceptual_layers
+            .iter()
+            .filter_map(|l| tap_index(l))
+            .collect();
+        taps.sort_unstable();
+        Ok(Losses {
+            vgg: Vgg16::load(device)?,
+            taps,
+            config: config.clone(),
+        })
+    }
+
+    /// Loss terms of `out` for frames `[N, V, 3, H, W]` at t and t+k. Updates
+    /// `length_state` (active pairs, after the loss has used the previous average).
+    pub fn compute(
+        &self,
+        out: &TrainOutput,
+        frames_t: &Tensor,
+        frames_tk: &Tensor,
+        constraints_on: bool,
+        length_state: &mut LengthAverages,
+    ) -> LossTerms {
+        let c = &self.config;
+        let target = frame_pair_target(
+            frames_t,
+            frames_tk,
+            c.ssim_window,
+            c.ssim_sigma,
+            c.blur_sigma,
+        );
+        let (perceptual, pixel) = self.reconstruction(&out.reconstruction, &target);
+        let recon = &perceptual + &pixel;
+        let points = Tensor::cat(&[&out.t.normalized, &out.tk.normalized], 0);
+        let separation = separation_loss(&points, c.sigma_sep);
+        let active: Vec<bool> =
+            Vec::<f64>::try_from(out.raw_edge_weights.detach().to_kind(Kind::Double))
+                .map(|raw| raw.iter().map(|&r| r > 0.0).collect())
+                .unwrap_or_else(|_| vec![false; out.pairs.len()]);
+        let (length, batch_means) = length_loss(&points, &out.pairs, &active, length_state);
+        length_state.update(&batch_means, &active, c.length_momentum);
+        let total = if constraints_on {
+            &recon + &length * c.w_len + &separation * c.w_sep
+        } else {
+            recon.shallow_clone()
+        };
+        LossTerms {
+            total,
+            recon,
+            perceptual,
+            pixel,
+            separation,
+            length,
+        }
+    }
+
+    /// One training pass of `net` on frames `[N, V, 3, H, W]` at t and t+k: forward, the
+    /// loss terms (see [`Self::compute`]), and their gradients in every parameter.
+    pub fn backpropagate(
+        &self,
+        net: &Bkind3d,
+        cams: &CameraTensors,
+        frames_t: &Tensor,
+        frames_tk: &Tensor,
+        constraints_on: bool,
+        length_state: &mut LengthAverages,
+    ) -> LossTerms {
+        let out = net.forward_train(frames_t, frames_tk, cams);
+        let terms = self.compute(&out, frames_t, frames_tk, constraints_on, length_state);
+        net.backward(&out, &terms.total);
+        terms
+    }
+
+    /// (perceptual, pixel) between `reconstruction` and `target`, both `[N, V, 1, H, W]`:
+    /// per view the weighted MSEs (mean over batch, channels, pixels), summed over views.
+    pub fn reconstruction(&self, reconstruction: &Tensor, target: &Tensor) -> (Tensor, Tensor) {
+        let s = reconstruction.size();
+        let (n, v) = (s[0], s[1]);
+        let flat = |x: &Tensor| x.reshape([n * v, s[2], s[3], s[4]]);
+        let per_view_mse = |a: &Tensor, b: &Tensor| {
+            (a - b)
+                .square()
+                .view([n, v, -1])
+                .mean_dim(&[0i64, 2][..], false, Kind::Float)
+                .sum(Kind::Float)
+        };
+        let pixel = per_view_mse(reconstruction, target) * self.config.pixel_weight;
+        let mut perceptual = Tensor::zeros([], (Kind::Float, reconstruction.device()));
+        if self.taps.is_empty() {
+            return (perceptual, pixel);
+        }
+        let target_features = tch::no_grad(|| self.vgg.features(&flat(target), &self.taps));
+        let features = self.vgg.features(&flat(reconstruction), &self.taps);
+        for (layer, weight) in self
+            .config
+            .perceptual_layers
+            .iter()
+            .zip(&self.config.perceptual_weights)
+        {
+            let Some(i) = tap_index(layer).and_then(|t| self.taps.iter().position(|&x| x == t))
+            else {
+                continue;
+            };
+            perceptual += per_view_mse(&features[i], &target_features[i]) * *weight;
+        }
+        (perceptual, pixel)
+    }
+}
+
+/// sum_{i != j} exp(-|u_i - u_j|^2 / (2 sigma^2)) for points `[M, J, 3]`, mean over M.
+pub fn separation_loss(points: &Tensor, sigma: f64) -> Tensor {
+    let j = points.size()[1];
+    let diff = points.unsqueeze(2) - points.unsqueeze(1);
+    let d2 = diff.square().sum_dim_intlist(-1, false, points.kind());
+    let all =
+        (d2 * (-0.5 / (sigma * sigma)))
+            .exp()
+            .sum_dim_intlist(&[1i64, 2][..], false, points.kind());
+    (all - j as f64).mean(points.kind())
+}
+
+/// Length loss over active pairs of points `[M, J, 3]`: sum_p mean_M (l_p - avg_p)^2 (pairs
+/// without an average yet contribute 0), and the batch mean length per pair (detached).
+pub fn length_loss(
+    points: &Tensor,
+    pairs: &[(usize, usize)],
+    active: &[bool],
+    averages: &LengthAverages,
+) -> (Tensor, Vec<f64>) {
+    let device = points.device();
+    let index = |pick: fn(&(usize, usize)) -> usize| {
+        Tensor::from_slice(&pairs.iter().map(|p| pick(p) as i64).collect::<Vec<_>>())
+            .to_device(device)
+    };
+    let a = points.index_select(1, &index(|p| p.0));
+    let b = points.index_select(1, &index(|p| p.1));
+    let lengths = ((a - b).square().sum_dim_intlist(-1, false, points.kind()) + 1e-12).sqrt();
+    let batch_means =
+        Vec::<f64>::try_from(lengths.detach().mean_dim(0, false, Kind::Double)).unwrap_or_default();
+    let weights: Vec<f64> = (0..pairs.len())
+        .map(|p| {
+            if active[p] && averages.seen[p] {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mask = Tensor::from_slice(&weights)
+        .to_kind(points.kind())
+        .to_device(device);
+    let target = Tensor::from_slice(&averages.values)
+        .to_kind(points.kind())
+        .to_device(device);
+    let loss = ((lengths - target)
+        .square()
+        .mean_dim(0, false, points.kind())
+        * mask)
+        .sum(points.kind());
+    (loss, batch_means)
+}

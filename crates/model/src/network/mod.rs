@@ -1,0 +1,344 @@
+//! The whole BKinD-3D network: shared encoder and geometry head over views and times, the
+//! volumetric bottleneck (unprojection, view aggregation, V2V, soft-argmax), projection,
+//! keypoint drawings and the reconstruction decoder.
+
+pub mod config;
+pub mod decoder;
+pub mod encoder;
+pub mod head;
+pub mod v2v;
+
+use crate::network::config::{Bottleneck, ModelConfig};
+use crate::network::decoder::Decoder;
+use crate::network::encoder::Encoder;
+use crate::network::head::GeometryHead;
+use crate::network::v2v::V2v;
+use crate::volume::cameras::CameraTensors;
+use crate::volume::edges::{edge_maps, keypoint_pairs, point_maps};
+use crate::volume::project::project_points;
+use crate::volume::softargmax::soft_argmax;
+use crate::volume::unproject::{aggregate_views, unproject, VoxelGrid};
+use crate::ModelError;
+use tch::{nn, Tensor};
+
+/// Raw edge weight at initialization: softplus(1) = 1.31, every pair active.
+const INITIAL_RAW_EDGE_WEIGHT: f64 = 1.0;
+
+/// 3D keypoints of a batch and what they look like in each view.
+#[derive(Debug)]
+pub struct KeypointOutput {
+    /// `[N, J, 3]` world units.
+    pub keypoints: Tensor,
+    /// `[N, J, 3]` cube-normalized units ([-1, 1] over the cube).
+    pub normalized: Tensor,
+    /// `[N, V, J, 2]` projections, normalized image coordinates.
+    pub keypoints_2d: Tensor,
+    /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached).
+    pub confidence: Tensor,
+}
+
+/// Everything the losses need from one training step.
+#[derive(Debug)]
+pub struct TrainOutput {
+    /// `[N, V, 1, H, W]` predicted spatiotemporal difference S_hat.
+    pub reconstruction: Tensor,
+    /// Keypoints at t and at t+k.
+    pub t: KeypointOutput,
+    pub tk: KeypointOutput,
+    /// `[P]` softplus'd edge weights and `[P]` raw ones (active = raw > 0).
+    pub edge_weights: Tensor,
+    pub raw_edge_weights: Tensor,
+    /// The P keypoint pairs, in the order of the weights.
+    pub pairs: Vec<(usize, usize)>,
+    /// Set when the V2V activations were not kept (`v2v.recompute`).
+    recompute: Option<Recompute>,
+}
+
+/// What [`Bkind3d::backward`] needs to recompute the volumetric stages that training did
+/// not keep (`v2v.recompute`). The graph is cut at the V2V output, at its input and at the
+/// decoder's encoder features, so backward runs as three passes that each hold one stage's
+/// activations: the loss down to the cuts; V2V again, down to its input; the unprojection
+/// again, into the head and the encoder (which the last two cuts lead back to) once.
+#[derive(Debug)]
+struct Recompute {
+    volumetric: VolumetricCut,
+    /// The encoder's deepest features with their graph, and the leaf the decoder read.
+    features: Tensor,
+    features_leaf: Tensor,
+}
+
+/// The volumetric stages run without autograd.
+#[derive(Debug)]
+struct VolumetricCut {
+    /// Heatmaps `[M, V, C, h, w]` with their graph back to the encoder, and the grid they
+    /// were unprojected with.
+    heatmaps: Tensor,
+    grid: VoxelGrid,
+    /// The aggregated volumes: a leaf that collects the V2V input's gradient.
+    volumes: Tensor,
+    /// The V2V output: a leaf that collects the loss gradient.
+    keypoint_volumes: Tensor,
+}
+
+/// The encoder's deepest features and the keypoints of a batch of frame sets.
+struct Encoded {
+    features: Tensor,
+    keypoints: KeypointOutput,
+    /// Set when the volumetric stages ran without autograd.
+    volumetric_cut: Option<VolumetricCut>,
+}
+
+#[derive(Debug)]
+pub struct Bkind3d {
+    config: ModelConfig,
+    encoder: Encoder,
+    head: GeometryHead,
+    v2v: V2v,
+    decoder: Decoder,
+    raw_edges: Tensor,
+    pairs: Vec<(usize, usize)>,
+}
+
+impl Bkind3d {
+    /// Builds the network under `vs`; the edge weights live under `vs / "edges"` (their
+    /// own optimizer). The configuration must have passed `ModelConfig::validate`.
+    pub fn new(vs: &nn::Path, config: &ModelConfig) -> Self {
+        let encoder = Encoder::new(&(vs / "encoder"), &config.encoder);
+        let widths = encoder.widths();
+        let drawing = match config.bottleneck {
+            Bottleneck::Edge => 2,
+            Bottleneck::Point => 2 * config.keypoints,
+        };
+        let pairs = keypoint_pairs(config.keypoints);
+        Bkind3d {
+            head: GeometryHead::new(
+                &(vs / "head"),
+                widths,
+                config.head_width,
+                config.heatmap_channels,
+            ),
+            v2v: V2v::new(
+                &(vs / "v2v"),
+                &config.v2v,
+                config.heatmap_channels,
+                config.keypoints,
+            ),
+            decoder: Decoder::new(
+                &(vs / "decoder"),
+                widths[3],
+                drawing,
+                &config.decoder_widths,
+            ),
+            raw_edges: (vs / "edges").var(
+                "raw",
+                &[pairs.len() as i64],
+                nn::Init::Const(INITIAL_RAW_EDGE_WEIGHT),
+            ),
+            pairs,
+            encoder,
+            config: config.clone(),
+        }
+    }
+
+    pub fn config(&self) -> &ModelConfig {
+        &self.config
+    }
+
+    /// `[P]` softplus of the raw edge weights.
+    pub fn edge_weights(&self) -> Tensor {
+        self.raw_edges.softplus()
+    }
+
+    /// `[P]` raw edge weights; a pair is active (in the skeleton) when its raw weight is > 0.
+    pub fn raw_edge_weights(&self) -> Tensor {
+        self.raw_edges.shallow_clone()
+    }
+
+    /// The keypoint pairs (m, n), m < n, in weight order.
+    pub fn edge_pairs(&self) -> Vec<(usize, usize)> {
+        self.pairs.clone()
+    }
+
+    /// Checks `frames` is `[N, V, 3, S, S]` with V = the cameras' views, S = input_size.
+    pub fn check_frames(&self, frames: &Tensor, cams: &CameraTensors) -> Result<(), ModelError> {
+        let s = self.config.input_size as i64;
+        let expected = [cams.views() as i64, 3, s, s];
+        let size = frames.size();
+        if size.len() != 5 || size[1..] != expected {
+            return Err(ModelError::Input(format!(
+                "frames have shape {size:?}, expected [N, {}, 3, {s}, {s}]",
+                cams.views()
+            )));
+        }
+        Ok(())
+    }
+
+    /// 3D keypoints of frames `[N, V, 3, H, W]` (float in [0, 1]); see [`KeypointOutput`].
+    pub fn keypoints(&self, frames: &Tensor, cams: &CameraTensors, train: bool) -> KeypointOutput {
+        self.encode(frames, cams, train).keypoints
+    }
+
+    /// One training forward pass: frames at t and t+k `[N, V, 3, H, W]` go through the
+    /// encoder in one batch of 2 N V images.
+    pub fn forward_train(
+        &self,
+        frames_t: &Tensor,
+        frames_tk: &Tensor,
+        cams: &CameraTensors,
+    ) -> TrainOutput {
+        let size = frames_t.size();
+        let (n, v) = (size[0], size[1]);
+        let encoded = self.encode(&Tensor::cat(&[frames_t, frames_tk], 0), cams, true);
+        let both = encoded.keypoints;
+        let features_t = encoded.features.narrow(0, 0, n * v);
+        let (features_t, recompute) = match encoded.volumetric_cut {
+            None => (features_t, None),
+            Some(volumetric) => {
+                let features_leaf = features_t.detach().set_requires_grad(true);
+                let cut = Recompute {
+                    volumetric,
+                    features: features_t,
+                    features_leaf: features_leaf.shallow_clone(),
+                };
+                (features_leaf, Some(cut))
+            }
+        };
+        let (h, w) = (size[3], size[4]);
+        let weights = self.edge_weights();
+        let drawings: Vec<Tensor> = self
+            .config
+            .edge_variances
+            .iter()
+            .enumerate()
+            .map(|(i, &variance)| {
+                let scale = 32 >> i;
+                let grid = (h / scale, w / scale);
+                let maps = match self.config.bottleneck {
+                    Bottleneck::Edge => {
+                        edge_maps(&both.keypoints_2d, &self.pairs, &weights, grid, variance)
+                    }
+                    Bottleneck::Point => point_maps(&both.keypoints_2d, grid, variance),
+                };
+                // [2N, V, E, h, w] -> [N V, 2 E, h, w]: t and t+k side by side per view.
+                let e = maps.size()[2];
+                let halves = maps.view([2, n * v, e, grid.0, grid.1]);
+                Tensor::cat(&[halves.get(0), halves.get(1)], 1)
+            })
+            .collect();
+        let reconstruction = self
+            .decoder
+            .forward_t(&features_t, &drawings, true)
+            .view([n, v, 1, h, w]);
+        let split = |t: &Tensor| {
+            let parts = t.split(n, 0);
+            (parts[0].shallow_clone(), parts[1].shallow_clone())
+        };
+        let (k_t, k_tk) = split(&both.keypoints);
+        let (u_t, u_tk) = split(&both.normalized);
+        let (p_t, p_tk) = split(&both.keypoints_2d);
+        let (c_t, c_tk) = split(&both.confidence);
+        TrainOutput {
+            reconstruction,
+            t: KeypointOutput {
+                keypoints: k_t,
+                normalized: u_t,
+                keypoints_2d: p_t,
+                confidence: c_t,
+            },
+            tk: KeypointOutput {
+                keypoints: k_tk,
+                normalized: u_tk,
+                keypoints_2d: p_tk,
+                confidence: c_tk,
+            },
+            raw_edge_weights: self.raw_edge_weights(),
+            edge_weights: weights,
+            pairs: self.pairs.clone(),
+            recompute,
+        }
+    }
+
+    /// Back-propagates `loss`, a function of `out`, into every parameter (recomputing the
+    /// volumetric stages on the way when their activations were not kept).
+    pub fn backward(&self, out: &TrainOutput, loss: &Tensor) {
+        loss.backward();
+        let Some(cut) = &out.recompute else {
+            return;
+        };
+        let pull = |with_graph: &Tensor, leaf: &Tensor| {
+            let gradient = leaf.grad();
+            gradient
+                .defined()
+                .then(|| (with_graph * gradient).sum(with_graph.kind()))
+        };
+        let volumetric = &cut.volumetric;
+        let statistics = self.v2v.running_statistics();
+        let again = self.v2v.forward_t(&volumetric.volumes, true);
+        if let Some(surrogate) = pull(&again, &volumetric.keypoint_volumes) {
+            surrogate.backward();
+        }
+        drop(again);
+        self.v2v.restore_running_statistics(&statistics);
+        let volumes = aggregate_views(&unproject(&volumetric.heatmaps, &volumetric.grid));
+        let surrogate = [
+            pull(&volumes, &volumetric.volumes),
+            pull(&cut.features, &cut.features_leaf),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(|a, b| a + b);
+        if let Some(surrogate) = surrogate {
+            surrogate.backward();
+        }
+    }
+
+    /// Frames `[M, V, 3, H, W]` -> deepest encoder features `[M V, F, H/32, W/32]` and
+    /// keypoints of the M samples.
+    fn encode(&self, frames: &Tensor, cams: &CameraTensors, train: bool) -> Encoded {
+        let size = frames.size();
+        let (m, v) = (size[0], size[1]);
+        let images = frames.reshape([m * v, size[2], size[3], size[4]]);
+        let mut pyramid = self.encoder.forward_t(&images, train);
+        let heatmaps = self.head.forward_t(&pyramid, train);
+        let deepest = pyramid.pop().expect("the encoder returns four levels");
+        drop(pyramid);
+        let hs = heatmaps.size();
+        let heatmaps = heatmaps.view([m, v, hs[1], hs[2], hs[3]]);
+        let grid = VoxelGrid::new(cams, self.config.volume_side);
+        let cut = train && self.config.v2v.recompute && heatmaps.requires_grad();
+        let (keypoint_volumes, volumetric_cut) = if cut {
+            let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid)))
+                .set_requires_grad(true);
+            let output =
+                tch::no_grad(|| self.v2v.forward_t(&volumes, true)).set_requires_grad(true);
+            let cut = VolumetricCut {
+                heatmaps,
+                grid,
+                volumes,
+                keypoint_volumes: output.shallow_clone(),
+            };
+            (output, Some(cut))
+        } else {
+            let volumes = aggregate_views(&unproject(&heatmaps, &grid));
+            (self.v2v.forward_t(&volumes, train), None)
+        };
+        let centres = cams.voxel_centres(self.config.volume_side);
+        let located = soft_argmax(
+            &keypoint_volumes,
+            &centres,
+            self.config.softargmax_multiplier,
+        );
+        let projection = project_points(&located.points, cams);
+        let output = KeypointOutput {
+            normalized: cams.to_cube_units(&located.points),
+            keypoints: located.points,
+            keypoints_2d: projection.normalized,
+            confidence: located.peak,
+        };
+        Encoded {
+            features: deepest,
+            keypoints: output,
+            volumetric_cut,
+        }
+    }
+}

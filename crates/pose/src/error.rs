@@ -1,0 +1,63 @@
+//! The error of a pose file that could not be read or written, naming the file.
+
+use std::io::{self, BufWriter};
+use std::path::{Path, PathBuf};
+
+/// A pose file that could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum FormatError {
+    /// The file system refused.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the system said.
+        #[source]
+        source: io::Error,
+    },
+    /// A line that does not parse.
+    #[error("{}: line {line}: {problem}", path.display())]
+    Line {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        problem: String,
+    },
+    /// A file whose content is not what the format requires.
+    #[error("{}: {problem}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The file could not be written.
+    #[error(transparent)]
+    Write(#[from] files::WriteError),
+}
+
+impl FormatError {
+    pub(crate) fn invalid(path: &Path, problem: impl Into<String>) -> FormatError {
+        FormatError::Invalid {
+            path: path.to_path_buf(),
+            problem: problem.into(),
+        }
+    }
+
+    pub(crate) fn io(path: &Path, source: io::Error) -> FormatError {
+        FormatError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// Writes `path` atomically (see [`files::write_atomic_with`]).
+pub(crate) fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<std::fs::File>) -> io::Result<()>,
+) -> Result<(), FormatError> {
+    Ok(files::write_atomic_with(path, write)?)
+}

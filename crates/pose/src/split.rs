@@ -1,0 +1,97 @@
+//! `split.toml`: which sessions train the model and fit the regressor, and which are scored.
+
+use crate::error::{write_atomically, FormatError};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+/// Train and test sessions (different subjects): `train = ["s1", ...]`, `test = ["s3", ...]`
+/// (a missing list is empty; other keys, such as `[subjects]`, are ignored when reading).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+pub struct Split {
+    /// Sessions the model trains on and the regressor is fitted on.
+    #[serde(default)]
+    pub train: Vec<String>,
+    /// Sessions that are scored.
+    #[serde(default)]
+    pub test: Vec<String>,
+}
+
+impl Split {
+    /// True when `session` is in the train list.
+    pub fn is_train(&self, session: &str) -> bool {
+        self.train.iter().any(|s| s == session)
+    }
+
+    /// True when `session` is in the test list.
+    pub fn is_test(&self, session: &str) -> bool {
+        self.test.iter().any(|s| s == session)
+    }
+}
+
+/// Reads `split.toml`.
+pub fn read_split(path: &Path) -> Result<Split, FormatError> {
+    let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
+    toml::from_str(&text).map_err(|e| {
+        FormatError::invalid(
+            path,
+            format!("not a split (train = [...], test = [...]): {e}"),
+        )
+    })
+}
+
+#[derive(Serialize)]
+struct SplitFile<'a> {
+    train: &'a [String],
+    test: &'a [String],
+    /// Session -> subject.
+    subjects: &'a BTreeMap<String, String>,
+}
+
+/// Writes `split.toml` with the subject of every session (atomically).
+pub fn write_split(
+    path: &Path,
+    split: &Split,
+    subjects: &BTreeMap<String, String>,
+) -> Result<(), FormatError> {
+    let text = toml::to_string(&SplitFile {
+        train: &split.train,
+        test: &split.test,
+        subjects,
+    })
+    .map_err(|e| FormatError::invalid(path, e.to_string()))?;
+    write_atomically(path, |out| out.write_all(text.as_bytes()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_written_split_reads_back_with_its_subjects_ignored() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("split.toml");
+        let split = Split {
+            train: vec!["a".into(), "b".into()],
+            test: vec!["c".into()],
+        };
+        let subjects = BTreeMap::from([("a".to_string(), "rat1".to_string())]);
+        write_split(&path, &split, &subjects).unwrap();
+        let back = read_split(&path).unwrap();
+        assert_eq!(back, split);
+        assert!(back.is_train("b") && back.is_test("c") && !back.is_test("a"));
+    }
+
+    #[test]
+    fn a_split_that_is_not_toml_names_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("split.toml");
+        std::fs::write(&path, "train = [").unwrap();
+        let error = read_split(&path).unwrap_err().to_string();
+        assert!(
+            error.contains("split.toml") && error.contains("not a split"),
+            "{error}"
+        );
+    }
+}

@@ -1,0 +1,161 @@
+//! The frames a report shows: test frames of the first shown session over every camera with
+//! the discovered keypoints and the true joints projected, their 3D views, and the overlay
+//! video of every frame.
+
+use crate::error::ReportError;
+use crate::page::overlay::ViewOverlay;
+use crate::page::plots::Pose3dView;
+use crate::page::{frame_strip, FrameSet, ReportInput};
+use data::video::{OddSize, VideoWriter};
+use data::Dataset;
+use geometry::nalgebra::Point3;
+use pose::{KeypointArchive, PoseSequence};
+use std::path::{Path, PathBuf};
+
+/// The test sessions (all sessions when there is no split) with predictions, as indices.
+fn shown_sessions(dataset: &Dataset, archives: &[Option<KeypointArchive>]) -> Vec<usize> {
+    (0..dataset.sessions.len())
+        .filter(|&i| archives[i].is_some())
+        .filter(|&i| {
+            dataset.split.as_ref().is_none_or(|split| {
+                split.test.is_empty() || split.is_test(&dataset.sessions[i].name)
+            })
+        })
+        .collect()
+}
+
+/// Pixels of `points` in camera `view` of session `index` (`None` behind it or not finite).
+fn project(
+    dataset: &Dataset,
+    index: usize,
+    view: usize,
+    points: &[[f64; 3]],
+) -> Vec<Option<[f64; 2]>> {
+    let camera = &dataset.sessions[index].rig.cameras()[view];
+    points
+        .iter()
+        .map(|p| {
+            let pixel = camera.project(&Point3::from(*p))?;
+            (pixel.x.is_finite() && pixel.y.is_finite()).then_some([pixel.x, pixel.y])
+        })
+        .collect()
+}
+
+/// Keypoints `[K]` and true joints `[J]` of frame `t` of session `index`.
+fn pose_at(
+    dataset: &Dataset,
+    archive: &KeypointArchive,
+    index: usize,
+    t: usize,
+) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let pose_of = |poses: &PoseSequence| {
+        poses
+            .row_of_frame(t)
+            .map(|row| poses.pose(row).to_vec())
+            .unwrap_or_default()
+    };
+    let keypoints = pose_of(&archive.keypoints);
+    let truth = dataset.sessions[index]
+        .ground_truth
+        .as_ref()
+        .map(pose_of)
+        .unwrap_or_default();
+    (keypoints, truth)
+}
+
+/// Frame `t` of session `index` over every camera.
+fn frame_set(
+    dataset: &Dataset,
+    archive: &KeypointArchive,
+    index: usize,
+    t: usize,
+) -> Result<FrameSet, ReportError> {
+    let session = &dataset.sessions[index];
+    let (keypoints, truth) = pose_at(dataset, archive, index, t);
+    let views = (0..session.view_count())
+        .map(|view| {
+            Ok(ViewOverlay {
+                camera: session.rig.cameras()[view].name.clone(),
+                frame: session.load_frame(view, t)?,
+                keypoints: project(dataset, index, view, &keypoints),
+                truth: project(dataset, index, view, &truth),
+            })
+        })
+        .collect::<Result<Vec<_>, data::DataError>>()?;
+    Ok(FrameSet {
+        caption: format!("session {}, frame {t}", session.name),
+        views,
+    })
+}
+
+/// Overlays and 3D views of `count` frames spread over the first shown session.
+pub(super) fn add_frames(
+    dataset: &Dataset,
+    archives: &[Option<KeypointArchive>],
+    count: usize,
+    input: &mut ReportInput,
+) {
+    let Some(&index) = shown_sessions(dataset, archives).first() else {
+        return;
+    };
+    let Some(archive) = archives[index].as_ref() else {
+        return;
+    };
+    let frames = dataset.sessions[index].frame_count;
+    let count = count.min(frames);
+    for i in 0..count {
+        let t = (2 * i + 1) * frames / (2 * count);
+        match frame_set(dataset, archive, index, t) {
+            Ok(set) => {
+                let (keypoints, truth) = pose_at(dataset, archive, index, t);
+                let caption = set.caption.clone();
+                input.frames.push(set);
+                input.poses.push((
+                    caption,
+                    Pose3dView {
+                        keypoints,
+                        edges: input.edges.clone(),
+                        truth,
+                    },
+                ));
+            }
+            Err(e) => input.notes.push(format!("frame {t}: {e}")),
+        }
+    }
+}
+
+/// Encodes every frame of the first shown session, streamed through ffmpeg, to a temporary
+/// mp4 beside `out` (the page moves it in).
+pub(super) fn make_video(
+    dataset: &Dataset,
+    archives: &[Option<KeypointArchive>],
+    edges: &[([usize; 2], f64)],
+    out: &Path,
+) -> Result<Option<PathBuf>, ReportError> {
+    let Some(&index) = shown_sessions(dataset, archives).first() else {
+        return Ok(None);
+    };
+    let Some(archive) = archives[index].as_ref() else {
+        return Ok(None);
+    };
+    let path = files::temporary_path(&out.with_extension("overlay.mp4"));
+    let session = &dataset.sessions[index];
+    let mut writer: Option<VideoWriter> = None;
+    for t in 0..session.frame_count {
+        let strip = frame_strip(&frame_set(dataset, archive, index, t)?, edges);
+        let writer = match &mut writer {
+            Some(writer) => writer,
+            None => writer.insert(VideoWriter::spawn(
+                &path,
+                [strip.width(), strip.height()],
+                dataset.scene.fps,
+                OddSize::PadWhite,
+            )?),
+        };
+        writer.push(&strip)?;
+    }
+    match writer {
+        Some(writer) => Ok(Some(writer.finish()?)),
+        None => Ok(None),
+    }
+}

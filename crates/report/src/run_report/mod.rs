@@ -1,0 +1,225 @@
+//! The report of a run folder: loss curves from `metrics.jsonl`, the predictions (`bkind3d
+//! predict`) over the dataset's frames next to the true joints, the learned skeleton, the
+//! metrics of the paper's protocol, and optionally an mp4 of the overlays; what is missing is
+//! noted on the page with the command that makes it.
+
+mod frames;
+
+use crate::error::ReportError;
+use crate::page::plots::Curve;
+use crate::page::{write_report, ReportInput, WrittenReport};
+use crate::score::score_dataset;
+use data::{Dataset, OpenOptions};
+use eval::{EvaluationOptions, PoseSequence};
+use model::train::metrics::{self, StepMetrics};
+use model::{Manifest, RunConfig, RunPaths};
+use pose::KeypointArchive;
+use std::path::{Path, PathBuf};
+
+/// What to report and where.
+#[derive(Clone, Debug)]
+pub struct RunReportOptions {
+    /// The run folder.
+    pub run: PathBuf,
+    /// The dataset (default: the one the run was trained on).
+    pub data: Option<PathBuf>,
+    /// How to open it (default: as the run was trained).
+    pub data_options: Option<OpenOptions>,
+    /// The page's folder (default: `RUN/report`).
+    pub out: Option<PathBuf>,
+    /// The predictions folder (default: `RUN/predictions`).
+    pub predictions: Option<PathBuf>,
+    /// Test frames overlaid on every camera.
+    pub frames: usize,
+    /// Also encode every frame of the first shown session as `overlay.mp4`.
+    pub video: bool,
+}
+
+/// What was written, and the notes the page carries.
+#[derive(Clone, Debug)]
+pub struct RunReportSummary {
+    /// The page and its pictures.
+    pub written: WrittenReport,
+    /// What is missing and how to produce it.
+    pub notes: Vec<String>,
+}
+
+/// A loss term's value in one step's record.
+type Term = fn(&StepMetrics) -> f64;
+
+/// The loss terms of `metrics.jsonl`, in the order shown.
+const TERMS: [(&str, Term); 7] = [
+    ("total", |m| m.total),
+    ("reconstruction", |m| m.recon),
+    ("perceptual", |m| m.perceptual),
+    ("pixel", |m| m.pixel),
+    ("separation", |m| m.separation),
+    ("length", |m| m.length),
+    ("gradient norm", |m| m.grad_norm),
+];
+
+/// Writes the report page of the run `options.run`.
+pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, ReportError> {
+    let run = &options.run;
+    let paths = RunPaths::new(run);
+    let config = RunConfig::read(run)?;
+    let out = options.out.clone().unwrap_or_else(|| paths.report.clone());
+    let predictions = options
+        .predictions
+        .clone()
+        .unwrap_or_else(|| paths.predictions.clone());
+    let data_root = options.data.clone().unwrap_or_else(|| config.data.clone());
+    let mut input = ReportInput {
+        title: format!("bkind3d report: {}", run.display()),
+        facts: vec![
+            ("run".into(), run.display().to_string()),
+            ("preset".into(), config.preset.name.clone()),
+            ("dataset".into(), data_root.display().to_string()),
+            ("predictions".into(), predictions.display().to_string()),
+        ],
+        ..ReportInput::default()
+    };
+    let steps = loss_curves(&paths.metrics, &mut input);
+    input.facts.push(("steps logged".into(), steps.to_string()));
+    let data_options = options
+        .data_options
+        .clone()
+        .unwrap_or_else(|| config.data_options.clone());
+    match Dataset::open_with(&data_root, &data_options) {
+        Ok(dataset) => add_predictions(&dataset, &predictions, run, options, &out, &mut input)?,
+        Err(e) => input.notes.push(format!(
+            "dataset {} does not open ({e}): no overlays, no evaluation; pass --data DIR",
+            data_root.display()
+        )),
+    }
+    let written = write_report(&out, &input)?;
+    Ok(RunReportSummary {
+        written,
+        notes: input.notes,
+    })
+}
+
+/// Adds the skeleton, the metrics, the overlays and the video from the predictions folder.
+fn add_predictions(
+    dataset: &Dataset,
+    folder: &Path,
+    run: &Path,
+    options: &RunReportOptions,
+    out: &Path,
+    input: &mut ReportInput,
+) -> Result<(), ReportError> {
+    if let Ok(manifest) = Manifest::read(folder) {
+        input.facts.push((
+            "predicted with".into(),
+            format!(
+                "{} (step {}), cameras {}",
+                manifest.weights.display(),
+                manifest.step,
+                manifest.cameras.join(",")
+            ),
+        ));
+    }
+    let archives = read_predictions(dataset, folder, run, &mut input.notes)?;
+    if let Some(first) = archives.iter().flatten().next() {
+        input.edge_weights = Some(edge_matrix(first));
+        input.edges = drawn_edges(first);
+    }
+    let poses: Vec<(String, PoseSequence)> = dataset
+        .sessions
+        .iter()
+        .zip(&archives)
+        .filter_map(|(s, a)| Some((s.name.clone(), a.as_ref()?.keypoints.clone())))
+        .collect();
+    match score_dataset(dataset, &poses, &EvaluationOptions::default()) {
+        Ok(evaluation) => input.evaluation = Some(evaluation),
+        Err(e) => input.notes.push(format!("no metrics: {e}")),
+    }
+    frames::add_frames(dataset, &archives, options.frames, input);
+    if options.video {
+        input.video = frames::make_video(dataset, &archives, &input.edges, out)?;
+    }
+    Ok(())
+}
+
+/// Adds one curve per loss term; returns the steps logged.
+fn loss_curves(path: &Path, input: &mut ReportInput) -> usize {
+    match metrics::read(path) {
+        Ok(records) if !records.is_empty() => {
+            input.curves = TERMS
+                .iter()
+                .map(|(name, value)| Curve {
+                    name: name.to_string(),
+                    points: records.iter().map(|m| (m.step as f64, value(m))).collect(),
+                })
+                .collect();
+            records.len()
+        }
+        Ok(_) => {
+            input
+                .notes
+                .push(format!("{} is empty: no loss curves yet", path.display()));
+            0
+        }
+        Err(e) => {
+            input
+                .notes
+                .push(format!("{}: {e}: no loss curves", path.display()));
+            0
+        }
+    }
+}
+
+/// The predicted keypoints of every session (order of `dataset.sessions`), `None` where the
+/// file is missing (noted, with the command that makes it).
+fn read_predictions(
+    dataset: &Dataset,
+    folder: &Path,
+    run: &Path,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Option<KeypointArchive>>, ReportError> {
+    let mut missing = Vec::new();
+    let mut archives = Vec::new();
+    for session in &dataset.sessions {
+        let path = folder.join(format!("{}.npz", session.name));
+        if path.is_file() {
+            archives.push(Some(pose::read_keypoint_archive(&path)?));
+        } else {
+            missing.push(session.name.clone());
+            archives.push(None);
+        }
+    }
+    if !missing.is_empty() {
+        notes.push(format!(
+            "no predictions for session(s) {} in {}: run `bkind3d predict --run {}` to add \
+             the overlays, 3D views, edge weights and metrics",
+            missing.join(", "),
+            folder.display(),
+            run.display()
+        ));
+    }
+    Ok(archives)
+}
+
+/// The symmetric `[K, K]` matrix of the learned edge weights (0 where inactive).
+fn edge_matrix(archive: &KeypointArchive) -> Vec<Vec<f64>> {
+    let k = archive.keypoints.num_joints();
+    let mut matrix = vec![vec![0.0; k]; k];
+    for (&[a, b], &w) in archive.edges.iter().zip(&archive.edge_weights) {
+        if a < k && b < k {
+            matrix[a][b] = w;
+            matrix[b][a] = w;
+        }
+    }
+    matrix
+}
+
+/// The edges with weights divided by the largest.
+fn drawn_edges(archive: &KeypointArchive) -> Vec<([usize; 2], f64)> {
+    let max = archive.edge_weights.iter().copied().fold(0.0f64, f64::max);
+    archive
+        .edges
+        .iter()
+        .zip(&archive.edge_weights)
+        .map(|(&pair, &w)| (pair, if max > 0.0 { w / max } else { 1.0 }))
+        .collect()
+}

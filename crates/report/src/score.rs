@@ -1,0 +1,54 @@
+//! The paper's protocol on a dataset's own split and ground truth: the regressor is fitted on
+//! the train sessions and every number is computed on the test sessions. Ground truth is read
+//! here, after training and prediction, and nowhere before.
+
+use crate::error::ReportError;
+use data::Dataset;
+use eval::{evaluate, Evaluation, EvaluationOptions, PoseSequence, SessionPoses};
+
+/// Scores `predictions` (by session name) against the ground truth of `dataset`'s split.
+pub fn score_dataset(
+    dataset: &Dataset,
+    predictions: &[(String, PoseSequence)],
+    options: &EvaluationOptions,
+) -> Result<Evaluation, ReportError> {
+    let root = dataset.root.display().to_string();
+    let Some(split) = &dataset.split else {
+        return Err(ReportError::Missing(format!(
+            "{root}: no train/test split to evaluate with (split.toml)"
+        )));
+    };
+    let sessions = |names: &[String]| -> Result<Vec<SessionPoses>, ReportError> {
+        names
+            .iter()
+            .map(|name| {
+                let session = dataset.session(name).ok_or_else(|| {
+                    ReportError::Missing(format!(
+                        "{root}: the split names session {name}, which it does not have"
+                    ))
+                })?;
+                let truth = session.ground_truth.clone().ok_or_else(|| {
+                    ReportError::Missing(format!("{root}: session {name} has no ground truth"))
+                })?;
+                let prediction = predictions
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .map(|(_, p)| p.clone())
+                    .ok_or_else(|| {
+                        ReportError::Missing(format!("no prediction for session {name}"))
+                    })?;
+                Ok(SessionPoses {
+                    name: name.clone(),
+                    prediction,
+                    truth,
+                })
+            })
+            .collect()
+    };
+    evaluate(&sessions(&split.train)?, &sessions(&split.test)?, options).map_err(|source| {
+        ReportError::Eval {
+            dataset: root.clone(),
+            source: Box::new(source),
+        }
+    })
+}

@@ -1,0 +1,261 @@
+//! The report page: overlay drawing touches exactly the expected pixels, the heat map's
+//! colours follow the weights, text renders with the embedded font, and the written page
+//! links every PNG it wrote, escapes names and replaces only a previous report.
+
+use eval::evaluation::{BodyLength, MethodResult, SplitSummary, CENTROID_ROW, MODEL_ROW};
+use eval::metrics::{ErrorTable, Metrics};
+use eval::Evaluation;
+use image::{Rgb, RgbImage};
+use report::page::html::escape;
+use report::page::overlay::{draw_disc, draw_segment, draw_view, ViewOverlay};
+use report::page::plots::{heat_colour, heat_map, loss_curves, Curve, Pose3dView};
+use report::page::{write_report, FrameSet, ReportInput, ReportPageError};
+
+const BLACK: Rgb<u8> = Rgb([0, 0, 0]);
+
+fn changed(image: &RgbImage) -> Vec<(u32, u32)> {
+    image
+        .enumerate_pixels()
+        .filter(|(_, _, p)| **p != BLACK)
+        .map(|(x, y, _)| (x, y))
+        .collect()
+}
+
+#[test]
+fn disc_of_radius_one_sets_the_pixel_and_its_four_neighbours() {
+    let mut image = RgbImage::new(20, 20);
+    draw_disc(&mut image, [7.0, 11.0], 1.0, [255, 0, 0]);
+    assert_eq!(
+        changed(&image),
+        vec![(7, 10), (6, 11), (7, 11), (8, 11), (7, 12)]
+    );
+    assert_eq!(*image.get_pixel(7, 11), Rgb([255, 0, 0]));
+}
+
+#[test]
+fn disc_between_pixel_centres_covers_the_four_nearest() {
+    let mut image = RgbImage::new(10, 10);
+    draw_disc(&mut image, [3.5, 4.5], 0.75, [1, 2, 3]);
+    assert_eq!(changed(&image), vec![(3, 4), (4, 4), (3, 5), (4, 5)]);
+}
+
+#[test]
+fn points_outside_or_not_finite_draw_nothing_and_edges_clip() {
+    let mut image = RgbImage::new(8, 8);
+    draw_disc(&mut image, [-5.0, 3.0], 1.0, [9, 9, 9]);
+    draw_disc(&mut image, [f64::NAN, 3.0], 1.0, [9, 9, 9]);
+    assert!(changed(&image).is_empty());
+    draw_disc(&mut image, [0.0, 0.0], 1.0, [9, 9, 9]);
+    assert_eq!(changed(&image), vec![(0, 0), (1, 0), (0, 1)]);
+}
+
+#[test]
+fn horizontal_segment_of_width_one_fills_one_row() {
+    let mut image = RgbImage::new(12, 6);
+    draw_segment(&mut image, [2.0, 3.0], [9.0, 3.0], 1.0, [0, 255, 0]);
+    let expected: Vec<(u32, u32)> = (2..=9).map(|x| (x, 3)).collect();
+    assert_eq!(changed(&image), expected);
+}
+
+#[test]
+fn view_overlay_puts_the_keypoint_colour_at_the_enlarged_projection() {
+    let view = ViewOverlay {
+        camera: "cam0".into(),
+        frame: RgbImage::new(16, 16),
+        keypoints: vec![Some([4.0, 10.0]), None],
+        truth: vec![],
+    };
+    let palette = [[200, 10, 10], [10, 200, 10]];
+    let image = draw_view(&view, &[], &palette, 4);
+    assert_eq!((image.width(), image.height()), (64, 64));
+    // Pixel centre 4 of a 16-pixel image is (4 + 0.5) * 4 - 0.5 = 17.5 in the 64-pixel one.
+    for (x, y) in [(17, 41), (18, 42), (17, 42), (18, 41)] {
+        assert_eq!(*image.get_pixel(x, y), Rgb([200, 10, 10]));
+    }
+    assert_eq!(*image.get_pixel(30, 30), BLACK);
+}
+
+#[test]
+fn heat_colour_darkens_strictly_with_the_weight() {
+    let luminance = |c: [u8; 3]| 0.299 * c[0] as f64 + 0.587 * c[1] as f64 + 0.114 * c[2] as f64;
+    let levels: Vec<f64> = (0..=20)
+        .map(|i| luminance(heat_colour(i as f64 / 20.0)))
+        .collect();
+    assert!(levels.windows(2).all(|w| w[1] < w[0]), "{levels:?}");
+    assert_eq!(heat_colour(0.0), [255, 255, 255]);
+}
+
+#[test]
+fn heat_map_cells_show_the_colour_of_their_weight() {
+    let weights = vec![
+        vec![0.0, 2.0, 0.5],
+        vec![2.0, 0.0, 1.0],
+        vec![0.5, 1.0, 0.0],
+    ];
+    let map = heat_map(&weights).expect("heat map");
+    for (r, row) in weights.iter().enumerate() {
+        for (c, &w) in row.iter().enumerate() {
+            let (x, y) = map.cell_centres[r][c];
+            // A few pixels off the centre, clear of the printed value.
+            let pixel = map.image.get_pixel(x as u32, (y - 14) as u32).0;
+            assert_eq!(pixel, heat_colour(w / 2.0), "cell ({r}, {c})");
+        }
+    }
+    let (x01, _) = map.cell_centres[0][1];
+    let (x00, y00) = map.cell_centres[0][0];
+    let (_, y10) = map.cell_centres[1][0];
+    assert!(
+        x01 > x00 && y10 > y00,
+        "row 0 at the top, column 0 at the left"
+    );
+}
+
+#[test]
+fn text_renders_with_the_embedded_font() {
+    let curves = vec![Curve {
+        name: "total".into(),
+        points: vec![(1.0, 3.0), (2.0, 2.0), (3.0, 1.5)],
+    }];
+    let image = loss_curves(&curves, 1).expect("loss curves");
+    // The caption strip above the plot holds only text: dark pixels mean glyphs were drawn.
+    let dark = (0..image.width())
+        .flat_map(|x| (0..24).map(move |y| (x, y)))
+        .filter(|&(x, y)| image.get_pixel(x, y).0.iter().all(|&c| c < 128))
+        .count();
+    assert!(dark > 20, "{dark} dark pixels in the caption");
+}
+
+fn metrics(v: f64) -> Metrics {
+    Metrics {
+        mpjpe: v,
+        mean_shift_mpjpe: v,
+        pmpjpe: v,
+        n_mpjpe: v,
+    }
+}
+
+fn row(name: &str, v: f64) -> MethodResult {
+    MethodResult {
+        name: name.into(),
+        errors: ErrorTable {
+            per_joint: vec![metrics(v), metrics(2.0 * v)],
+            mean: metrics(1.5 * v),
+            frames: 10,
+        },
+        percent_of_body_length: metrics(v),
+    }
+}
+
+fn input() -> ReportInput {
+    let frame = RgbImage::from_pixel(32, 24, Rgb([40, 40, 40]));
+    let view = |name: &str| ViewOverlay {
+        camera: name.into(),
+        frame: frame.clone(),
+        keypoints: vec![Some([5.0, 5.0]), Some([20.0, 12.0])],
+        truth: vec![Some([6.0, 6.0])],
+    };
+    ReportInput {
+        title: "run <b>&</b>".into(),
+        facts: vec![("dataset".into(), "/data/\"rats\"".into())],
+        notes: vec!["no <video>".into()],
+        curves: vec![Curve {
+            name: "total".into(),
+            points: vec![(1.0, 2.0), (2.0, 1.0)],
+        }],
+        edge_weights: Some(vec![vec![0.0, 1.0], vec![1.0, 0.0]]),
+        edges: vec![([0, 1], 1.0)],
+        frames: vec![FrameSet {
+            caption: "session <s1>, frame 3".into(),
+            views: vec![view("cam<0>"), view("cam1")],
+        }],
+        poses: vec![(
+            "session s1, frame 3".into(),
+            Pose3dView {
+                keypoints: vec![[0.0, 0.0, 0.0], [1.0, 0.5, 0.2]],
+                edges: vec![([0, 1], 1.0)],
+                truth: vec![[0.1, 0.1, 0.0]],
+            },
+        )],
+        evaluation: Some(Evaluation {
+            regressor: "linear".into(),
+            joint_names: vec!["nose".into(), "tail<base>".into()],
+            prediction_joints: 2,
+            body_length: BodyLength {
+                value: 10.0,
+                definition: "given".into(),
+            },
+            train: SplitSummary::default(),
+            test: SplitSummary::default(),
+            rows: vec![row(MODEL_ROW, 1.0), row(CENTROID_ROW, 3.0)],
+        }),
+        video: None,
+    }
+}
+
+/// The `src="..."` targets of the page.
+fn sources(html: &str) -> Vec<String> {
+    html.split("src=\"")
+        .skip(1)
+        .filter_map(|rest| rest.split('"').next().map(str::to_string))
+        .collect()
+}
+
+#[test]
+fn page_links_every_picture_written_and_nothing_else() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("report");
+    let written = write_report(&out, &input()).expect("report");
+    let html = std::fs::read_to_string(&written.index).expect("index");
+    let mut linked = sources(&html);
+    linked.sort();
+    let mut on_disk: Vec<String> = std::fs::read_dir(&out)
+        .expect("listing")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    on_disk.sort();
+    assert_eq!(linked, on_disk);
+    assert_eq!(written.images.len(), 5, "{:?}", written.images);
+    for image in &written.images {
+        assert!(image.is_file(), "{}", image.display());
+        image::open(image).expect("a readable PNG");
+    }
+    assert!(!html.contains("http://") && !html.contains("https://") && !html.contains("<script"));
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).expect("listing").collect();
+    assert_eq!(leftovers.len(), 1, "no temporary folder left behind");
+}
+
+#[test]
+fn page_escapes_names() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let written = write_report(&dir.path().join("r"), &input()).expect("report");
+    let html = std::fs::read_to_string(&written.index).expect("index");
+    assert!(html.contains("run &lt;b&gt;&amp;&lt;/b&gt;"));
+    assert!(html.contains("cam&lt;0&gt;"));
+    assert!(html.contains("tail&lt;base&gt;"));
+    assert!(html.contains("/data/&quot;rats&quot;"));
+    assert!(!html.contains("<b>") && !html.contains("<s1>") && !html.contains("no <video>"));
+    assert_eq!(escape("a<'&\">"), "a&lt;&#39;&amp;&quot;&gt;");
+}
+
+#[test]
+fn rewriting_replaces_a_report_but_not_another_folder() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("report");
+    write_report(&out, &input()).expect("first");
+    let mut smaller = input();
+    smaller.frames.clear();
+    smaller.poses.clear();
+    let written = write_report(&out, &smaller).expect("second");
+    assert!(
+        !out.join("overlay-00.png").exists(),
+        "the old report's files are gone"
+    );
+    assert_eq!(written.images.len(), 3);
+    let other = dir.path().join("mine");
+    std::fs::create_dir(&other).expect("mkdir");
+    std::fs::write(other.join("notes.txt"), "keep").expect("write");
+    let refused = write_report(&other, &smaller);
+    assert!(matches!(refused, Err(ReportPageError::NotAReport(_))));
+    assert!(other.join("notes.txt").is_file());
+}
