@@ -3,6 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use data::{Layout, OpenOptions};
+use std::path::PathBuf;
 
 /// Where the network runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -27,6 +28,33 @@ impl Device {
             ),
             Device::Auto => Ok(tch::Device::cuda_if_available()),
         }
+    }
+}
+
+/// Where training stores its decoded, resized frames (one file per dataset, input size and
+/// view set, reused by later runs): `--frame-store DIR`, else `$BKIND3D_FRAME_STORE`, else
+/// `$XDG_CACHE_HOME/bkind3d/frames`, else `~/.cache/bkind3d/frames`.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct FrameStoreArgs {
+    /// Folder of the frame store (default: $BKIND3D_FRAME_STORE, else ~/.cache/bkind3d/frames).
+    #[arg(long, value_name = "DIR")]
+    pub frame_store: Option<PathBuf>,
+}
+
+impl FrameStoreArgs {
+    /// The folder to use.
+    pub fn dir(&self) -> PathBuf {
+        let from_env = |name: &str| {
+            std::env::var_os(name)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from)
+        };
+        self.frame_store
+            .clone()
+            .or_else(|| from_env("BKIND3D_FRAME_STORE"))
+            .or_else(|| from_env("XDG_CACHE_HOME").map(|d| d.join("bkind3d/frames")))
+            .or_else(|| from_env("HOME").map(|d| d.join(".cache/bkind3d/frames")))
+            .unwrap_or_else(|| PathBuf::from(".bkind3d-frames"))
     }
 }
 
@@ -63,9 +91,40 @@ pub struct DataArgs {
     /// Subjects of the test split for Rat7M / Human3.6M, comma-separated (default: the paper's).
     #[arg(long, value_delimiter = ',', value_name = "S,S")]
     pub test_subjects: Option<Vec<String>>,
-    /// Side of the reconstruction cube in world units, where the layout does not give one.
-    #[arg(long, value_name = "SIDE")]
+    /// Side of the reconstruction cube, world units (over the project's, the subject tracks'
+    /// and the cameras' estimate).
+    #[arg(long, value_name = "SIDE", value_parser = parse_positive)]
     pub cube_side: Option<f64>,
+    /// Centre of the reconstruction cube, world units (over the project's, the subject
+    /// tracks' and the cameras' estimate).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
+    pub cube_centre: Option<[f64; 3]>,
+    /// Folder of the subject tracks `bkind3d locate` wrote (default: DATA/bkind3d-locate).
+    #[arg(long, value_name = "DIR")]
+    pub tracks: Option<PathBuf>,
+}
+
+/// Parses a positive finite number.
+fn parse_positive(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{text}` is not a positive number")),
+    }
+}
+
+/// Parses `X,Y,Z` (three finite numbers).
+fn parse_point(text: &str) -> Result<[f64; 3], String> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|v| v.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("`{text}` is not X,Y,Z (three numbers separated by commas)"))?;
+    match values[..] {
+        [x, y, z] if values.iter().all(|v| v.is_finite()) => Ok([x, y, z]),
+        _ => Err(format!(
+            "`{text}` is not X,Y,Z (three finite numbers separated by commas)"
+        )),
+    }
 }
 
 impl DataArgs {
@@ -87,6 +146,12 @@ impl DataArgs {
         if let Some(side) = self.cube_side {
             options.cube_side = Some(side);
         }
+        if let Some(centre) = self.cube_centre {
+            options.cube_centre = Some(centre);
+        }
+        if let Some(tracks) = &self.tracks {
+            options.tracks = Some(tracks.clone());
+        }
         options
     }
 }
@@ -105,6 +170,21 @@ mod tests {
             .contains("positive"));
         assert!(parse_size("128").is_err());
         assert!(parse_size("0x5").is_err());
+    }
+
+    #[test]
+    fn cube_options_parse_and_bad_ones_are_refused() {
+        assert_eq!(parse_point("1,-2.5, 3e2").unwrap(), [1.0, -2.5, 300.0]);
+        for bad in ["1,2", "1,2,3,4", "a,b,c", "1,nan,2", ""] {
+            assert!(parse_point(bad).unwrap_err().contains("X,Y,Z"), "{bad}");
+        }
+        assert_eq!(parse_positive("750").unwrap(), 750.0);
+        for bad in ["0", "-1", "inf", "big"] {
+            assert!(
+                parse_positive(bad).unwrap_err().contains("positive"),
+                "{bad}"
+            );
+        }
     }
 
     #[test]

@@ -25,6 +25,8 @@ enum Command {
     Demo(commands::demo::Args),
     /// Generate a synthetic multi-view behavioural recording with exact 3D truth.
     Synth(commands::synth::Args),
+    /// Find the subject in every frame without labels (where the images move).
+    Locate(commands::locate::Args),
     /// Train the volumetric keypoint model on a dataset.
     Train(commands::train::Args),
     /// Predict 3D keypoints for every frame with a trained run.
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Demo(args) => commands::demo::run(args),
         Command::Synth(args) => commands::synth::run(args),
+        Command::Locate(args) => commands::locate::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Predict(args) => commands::predict::run(args),
         Command::Evaluate(args) => commands::evaluate::run(args),

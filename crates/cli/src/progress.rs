@@ -23,8 +23,12 @@ pub fn callback(message: &'static str, unit: &'static str) -> impl FnMut(usize, 
     }
 }
 
-/// Says which weights and cameras predict (before the first frame).
-pub fn announce_prediction(predictor: &model::Predictor, cameras: &[String]) {
+/// Says which weights and cameras predict, and what opening the data noted (before the first
+/// frame).
+pub fn announce_prediction(predictor: &model::Predictor, cameras: &[String], warnings: &[String]) {
+    for warning in warnings {
+        eprintln!("warning: {warning}");
+    }
     eprintln!(
         "predicting with {} (step {}) from cameras {}",
         predictor.weights.display(),

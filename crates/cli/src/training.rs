@@ -11,11 +11,20 @@ use std::time::Instant;
 /// Trains to the planned total with a progress bar. On the first SIGINT / SIGTERM it saves
 /// a checkpoint and returns [`Interrupted`].
 pub fn train_to_end(trainer: &mut Trainer) -> Result<()> {
+    for warning in trainer.warnings() {
+        eprintln!("warning: {warning}");
+    }
     let (pairs, per_epoch) = trainer.pairs();
+    let (frames, status) = trainer.frames();
+    let how = match status {
+        model::frames::StoreStatus::Reused => "reused".to_string(),
+        model::frames::StoreStatus::Built(why) => format!("built, as {why}"),
+    };
     eprintln!(
-        "{}: {pairs} training pairs, {per_epoch} steps per epoch, {:.1} MiB of preloaded frames",
+        "{}: {pairs} training pairs, {per_epoch} steps per epoch; frames in {} ({:.1} MiB, {how})",
         trainer.paths().root.display(),
-        trainer.frame_bytes() as f64 / (1 << 20) as f64,
+        frames.path().display(),
+        frames.bytes() as f64 / (1 << 20) as f64,
     );
     let bar = ProgressBar::new(trainer.total_steps()).with_position(trainer.step());
     bar.set_style(

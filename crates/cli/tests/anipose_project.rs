@@ -10,6 +10,7 @@ fn bkind3d(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_bkind3d"))
         .args(args)
         .current_dir(dir)
+        .env("BKIND3D_FRAME_STORE", dir.join("frame-store"))
         .output()
         .expect("run bkind3d")
 }
@@ -55,7 +56,9 @@ fn make_project(synth: &Path, project: &Path) {
     std::fs::copy(synth.join("split.toml"), project.join("split.toml")).unwrap();
     std::fs::write(
         project.join("config.toml"),
-        "project = \"rig\"\nvideo_extension = \"mp4\"\n\n[triangulation]\ncam_regex = \"-(cam_[0-9]+)$\"\n",
+        // The cube the cameras alone suggest misses part of the rat (data info says so): the
+        // project states the arena's, as a user who looked at `data info --picture` would.
+        "project = \"rig\"\nvideo_extension = \"mp4\"\n\n[triangulation]\ncam_regex = \"-(cam_[0-9]+)$\"\n\n[bkind3d]\ncube_centre = [0.0, 0.0, 250.0]\ncube_side = 1000.0\n",
     )
     .unwrap();
 }

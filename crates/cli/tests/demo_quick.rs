@@ -10,6 +10,8 @@ fn quick_demo_runs_the_whole_pipeline() {
     let output = Command::new(env!("CARGO_BIN_EXE_bkind3d"))
         .args(["demo", "--quick", "--device", "cpu", "--out"])
         .arg(&out)
+        .arg("--frame-store")
+        .arg(dir.path().join("frames"))
         .output()
         .expect("run bkind3d");
     let stderr = String::from_utf8_lossy(&output.stderr);
@@ -19,6 +21,13 @@ fn quick_demo_runs_the_whole_pipeline() {
     assert!(
         stdout.contains("centroid baseline"),
         "no metrics table:\n{stdout}"
+    );
+    assert!(
+        std::fs::read_dir(dir.path().join("frames"))
+            .unwrap()
+            .count()
+            == 1,
+        "the frame store is not where --frame-store says"
     );
     let run = out.join("run");
     for file in [

@@ -8,11 +8,15 @@ use crate::skeleton::SceneDefaults;
 pub struct Arena {
     /// Side of the square floor, world units; walls stand on its edges.
     pub side: f64,
+    /// Height of the walls, world units.
     pub wall_height: f64,
     /// Side of the square the agent roams, world units.
     pub roam: f64,
+    /// Side of a floor tile (tiles alternate in brightness), world units.
     pub floor_tile: f64,
+    /// RGB colour of the floor.
     pub floor_colour: [u8; 3],
+    /// RGB colour of the walls.
     pub wall_colour: [u8; 3],
 }
 

@@ -1,6 +1,7 @@
 //! Contact sheet: a grid of every view (columns) for a few frames (rows), with the ground-truth
 //! joints drawn on a last row, so a person can check a dataset at a glance.
 
+use crate::picture::{draw_line, put};
 use geometry::Rig;
 use image::{Rgb, RgbImage};
 use nalgebra::Point3;
@@ -16,6 +17,7 @@ pub struct Overlay<'a> {
     pub joints: &'a [[f64; 3]],
     /// Bones as (parent, child) joint indices.
     pub bones: &'a [(usize, usize)],
+    /// The cameras that project the joints into the views.
     pub rig: &'a Rig,
 }
 
@@ -63,7 +65,13 @@ pub fn contact_sheet(rows: &[Vec<RgbImage>], overlay: Option<Overlay<'_>>) -> Rg
             let pixel_of = |p: &[f64; 3]| camera.project(&Point3::new(p[0], p[1], p[2]));
             for &(a, b) in bones {
                 if let (Some(pa), Some(pb)) = (pixel_of(&joints[a]), pixel_of(&joints[b])) {
-                    draw_line(&mut marked, [pa.x, pa.y], [pb.x, pb.y], Rgb([255, 230, 40]));
+                    draw_line(
+                        &mut marked,
+                        [pa.x, pa.y],
+                        [pb.x, pb.y],
+                        1,
+                        Rgb([255, 230, 40]),
+                    );
                 }
             }
             for p in joints {
@@ -80,23 +88,4 @@ pub fn contact_sheet(rows: &[Vec<RgbImage>], overlay: Option<Overlay<'_>>) -> Rg
         }
     }
     sheet
-}
-
-fn put(image: &mut RgbImage, x: i64, y: i64, colour: Rgb<u8>) {
-    if x >= 0 && y >= 0 && (x as u32) < image.width() && (y as u32) < image.height() {
-        image.put_pixel(x as u32, y as u32, colour);
-    }
-}
-
-fn draw_line(image: &mut RgbImage, a: [f64; 2], b: [f64; 2], colour: Rgb<u8>) {
-    let steps = ((b[0] - a[0]).abs().max((b[1] - a[1]).abs()).ceil() as usize).clamp(1, 10_000);
-    for s in 0..=steps {
-        let t = s as f64 / steps as f64;
-        put(
-            image,
-            (a[0] + t * (b[0] - a[0])).round() as i64,
-            (a[1] + t * (b[1] - a[1])).round() as i64,
-            colour,
-        );
-    }
 }

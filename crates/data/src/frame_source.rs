@@ -1,5 +1,8 @@
-//! Where a session's frames come from: folders of images, or per-camera videos (with a map
-//! from session frames to video frames), optionally resized to one target size.
+//! Where a session's frames come from: folders of images, or per-camera videos, optionally
+//! resized to one target size. A session's frames are a selection of the recording's (Rat7M
+//! keeps every n-th mocap sample, Human3.6M its annotated images): each source also knows the
+//! recording's own clock, so that a training pair's second frame can be read a set time after
+//! the first whatever the selection kept.
 
 use crate::error::DataError;
 use crate::video::{FrameCache, VideoStream};
@@ -9,9 +12,15 @@ use std::path::PathBuf;
 /// The frames of every view of one session.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum FrameSource {
-    /// One folder of image files per view; `files[view][t]`.
+    /// One folder of image files per view.
     ImageFolders {
+        /// `files[view][i]`: the image of the `i`-th recorded frame (every view has each).
         files: Vec<Vec<PathBuf>>,
+        /// Frame number of the `i`-th recorded frame on the recording's clock (increasing);
+        /// `None`: `i`.
+        numbers: Option<Vec<usize>>,
+        /// `selected[t]` = recorded frame `i` of session frame `t`; `None`: `t`.
+        selected: Option<Vec<usize>>,
         /// Resize every image to this `[width, height]`.
         size: Option<[u32; 2]>,
     },
@@ -53,30 +62,91 @@ impl FrameSource {
 
     /// Frame `t` of `view`; `None` when the session has no such frame.
     pub fn load(&self, view: usize, t: usize) -> Option<Result<RgbImage, DataError>> {
+        self.load_after(view, t, 0)
+    }
+
+    /// The frame `offset` frames of the recording's clock after session frame `t`, in view
+    /// `view`; `None` when the recording has no such frame.
+    pub fn load_after(
+        &self,
+        view: usize,
+        t: usize,
+        offset: usize,
+    ) -> Option<Result<RgbImage, DataError>> {
         match self {
-            FrameSource::ImageFolders { files, size } => {
-                let path = files.get(view)?.get(t)?;
-                Some(load_image(path, *size))
+            FrameSource::ImageFolders { files, size, .. } => {
+                let i = self.recorded_after(t, offset)?;
+                Some(load_image(files.get(view)?.get(i)?, *size))
             }
             FrameSource::Video(video) => {
-                let view = video.views.get(view)?;
-                let frame = match &view.frames {
-                    Some(map) => *map.get(t)?,
-                    None => t,
-                };
-                Some(view.stream.frame(frame, video.size, &video.cache))
+                let frame = video_frame(video.views.get(view)?, t)? + offset;
+                let view = &video.views[view];
+                (frame < view.stream.frame_count())
+                    .then(|| view.stream.frame(frame, video.size, &video.cache))
             }
         }
+    }
+
+    /// True when every view has the frame `offset` frames after session frame `t`.
+    pub fn has_after(&self, t: usize, offset: usize) -> bool {
+        match self {
+            FrameSource::ImageFolders { .. } => self.recorded_after(t, offset).is_some(),
+            FrameSource::Video(video) => video.views.iter().all(|view| {
+                video_frame(view, t).is_some_and(|f| f + offset < view.stream.frame_count())
+            }),
+        }
+    }
+
+    /// The recorded image `offset` clock frames after session frame `t`, if recorded.
+    fn recorded_after(&self, t: usize, offset: usize) -> Option<usize> {
+        let FrameSource::ImageFolders {
+            files,
+            numbers,
+            selected,
+            ..
+        } = self
+        else {
+            return None;
+        };
+        let i = match selected {
+            Some(map) => *map.get(t)?,
+            None => t,
+        };
+        let recorded = files.first()?.len();
+        match numbers {
+            None => (i + offset < recorded).then_some(i + offset),
+            Some(numbers) => {
+                let wanted = numbers.get(i)? + offset;
+                numbers.binary_search(&wanted).ok()
+            }
+        }
+    }
+
+    /// Every file the frames are decoded from (images or video chunks), view by view.
+    pub fn files(&self) -> Vec<PathBuf> {
+        match self {
+            FrameSource::ImageFolders { files, .. } => files.iter().flatten().cloned().collect(),
+            FrameSource::Video(video) => video
+                .views
+                .iter()
+                .flat_map(|v| v.stream.chunks().iter().map(|c| c.path.clone()))
+                .collect(),
+        }
+    }
+}
+
+/// The video frame of session frame `t` in `view`.
+fn video_frame(view: &VideoView, t: usize) -> Option<usize> {
+    match &view.frames {
+        Some(map) => map.get(t).copied(),
+        None => Some(t),
     }
 }
 
 /// Reads an image file as RGB, resized (bilinear) when `size` differs from its own.
 fn load_image(path: &PathBuf, size: Option<[u32; 2]>) -> Result<RgbImage, DataError> {
     let image = image::open(path)
-        .map_err(|e| DataError::Image {
-            path: path.clone(),
-            message: e.to_string(),
-        })?
+        .map_err(|e| DataError::image(path, e))?
         .into_rgb8();
     Ok(match size {
         Some([w, h]) if [image.width(), image.height()] != [w, h] => {

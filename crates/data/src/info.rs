@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 /// One camera of one session as recorded.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CameraInfo {
+    /// The camera's name.
     pub name: String,
     /// Size `[width, height]` of the frames delivered.
     pub size: [u32; 2],
@@ -28,8 +29,11 @@ pub struct CameraInfo {
 /// One session.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SessionInfo {
+    /// The session's name.
     pub name: String,
+    /// Frame sets of the session (after cutting views to their common range).
     pub frame_count: usize,
+    /// Its cameras, in rig order.
     pub cameras: Vec<CameraInfo>,
     /// `(joints, frames)` of the ground truth, `None` without.
     pub ground_truth: Option<(usize, usize)>,
@@ -38,11 +42,15 @@ pub struct SessionInfo {
 /// The report of [`inspect`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct DataInfo {
+    /// The folder inspected.
     pub root: PathBuf,
     /// The layout read (`None` when the folder could not be read at all).
     pub layout: Option<Layout>,
+    /// The scene read or derived (`None` when the folder could not be read).
     pub scene: Option<Scene>,
+    /// The train / test split, if the dataset has one.
     pub split: Option<Split>,
+    /// The sessions read.
     pub sessions: Vec<SessionInfo>,
     /// Every problem found: the error that stopped reading, or the warnings of a read that
     /// went through. Empty when all is well.
@@ -137,13 +145,15 @@ pub fn describe(dataset: &Dataset) -> DataInfo {
             }
         })
         .collect();
+    let mut problems = dataset.warnings.clone();
+    problems.extend(crate::cube::outside_warning(dataset, &dataset.scene));
     DataInfo {
         root: dataset.root.clone(),
         layout: Some(dataset.layout),
         scene: Some(dataset.scene.clone()),
         split: dataset.split.clone(),
         sessions,
-        problems: dataset.warnings.clone(),
+        problems,
     }
 }
 
@@ -156,8 +166,15 @@ impl fmt::Display for DataInfo {
         if let Some(s) = &self.scene {
             writeln!(
                 f,
-                "scene: {} fps, units {}, cube centre [{:.1}, {:.1}, {:.1}] side {:.1}, frame gap {}",
-                s.fps, s.units, s.cube_centre[0], s.cube_centre[1], s.cube_centre[2], s.cube_side, s.frame_gap
+                "scene: {} fps, units {}, cube centre [{:.1}, {:.1}, {:.1}] side {:.1}, frame gap {:.3} s ({} frames)",
+                s.fps,
+                s.units.map_or("calibration units".to_string(), |u| u.to_string()),
+                s.cube_centre[0],
+                s.cube_centre[1],
+                s.cube_centre[2],
+                s.cube_side,
+                s.frame_gap_s,
+                s.frame_gap_frames()
             )?;
         }
         match &self.split {

@@ -63,14 +63,20 @@ impl FromStr for Layout {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct OpenOptions {
+    /// The layout to read the folder as (`Auto`: detected from its contents).
     pub layout: Layout,
     /// Deliver every frame at this `[width, height]` (cameras adjusted to match); `None`:
     /// the recorded size.
     pub size: Option<[u32; 2]>,
     /// Byte budget of the decoded-frame cache shared by all video sessions.
     pub cache_bytes: usize,
-    /// Side of the reconstruction cube when the layout does not give one (world units).
+    /// Side of the reconstruction cube (world units), over what the project or layout says.
     pub cube_side: Option<f64>,
+    /// Centre of the reconstruction cube (world units), over what the project or layout says.
+    pub cube_centre: Option<[f64; 3]>,
+    /// Folder of the localiser's subject tracks (`<session>.csv`, `bkind3d locate`); `None`:
+    /// `bkind3d-locate/` in the dataset folder, when it exists.
+    pub tracks: Option<std::path::PathBuf>,
     /// Subjects of the test split for layouts that derive it from subject names (Rat7M:
     /// `s5`, Human3.6M: `S9`, `S11`); `None`: the paper's.
     pub test_subjects: Option<Vec<String>>,
@@ -79,7 +85,8 @@ pub struct OpenOptions {
     /// Human3.6M: keep every n-th annotated frame of test-subject sessions (the paper: 16);
     /// 1 keeps all.
     pub h36m_test_frame_step: usize,
-    /// Leave out sessions that cannot be read, recording why in [`Dataset::warnings`],
+    /// Leave out sessions that cannot be read, recording why in
+    /// [`Dataset::warnings`](crate::Dataset::warnings),
     /// instead of failing (what `data info` does to list every problem).
     pub skip_bad_sessions: bool,
 }
@@ -91,6 +98,8 @@ impl Default for OpenOptions {
             size: None,
             cache_bytes: 512 << 20,
             cube_side: None,
+            cube_centre: None,
+            tracks: None,
             test_subjects: None,
             rat7m_frame_step: 1,
             h36m_test_frame_step: 1,

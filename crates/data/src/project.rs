@@ -2,19 +2,31 @@
 //! files written next to the frames (`config.toml` with its `[bkind3d]` scene, `split.toml`).
 
 use crate::error::DataError;
+use geometry::units::LengthUnit;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// The calibration of every camera (anipose format), relative to the dataset root.
 pub const CALIBRATION: &str = "calibration/calibration.toml";
+/// The project settings (anipose keys and bkind3d's `[bkind3d]` scene section).
 pub const CONFIG: &str = "config.toml";
+/// The train / test split and each session's subject.
 pub const SPLIT: &str = "split.toml";
+/// The true skeleton of a synthetic dataset (for reference; training never reads it).
 pub const SKELETON: &str = "skeleton.toml";
+/// What a synthetic dataset holds, for people.
 pub const README: &str = "README.md";
+/// All views of a few frames of the first session, the last row with the true joints.
 pub const CONTACT_SHEET: &str = "contact-sheet.png";
+/// The folder of PNG frames: `frames/<session>/<camera>/%06d.png`.
 pub const FRAMES: &str = "frames";
+/// The folder of videos: `videos-raw/<session>/<camera>.mp4`.
 pub const VIDEOS: &str = "videos-raw";
+/// The folder of ground-truth CSVs: `ground-truth/<session>.csv`.
 pub const GROUND_TRUTH: &str = "ground-truth";
+/// The localiser's subject tracks (`bkind3d locate`), one `<session>.csv` each.
+pub const TRACKS: &str = "bkind3d-locate";
 
 /// `frames/<session>/<camera>` under `root`.
 pub fn frame_dir(root: &Path, session: &str, camera: &str) -> PathBuf {
@@ -34,7 +46,9 @@ pub fn ground_truth_path(root: &Path, session: &str) -> PathBuf {
 /// The `[bkind3d]` section of `config.toml`: what the model needs to know about the scene.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SceneSection {
-    pub units: String,
+    /// Unit of every world length (written `"mm"`, ...).
+    pub units: LengthUnit,
+    /// Frames per second of every view.
     pub fps: f64,
     /// Centre of the reconstruction cube (world units).
     pub cube_centre: [f64; 3],
@@ -94,10 +108,7 @@ pub fn read_scene_section(root: &Path) -> Result<SceneSection, DataError> {
     }
     let path = root.join(CONFIG);
     let text = std::fs::read_to_string(&path).map_err(|e| DataError::io(&path, e))?;
-    let only: Only = toml::from_str(&text).map_err(|e| DataError::Toml {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
+    let only: Only = toml::from_str(&text).map_err(|e| DataError::toml_syntax(&path, e))?;
     only.bkind3d.ok_or_else(|| DataError::Toml { path, message: "missing the [bkind3d] section (units, fps, cube_centre, cube_side, size, frame_gap_frames)".into() })
 }
 
@@ -123,9 +134,9 @@ pub fn read_split(root: &Path) -> Result<Option<Split>, DataError> {
 }
 
 fn write_toml<T: Serialize>(path: &Path, value: &T) -> Result<(), DataError> {
-    let text = toml::to_string(value).map_err(|e| DataError::Toml {
+    let text = toml::to_string(value).map_err(|source| DataError::TomlEncode {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        source,
     })?;
     Ok(files::write_atomic(path, text.as_bytes())?)
 }
@@ -143,8 +154,5 @@ pub fn write_png(image: &image::RgbImage, path: &Path) -> Result<(), DataError> 
             image.height(),
             image::ExtendedColorType::Rgb8,
         )
-        .map_err(|e| DataError::Image {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        .map_err(|e| DataError::image(path, e))
 }

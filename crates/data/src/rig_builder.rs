@@ -15,8 +15,9 @@ pub struct RigSpec {
     pub cameras: usize,
     /// Image size `[width, height]`.
     pub size: [u32; 2],
-    /// Camera circle radius and height as fractions of the arena side.
+    /// Camera circle radius as a fraction of the arena side.
     pub distance: f64,
+    /// Camera height as a fraction of the arena side.
     pub height: f64,
     /// Azimuth of the first camera, degrees.
     pub azimuth: f64,

@@ -20,6 +20,7 @@ fn luma(c: [u8; 3]) -> f64 {
 /// One individual: scale factors per joint and its colours.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Subject {
+    /// The subject's name (`subject01`, ...), as `split.toml` lists it.
     pub name: String,
     /// Bone length factor per joint (applies to the joint's offset).
     pub length_scale: Vec<f64>,

@@ -203,7 +203,8 @@ fn nested_sessions_find_the_nearest_calibration_and_cropped_cameras_match_the_vi
         .any(|w| w.contains("different calibrations")));
     assert_eq!(dataset.rig, day1.rig);
     let scene = &dataset.scene;
-    assert!((scene.fps - 30.0).abs() < 1e-9 && scene.frame_gap == 8);
+    assert!((scene.fps - 30.0).abs() < 1e-9 && scene.frame_gap_s == 0.25);
+    assert_eq!(scene.frame_gap_frames(), 8);
     assert!(scene.cube_side > 0.0 && scene.cube_centre.iter().all(|c| c.is_finite()));
 }
 

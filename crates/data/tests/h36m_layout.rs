@@ -171,3 +171,35 @@ fn an_annotation_without_poses_is_an_error_naming_it() {
         "{error}"
     );
 }
+
+#[test]
+fn a_pairs_second_frame_is_any_image_of_the_clock_annotated_or_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, _) = h36m(dir.path());
+    let image = |session: &str, camera: &str, f: usize| {
+        let path = root.join(format!("{session}/imageSequence/{camera}/img_{f:06}.jpg"));
+        image::open(path).unwrap().into_rgb8()
+    };
+    let dataset = Dataset::open(&root).unwrap();
+    let train = &dataset.sessions[0];
+    // Session frame 2 is image 3; image 4 (one frame later) is not annotated by every camera,
+    // yet it is recorded in every camera, so a pair may end there.
+    assert!(train.has_frame_after(2, 1));
+    for (view, camera) in IDS.iter().enumerate() {
+        assert!(train.load_frame_after(view, 2, 1).unwrap() == image("S1/Directions-1", camera, 4));
+    }
+    // Image 9 is missing in camera 2: no pair from image 8 with a gap of 1.
+    assert!(!train.has_frame_after(6, 1));
+    // Subsampled test frames (every third: images 1, 5, 8, 12) keep the full clock.
+    let sparse = Dataset::open_with(
+        &root,
+        &OpenOptions {
+            h36m_test_frame_step: 3,
+            ..OpenOptions::default()
+        },
+    )
+    .unwrap();
+    let test = &sparse.sessions[1];
+    assert!(test.load_frame_after(0, 1, 2).unwrap() == image("S9/Walking-1", IDS[0], 7));
+    assert!(!test.has_frame_after(3, 1), "nothing after the last image");
+}

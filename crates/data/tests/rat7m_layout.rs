@@ -203,7 +203,10 @@ fn sessions_follow_the_frame_maps_across_chunks_with_ground_truth_and_split() {
                 .all(|(a, b)| a == &b || (a.is_nan() && b.is_nan())));
         }
     }
-    assert_eq!(dataset.scene.units, "mm");
+    assert_eq!(
+        dataset.scene.units,
+        Some(geometry::units::LengthUnit::Millimetre)
+    );
     assert!((dataset.scene.fps - 30.0).abs() < 1e-9);
 
     let every_third = Dataset::open_with(
@@ -254,4 +257,48 @@ fn incomplete_recordings_are_errors_naming_the_file() {
         e.contains("mocap-s1-d1.mat") && e.contains("`mocap`"),
         "{e}"
     );
+}
+
+#[test]
+fn a_pairs_second_frame_is_read_on_the_videos_clock_whatever_the_subsampling_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let (root, _, frames) = rat7m(dir.path());
+    let every_third = Dataset::open_with(
+        &root,
+        &OpenOptions {
+            rat7m_frame_step: 3,
+            test_subjects: Some(vec![]),
+            ..OpenOptions::default()
+        },
+    )
+    .unwrap();
+    let session = every_third.session("s1-d1").unwrap();
+    // The paper's gap for Rat7M is 80 frames of 120 Hz video (0.67 s); on this fixture's
+    // 30 Hz clock a 0.1 s gap is 3 frames, which the every-third subsampling would otherwise
+    // turn into 3 kept samples (9 frames).
+    let gap = (0.1 * every_third.scene.fps).round() as usize;
+    assert_eq!(gap, 3);
+    // Every third mocap sample is kept (none of 0, 3, .., 27 lacks a frame).
+    let mut checked = 0;
+    for t in 0..session.frame_count {
+        let sample = 3 * t;
+        for (view, camera) in (1..=3).enumerate() {
+            let video_frame = frame_of(camera, sample) as usize + gap;
+            if video_frame >= frames[view].len() {
+                continue;
+            }
+            let got = session.load_frame_after(view, t, gap).unwrap();
+            assert!(
+                got == frames[view][video_frame],
+                "pair {t} view {view}: video frame {video_frame}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked}");
+    // Past the end of a camera's video there is no partner.
+    let last = session.frame_count - 1;
+    assert!(!session.has_frame_after(last, 40));
+    assert!(session.load_frame_after(0, last, 40).is_err());
+    assert!(session.has_frame_after(0, gap));
 }

@@ -266,3 +266,34 @@ fn video_output_is_written_with_ffmpeg_or_refused_clearly() {
         assert!(!out.exists());
     }
 }
+
+#[test]
+fn train_and_test_sessions_come_from_the_split_or_all_train_without_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ds");
+    let config = SynthConfig {
+        sessions: 3,
+        test_sessions: Some(1),
+        ..small_config("rodent", 2, [16, 16])
+    };
+    data::generate(&config, &out, false, &no_progress).unwrap();
+    let dataset = Dataset::open(&out).unwrap();
+    assert_eq!(dataset.train_indices(), vec![0, 1]);
+    assert_eq!(dataset.test_indices(), vec![2]);
+    assert_eq!(
+        dataset.session_names(&dataset.train_indices()),
+        ["s01-d1", "s02-d1"]
+    );
+    let train: Vec<&str> = dataset
+        .train_sessions()
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect();
+    assert_eq!(train, ["s01-d1", "s02-d1"]);
+    assert_eq!(dataset.test_sessions()[0].name, "s03-d1");
+    std::fs::remove_file(out.join(data::project::SPLIT)).unwrap();
+    let unsplit = Dataset::open(&out).unwrap();
+    assert_eq!(unsplit.split, None);
+    assert_eq!(unsplit.train_indices(), vec![0, 1, 2]);
+    assert!(unsplit.test_indices().is_empty() && unsplit.test_sessions().is_empty());
+}

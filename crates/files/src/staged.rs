@@ -14,11 +14,13 @@ pub struct StagedDir {
 }
 
 impl StagedDir {
-    /// Creates the staging folder for `target` (and `target`'s parent when missing). A
-    /// leftover staging folder of this process id is cleared first.
+    /// Creates the staging folder for `target` (and `target`'s parent when missing). What
+    /// killed processes left beside it ([`crate::remove_stale`]) and a leftover staging folder
+    /// of this process id are cleared first.
     pub fn new(target: &Path) -> Result<StagedDir, WriteError> {
         let parent = parent_of(target);
         std::fs::create_dir_all(parent).map_err(|e| WriteError::new(parent, e))?;
+        crate::remove_stale(parent)?;
         let staging = sibling(target, TEMPORARY_MARKER);
         if staging.exists() {
             std::fs::remove_dir_all(&staging).map_err(|e| WriteError::new(&staging, e))?;

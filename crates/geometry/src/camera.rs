@@ -7,7 +7,8 @@ use crate::pixel::rescale_pixel;
 use nalgebra::{Matrix3, Matrix3x4, Point2, Point3, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Largest accepted deviation of a rotation from orthonormality (max |R^T R - I|, |det R - 1|).
+/// Largest accepted deviation of a rotation from orthonormality (max |R^T R - I|, |det R - 1|):
+/// the one tolerance of [`Camera::validate`], so of every camera the project reads or uses.
 pub const ROTATION_TOLERANCE: f64 = 1e-5;
 
 /// A calibrated, static camera.
@@ -28,9 +29,11 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// Checks that the camera is usable: positive size, finite numbers, K upper triangular
-    /// with last row `[0, 0, 1]` and positive focal lengths, R orthonormal with det +1
-    /// (within [`ROTATION_TOLERANCE`]).
+    /// Checks that the camera is usable: positive size, finite numbers (K, distortion, R, t),
+    /// K upper triangular with last row `[0, 0, 1]` and positive focal lengths, R orthonormal
+    /// with det +1 (within [`ROTATION_TOLERANCE`]). The project's one camera check: every
+    /// calibration reader runs it on the cameras it reads, and so should any code that takes
+    /// cameras from elsewhere. The error names the camera and the field.
     pub fn validate(&self) -> Result<(), GeometryError> {
         let invalid = |field: &'static str, problem: String| GeometryError::InvalidCamera {
             camera: self.name.clone(),
@@ -290,6 +293,18 @@ mod tests {
         c = test_camera();
         c.distortion = Distortion::Fisheye([0.0, f64::NAN, 0.0, 0.0]);
         assert_eq!(field_of(c), "distortion");
+    }
+
+    #[test]
+    fn rotations_are_accepted_within_the_stated_tolerance() {
+        // Scaling R by 1 + e moves R^T R - I by about 2e and det R - 1 by about 3e.
+        let scaled = |e: f64| Camera {
+            r: test_camera().r * (1.0 + e),
+            ..test_camera()
+        };
+        assert_eq!(scaled(0.3 * ROTATION_TOLERANCE).validate(), Ok(()));
+        let error = scaled(0.6 * ROTATION_TOLERANCE).validate().unwrap_err();
+        assert!(error.to_string().contains("not orthonormal"), "{error}");
     }
 
     #[test]

@@ -2,6 +2,17 @@
 
 use crate::camera::Camera;
 use std::cmp::Ordering;
+use thiserror::Error;
+
+/// Two cameras given to [`Rig::new`] share a name (the name).
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("duplicate camera name {0:?}")]
+pub struct DuplicateCamera(pub String);
+
+/// A camera name the rig does not have (the name), from [`Rig::subset`].
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("no camera named {0:?}")]
+pub struct UnknownCamera(pub String);
 
 /// Cameras in natural name order (`cam_2` before `cam_10`), names unique.
 #[derive(Clone, Debug, PartialEq)]
@@ -10,11 +21,11 @@ pub struct Rig {
 }
 
 impl Rig {
-    /// Builds a rig, sorting cameras naturally by name; `Err(name)` on a duplicate name.
-    pub fn new(mut cameras: Vec<Camera>) -> Result<Rig, String> {
+    /// Builds a rig, sorting cameras naturally by name; an error naming a duplicate name.
+    pub fn new(mut cameras: Vec<Camera>) -> Result<Rig, DuplicateCamera> {
         cameras.sort_by(|a, b| natural_cmp(&a.name, &b.name));
         if let Some(pair) = cameras.windows(2).find(|w| w[0].name == w[1].name) {
-            return Err(pair[0].name.clone());
+            return Err(DuplicateCamera(pair[0].name.clone()));
         }
         Ok(Rig { cameras })
     }
@@ -49,18 +60,20 @@ impl Rig {
         self.index_of(name).map(|i| &self.cameras[i])
     }
 
-    /// The rig restricted to the named cameras (kept in rig order); `Err(name)` for an unknown one.
-    pub fn subset(&self, names: &[&str]) -> Result<Rig, String> {
+    /// The rig restricted to the named cameras (kept in rig order); an error naming the
+    /// first unknown one.
+    pub fn subset(&self, names: &[&str]) -> Result<Rig, UnknownCamera> {
         if let Some(missing) = names.iter().find(|n| self.index_of(n).is_none()) {
-            return Err(missing.to_string());
+            return Err(UnknownCamera(missing.to_string()));
         }
+        // A part of a sorted rig with unique names is sorted with unique names.
         let cameras = self
             .cameras
             .iter()
             .filter(|c| names.contains(&c.name.as_str()))
             .cloned()
             .collect();
-        Rig::new(cameras)
+        Ok(Rig { cameras })
     }
 
     /// The rig with world units multiplied by `factor` (e.g. 1000 for metres -> millimetres).
@@ -149,12 +162,14 @@ mod tests {
         assert_eq!(rig.names(), vec!["cam_2", "cam_10"]);
         assert_eq!(rig.index_of("cam_10"), Some(1));
         assert!(rig.get("cam_3").is_none());
+        let duplicate = Rig::new(vec![camera("a"), camera("a")]);
+        assert_eq!(duplicate, Err(DuplicateCamera("a".to_string())));
         assert_eq!(
-            Rig::new(vec![camera("a"), camera("a")]),
-            Err("a".to_string())
+            duplicate.unwrap_err().to_string(),
+            "duplicate camera name \"a\""
         );
         assert_eq!(rig.subset(&["cam_10"]).unwrap().names(), vec!["cam_10"]);
-        assert_eq!(rig.subset(&["x"]), Err("x".to_string()));
+        assert_eq!(rig.subset(&["x"]), Err(UnknownCamera("x".to_string())));
         let millimetres = rig.scaled(1000.0);
         let (a, b) = (rig.cameras()[0].centre(), millimetres.cameras()[0].centre());
         assert!((b.coords - a.coords * 1000.0).norm() < 1e-9);

@@ -1,9 +1,12 @@
 //! Length units of calibrations and scenes, and the check that catches a calibration in
-//! metres used with a scene configured in millimetres (or any such mismatch).
+//! metres used with a scene configured in millimetres (or any such mismatch). This module
+//! knows rigs, not calibration files: `calib::Calibration::check_units` adds the unit a
+//! file format declares.
 
-use crate::calib::Calibration;
 use crate::Rig;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
+use std::str::FromStr;
 use thiserror::Error;
 
 /// A unit of length for world coordinates.
@@ -70,6 +73,35 @@ impl LengthUnit {
 impl fmt::Display for LengthUnit {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.symbol())
+    }
+}
+
+/// A unit name that [`LengthUnit::parse`] does not know.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+#[error("unknown length unit {0:?}: use mm, cm or m")]
+pub struct UnknownUnit(pub String);
+
+impl FromStr for LengthUnit {
+    type Err = UnknownUnit;
+
+    fn from_str(text: &str) -> Result<LengthUnit, UnknownUnit> {
+        LengthUnit::parse(text).ok_or_else(|| UnknownUnit(text.to_string()))
+    }
+}
+
+/// Written as its symbol (`"mm"`), as config files hold it.
+impl Serialize for LengthUnit {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.symbol())
+    }
+}
+
+/// Read from any name [`LengthUnit::parse`] takes; an unknown one is an error saying which
+/// names are known.
+impl<'de> Deserialize<'de> for LengthUnit {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<LengthUnit, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
     }
 }
 
@@ -158,50 +190,10 @@ pub fn check_scene_units(
     })
 }
 
-/// [`check_scene_units`], first comparing the unit the calibration format declares, if any.
-pub fn check_calibration_units(
-    calibration: &Calibration,
-    scene_extent: f64,
-    unit: LengthUnit,
-) -> Result<(), UnitMismatch> {
-    if let Some(declared) = calibration.unit {
-        if declared != unit {
-            return Err(UnitMismatch::Declared {
-                declared,
-                expected: unit,
-                factor: declared.in_metres() / unit.in_metres(),
-            });
-        }
-    }
-    check_scene_units(&calibration.rig, scene_extent, unit)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{intrinsics, Camera};
-    use nalgebra::{Point3, Vector3};
-
-    fn rig(distance: f64) -> Rig {
-        let cameras = (0..4)
-            .map(|i| {
-                let angle = i as f64 * std::f64::consts::FRAC_PI_2;
-                Camera::look_at(
-                    &format!("cam_{i}"),
-                    [640, 480],
-                    intrinsics(500.0, 500.0, 319.5, 239.5),
-                    Point3::new(
-                        distance * angle.cos(),
-                        distance * angle.sin(),
-                        distance * 0.5,
-                    ),
-                    Point3::origin(),
-                    Vector3::z(),
-                )
-            })
-            .collect();
-        Rig::new(cameras).unwrap()
-    }
+    use crate::test_rigs::ring as rig;
 
     #[test]
     fn a_metre_rig_in_a_millimetre_scene_is_reported() {
@@ -242,26 +234,29 @@ mod tests {
     }
 
     #[test]
-    fn declared_units_are_compared_first() {
-        let calibration = Calibration {
-            rig: rig(1.0),
-            format: crate::calib::CalibFormat::Pose2Sim,
-            unit: Some(LengthUnit::Metre),
-        };
-        let error =
-            check_calibration_units(&calibration, 1000.0, LengthUnit::Millimetre).unwrap_err();
+    fn units_parse_and_serialize_as_their_symbol() {
+        assert_eq!("Metres".parse(), Ok(LengthUnit::Metre));
         assert_eq!(
-            error,
-            UnitMismatch::Declared {
-                declared: LengthUnit::Metre,
-                expected: LengthUnit::Millimetre,
-                factor: 1000.0
-            }
+            "furlong".parse::<LengthUnit>(),
+            Err(UnknownUnit("furlong".into()))
         );
-        assert!(error.to_string().contains("multiply translations by 1000"));
-        assert_eq!(
-            check_calibration_units(&calibration, 1.0, LengthUnit::Metre),
-            Ok(())
+        #[derive(Debug, PartialEq, Serialize, Deserialize)]
+        struct Section {
+            units: LengthUnit,
+        }
+        let text = toml::to_string(&Section {
+            units: LengthUnit::Millimetre,
+        })
+        .unwrap();
+        assert_eq!(text.trim(), "units = \"mm\"");
+        let back: Section = toml::from_str("units = \"centimetres\"").unwrap();
+        assert_eq!(back.units, LengthUnit::Centimetre);
+        let error = toml::from_str::<Section>("units = \"furlong\"").unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .contains("unknown length unit \"furlong\": use mm, cm or m"),
+            "{error}"
         );
     }
 }

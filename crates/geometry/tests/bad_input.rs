@@ -136,6 +136,10 @@ fn empty_and_cameraless_files_are_refused() {
     assert!(matches!(error, CalibError::NoCameras { .. }), "{error}");
     let error = anipose::from_toml_str("[cam_0\nname = 1", Path::new(PATH)).unwrap_err();
     assert!(matches!(error, CalibError::Syntax { .. }), "{error}");
+    assert!(
+        std::error::Error::source(&error).is_some(),
+        "the TOML error is kept: {error:?}"
+    );
     let error = calib::load(&dir.path().join("missing.toml")).unwrap_err();
     assert!(matches!(error, CalibError::Read { .. }) && error.to_string().contains("missing.toml"));
 }
@@ -165,7 +169,10 @@ fn load_tells_anipose_from_pose2sim_and_writes_atomically() {
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.ends_with(".tmp") || name.contains(files::TEMPORARY_MARKER)
+        })
         .collect();
     assert!(leftovers.is_empty());
     let error =

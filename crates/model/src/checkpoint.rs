@@ -18,22 +18,84 @@ pub const FORMAT_VERSION: u32 = 1;
 /// Why a checkpoint could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
+    /// A checkpoint file or folder could not be read or created.
     #[error("{path}: {source}")]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
+    /// A sidecar that is not JSON of the sidecar layout, or could not be written as JSON.
+    #[error("{path}: invalid checkpoint sidecar: {source}")]
+    SidecarJson {
+        /// The sidecar.
+        path: PathBuf,
+        /// The JSON error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A sidecar whose content does not fit (another format version, optimizer state or
+    /// length averages for another network).
     #[error("{path}: invalid checkpoint sidecar: {message}")]
-    Sidecar { path: PathBuf, message: String },
+    Sidecar {
+        /// The sidecar.
+        path: PathBuf,
+        /// What does not fit.
+        message: String,
+    },
+    /// A tensor file whose length or SHA-256 differs from the one its sidecar records.
     #[error(
         "{path}: checkpoint tensor file is damaged or truncated ({problem}); \
          resume from an earlier checkpoint"
     )]
-    Corrupt { path: PathBuf, problem: String },
+    Corrupt {
+        /// The tensor file.
+        path: PathBuf,
+        /// Which check failed.
+        problem: String,
+    },
+    /// A safetensors file libtorch could not write or read.
+    #[error("{path}: {source}")]
+    Safetensors {
+        /// The tensor file.
+        path: PathBuf,
+        /// libtorch's error.
+        #[source]
+        source: tch::TchError,
+    },
+    /// Checkpoint tensors that do not match the network's variables (a missing name, another
+    /// shape).
     #[error("{path}: {message}")]
-    Tensors { path: PathBuf, message: String },
-    #[error("{path}: no checkpoint found ({message})")]
-    Missing { path: PathBuf, message: String },
+    Tensors {
+        /// The sidecar.
+        path: PathBuf,
+        /// Which variable does not match, and how.
+        message: String,
+    },
+    /// No `checkpoints/latest` marker could be read.
+    #[error("{path}: no checkpoint found ({source})")]
+    Missing {
+        /// The marker file.
+        path: PathBuf,
+        /// Why it could not be read.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A checkpoint file could not be written atomically.
+    #[error(transparent)]
+    Write(#[from] files::WriteError),
+    /// A checkpoint written by another network than the run's `config.toml` describes.
+    #[error(
+        "{path} was written by another network than the run's config.toml describes \
+         ({difference}); the two must agree (restore the file or retrain)"
+    )]
+    OtherNetwork {
+        /// The sidecar.
+        path: PathBuf,
+        /// The first line of the `[model]` tables that differs, in both versions.
+        difference: String,
+    },
 }
 
 /// Where the tensors of a checkpoint are and how to check them.
@@ -41,6 +103,7 @@ pub enum CheckpointError {
 pub struct TensorFile {
     /// File name, relative to the sidecar's folder.
     pub file: String,
+    /// Length of the file in bytes.
     pub bytes: u64,
     /// SHA-256 of the file, lowercase hex.
     pub sha256: String,
@@ -49,6 +112,7 @@ pub struct TensorFile {
 /// The sidecar: all non-tensor state of a training run.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Sidecar {
+    /// Version of the sidecar layout ([`FORMAT_VERSION`]).
     pub format: u32,
     /// Optimizer steps completed.
     pub step: u64,
@@ -58,13 +122,18 @@ pub struct Sidecar {
     pub optimizer_steps: [u64; 2],
     /// Running average of each edge's normalized 3D length.
     pub length_averages: LengthAverages,
+    /// The run's resolved preset (the network the tensors belong to).
     pub preset: Preset,
+    /// The tensor file: the var-store variables by name, then the optimizer buffers under
+    /// `optimizer/network/` and `optimizer/edges/`.
     pub tensors: TensorFile,
 }
 
 /// A loaded checkpoint.
 pub struct Checkpoint {
+    /// The sidecar read.
     pub sidecar: Sidecar,
+    /// Every tensor of the tensor file by name, on the CPU.
     pub tensors: HashMap<String, Tensor>,
     /// The sidecar's path.
     pub path: PathBuf,
@@ -77,17 +146,9 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ 
     }
 }
 
-/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
-    let tmp = temporary_path(path);
-    std::fs::write(&tmp, bytes).map_err(io_error(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io_error(path))
-}
-
-fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".tmp");
-    path.with_file_name(name)
+/// Writes `bytes` to `path` atomically (see `files::write_atomic`).
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
+    Ok(files::write_atomic(path, bytes)?)
 }
 
 /// Length and SHA-256 (hex) of a file.
@@ -120,7 +181,7 @@ pub fn save(
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let file = format!("{stem}.safetensors");
     let tensor_path = dir.join(&file);
-    let tmp = temporary_path(&tensor_path);
+    let tmp = files::temporary_path(&tensor_path);
     let cpu: Vec<(String, Tensor)> = tensors
         .iter()
         .map(|(name, t)| {
@@ -130,22 +191,23 @@ pub fn save(
             )
         })
         .collect();
-    Tensor::write_safetensors(&cpu, &tmp).map_err(|e| CheckpointError::Tensors {
+    Tensor::write_safetensors(&cpu, &tmp).map_err(|source| CheckpointError::Safetensors {
         path: tmp.clone(),
-        message: e.to_string(),
+        source,
     })?;
     let (bytes, sha256) = checksum(&tmp)?;
-    std::fs::rename(&tmp, &tensor_path).map_err(io_error(&tensor_path))?;
+    files::commit(&tmp, &tensor_path)?;
     sidecar.tensors = TensorFile {
         file,
         bytes,
         sha256,
     };
     let path = dir.join(format!("{stem}.json"));
-    let json = serde_json::to_vec_pretty(&sidecar).map_err(|e| CheckpointError::Sidecar {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
+    let json =
+        serde_json::to_vec_pretty(&sidecar).map_err(|source| CheckpointError::SidecarJson {
+            path: path.clone(),
+            source,
+        })?;
     write_atomic(&path, &json)?;
     Ok(path)
 }
@@ -154,10 +216,11 @@ pub fn save(
 /// checksum first.
 pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
     let text = std::fs::read(path).map_err(io_error(path))?;
-    let sidecar: Sidecar = serde_json::from_slice(&text).map_err(|e| CheckpointError::Sidecar {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let sidecar: Sidecar =
+        serde_json::from_slice(&text).map_err(|source| CheckpointError::SidecarJson {
+            path: path.to_path_buf(),
+            source,
+        })?;
     if sidecar.format != FORMAT_VERSION {
         return Err(CheckpointError::Sidecar {
             path: path.to_path_buf(),
@@ -186,9 +249,9 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
         ));
     }
     let tensors = Tensor::read_safetensors(&tensor_path)
-        .map_err(|e| CheckpointError::Tensors {
+        .map_err(|source| CheckpointError::Safetensors {
             path: tensor_path.clone(),
-            message: e.to_string(),
+            source,
         })?
         .into_iter()
         .collect();
@@ -211,11 +274,41 @@ pub fn set_latest(checkpoints: &Path, sidecar: &Path) -> Result<(), CheckpointEr
 /// The sidecar path recorded in `<checkpoints>/latest`.
 pub fn latest(checkpoints: &Path) -> Result<PathBuf, CheckpointError> {
     let marker = checkpoints.join("latest");
-    let name = std::fs::read_to_string(&marker).map_err(|e| CheckpointError::Missing {
+    let name = std::fs::read_to_string(&marker).map_err(|source| CheckpointError::Missing {
         path: marker.clone(),
-        message: e.to_string(),
+        source,
     })?;
     Ok(checkpoints.join(name.trim()))
+}
+
+/// Checks that the checkpoint was written by the network `model` describes (a preset edited
+/// in `config.toml` or in the sidecar after training is refused, naming the first key that
+/// differs).
+pub fn check_network(
+    saved: &Checkpoint,
+    model: &crate::network::config::ModelConfig,
+) -> Result<(), CheckpointError> {
+    if &saved.sidecar.preset.model == model {
+        return Ok(());
+    }
+    let lines = |m: &crate::network::config::ModelConfig| {
+        toml::to_string(m)
+            .unwrap_or_default()
+            .lines()
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    let (saved_lines, config_lines) = (lines(&saved.sidecar.preset.model), lines(model));
+    let difference = saved_lines
+        .iter()
+        .zip(&config_lines)
+        .find(|(a, b)| a != b)
+        .map(|(a, b)| format!("checkpoint: `{a}`, config.toml: `{b}`"))
+        .unwrap_or_else(|| "the [model] tables differ".into());
+    Err(CheckpointError::OtherNetwork {
+        path: saved.path.clone(),
+        difference,
+    })
 }
 
 /// Copies the checkpoint's tensors into every variable of `vs` (same names and shapes);

@@ -33,6 +33,8 @@
 //! assert!(model::preset_names().contains(&"paper"));
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod bench;
 pub mod checkpoint;
 pub mod frames;
@@ -56,18 +58,45 @@ pub use train::{RunEnd, TrainError, Trainer};
 /// Why the model cannot run on the given configuration, cameras or weights.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
+    /// A configuration value the network cannot be built or run with (sizes that do not fit
+    /// together, a cube that is not finite, volumes larger than the available memory).
     #[error("invalid model configuration: {0}")]
     Config(String),
+    /// A camera the volumetric model cannot use although it is a valid camera (a fisheye
+    /// lens), or a rig with no camera at all.
     #[error("camera '{camera}': {problem}")]
-    Camera { camera: String, problem: String },
+    Camera {
+        /// The camera's name (`(none)` for an empty rig).
+        camera: String,
+        /// What the model cannot use about it.
+        problem: String,
+    },
+    /// A camera that `geometry::Camera::validate`, the project's one camera check, refuses
+    /// (the error names the camera and the field).
+    #[error(transparent)]
+    InvalidCamera(#[from] geometry::GeometryError),
+    /// A rig whose cameras do not have unique names.
+    #[error("invalid model configuration: {0}")]
+    DuplicateCamera(#[from] geometry::DuplicateCamera),
+    /// No camera images any point of a coarse grid over the cube of the volume.
     #[error("the cube (centre {centre:?}, side {side}) is seen by no camera: {detail}")]
     CubeNotVisible {
+        /// Cube centre, world units.
         centre: [f64; 3],
+        /// Cube side, world units.
         side: f64,
+        /// How visibility was tested.
         detail: String,
     },
+    /// The embedded VGG16 weights of the perceptual loss could not be read.
     #[error("VGG16 weights {path}: {problem}")]
-    Weights { path: String, problem: String },
+    Weights {
+        /// Where the weights came from (the path they were embedded from).
+        path: String,
+        /// What is wrong with them.
+        problem: String,
+    },
+    /// Tensors (frames, cameras) of shapes or sample counts that do not go together.
     #[error("input tensors: {0}")]
     Input(String),
 }

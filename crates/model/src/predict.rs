@@ -8,6 +8,7 @@ use crate::network::Bkind3d;
 use crate::preset::{Preset, PresetError};
 use crate::train::run_dir::{RunConfig, RunPaths};
 use crate::volume::cameras::CameraTensors;
+use crate::ModelError;
 use data::{Dataset, OpenOptions};
 use std::path::{Path, PathBuf};
 use tch::{nn, Device, Kind, Tensor};
@@ -15,24 +16,64 @@ use tch::{nn, Device, Kind, Tensor};
 /// Why keypoints could not be predicted.
 #[derive(Debug, thiserror::Error)]
 pub enum PredictError {
+    /// The run's `config.toml` could not be read or holds an invalid preset.
     #[error(transparent)]
     Preset(#[from] PresetError),
+    /// The run's weights could not be read, or were written by another network.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    /// A frame could not be decoded or has another size than its camera.
     #[error(transparent)]
     Frames(#[from] BatchError),
+    /// The network cannot run on these cameras or this configuration (a camera it cannot
+    /// use, a cube no camera sees, volumes beyond the available memory).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A request that does not fit the run or the dataset (unknown or repeated camera names,
+    /// fewer than two cameras, skeleton edges out of range), with no underlying error.
     #[error("{0}")]
     Input(String),
+    /// A predictions manifest that is not valid TOML or lacks a field.
+    #[error("{}: not a predictions manifest: {}", .path.display(), .source.message())]
+    Manifest {
+        /// The `manifest.toml` read.
+        path: PathBuf,
+        /// The TOML error.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// The manifest could not be written as TOML.
+    #[error("manifest: {0}")]
+    ManifestText(#[source] toml::ser::Error),
+    /// The network's output could not be copied out of its tensor.
+    #[error("reading network output: {0}")]
+    Output(#[source] tch::TchError),
+    /// Predicted keypoints that do not form a pose sequence (`what`: the session, or the
+    /// keypoints of all sessions pooled).
+    #[error("{what}: {source}")]
+    Poses {
+        /// Which keypoints: `session <name>` or `pooled keypoints`.
+        what: String,
+        /// Why they are not a sequence.
+        #[source]
+        source: pose::ShapeError,
+    },
+    /// A file could not be read.
     #[error("{}: {source}", path.display())]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
+    /// A predictions file or folder could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),
+    /// A pose CSV, keypoint archive or skeleton file could not be written.
     #[error(transparent)]
     Format(#[from] pose::FormatError),
+    /// The dataset could not be opened.
     #[error(transparent)]
     Data(#[from] data::DataError),
 }
@@ -57,10 +98,14 @@ pub struct SessionKeypoints {
 
 /// A trained network ready for inference.
 pub struct Predictor {
+    /// The run's resolved preset (the network is built from its `model` table).
     pub preset: Preset,
-    /// The dataset the run was trained on, and how it was opened.
+    /// The dataset the run was trained on.
     pub trained_on: PathBuf,
+    /// How `trained_on` was opened (layout, frame steps, cube options).
     pub data_options: OpenOptions,
+    /// The scene the run trained in (`None` for runs made before runs kept it).
+    pub scene: Option<data::Scene>,
     /// The sidecar of the weights in use.
     pub weights: PathBuf,
     /// Steps the weights were trained for.
@@ -77,6 +122,7 @@ impl Predictor {
         let config = RunConfig::read(run)?;
         let weights = RunPaths::new(run).best_sidecar();
         let saved = checkpoint::load(&weights)?;
+        checkpoint::check_network(&saved, &config.preset.model)?;
         let mut vs = nn::VarStore::new(device);
         let net = Bkind3d::new(&vs.root(), &config.preset.model);
         checkpoint::load_weights(&mut vs, &saved)?;
@@ -84,6 +130,7 @@ impl Predictor {
             preset: config.preset,
             trained_on: config.data,
             data_options: config.data_options,
+            scene: config.scene,
             weights,
             step: saved.sidecar.step,
             device,
@@ -115,6 +162,17 @@ impl Predictor {
                 })
                 .collect::<Result<_, _>>()?,
         };
+        if let Some((i, &view)) = views
+            .iter()
+            .enumerate()
+            .find(|(i, v)| views[..*i].contains(v))
+        {
+            return Err(PredictError::Input(format!(
+                "camera '{}' is named twice in --cameras (position {})",
+                rig.names()[view],
+                i + 1
+            )));
+        }
         if views.len() < 2 {
             return Err(PredictError::Input(
                 "3D keypoints need at least 2 cameras".to_string(),
@@ -142,18 +200,19 @@ impl Predictor {
             .collect();
         let rig = session_rig
             .subset(&names)
-            .map_err(|name| PredictError::Input(format!("no camera '{name}' in the dataset")))?;
+            .map_err(|geometry::UnknownCamera(name)| {
+                PredictError::Input(format!("no camera '{name}' in the dataset"))
+            })?;
         let scene = &dataset.scene;
         let cameras =
-            CameraTensors::from_rig(&rig, size, scene.cube_centre, scene.cube_side, self.device)
-                .map_err(|e| PredictError::Input(e.to_string()))?;
+            CameraTensors::from_rig(&rig, size, scene.cube_centre, scene.cube_side, self.device)?;
         let count = dataset.sessions[session].frame_count;
         let mut positions = Vec::with_capacity(count * self.keypoint_count());
         let mut confidence = Vec::with_capacity(count * self.keypoint_count());
         for start in (0..count).step_by(batch_size.max(1)) {
             let end = (start + batch_size.max(1)).min(count);
             let sets = (start..end)
-                .map(|t| frame_set_tensor(dataset, session, t, views, size))
+                .map(|t| frame_set_tensor(dataset, session, (t, 0), views, size))
                 .collect::<Result<Vec<_>, _>>()?;
             let frames = Tensor::stack(&sets, 0)
                 .to_device(self.device)
@@ -192,6 +251,5 @@ impl Predictor {
 
 /// The values of a tensor of any shape, row-major.
 fn to_vec(tensor: &Tensor) -> Result<Vec<f64>, PredictError> {
-    Vec::try_from(tensor.to_kind(Kind::Double).flatten(0, -1))
-        .map_err(|e| PredictError::Input(format!("reading network output: {e}")))
+    Vec::try_from(tensor.to_kind(Kind::Double).flatten(0, -1)).map_err(PredictError::Output)
 }

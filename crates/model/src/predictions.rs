@@ -49,13 +49,7 @@ impl Manifest {
             path: path.clone(),
             source,
         })?;
-        toml::from_str(&text).map_err(|e| {
-            PredictError::Input(format!(
-                "{}: not a predictions manifest: {}",
-                path.display(),
-                e.message()
-            ))
-        })
+        toml::from_str(&text).map_err(|source| PredictError::Manifest { path, source })
     }
 }
 
@@ -82,6 +76,7 @@ pub fn write_predictions(
     batch_size: usize,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<SessionPrediction>, PredictError> {
+    crate::network::memory::check_fits(&predictor.preset.model, batch_size, views.len())?;
     let staged = files::StagedDir::new(out)?;
     let names = PoseSequence::keypoint_names(predictor.keypoint_count());
     let cameras: Vec<geometry::Camera> = views
@@ -104,7 +99,10 @@ pub fn write_predictions(
             (0..session.frame_count).collect(),
             keypoints.positions,
         )
-        .map_err(|e| PredictError::Input(format!("session {}: {e}", session.name)))?;
+        .map_err(|source| PredictError::Poses {
+            what: format!("session {}", session.name),
+            source,
+        })?;
         let cells = poses.positions.len();
         let table = Pose3d {
             poses: poses.clone(),
@@ -132,8 +130,12 @@ pub fn write_predictions(
         .flat_map(|p| p.poses.positions.iter().copied())
         .collect();
     let frames = pooled.len() / names.len();
-    let pooled = PoseSequence::new(names, (0..frames).collect(), pooled)
-        .map_err(|e| PredictError::Input(format!("pooled keypoints: {e}")))?;
+    let pooled = PoseSequence::new(names, (0..frames).collect(), pooled).map_err(|source| {
+        PredictError::Poses {
+            what: "pooled keypoints".into(),
+            source,
+        }
+    })?;
     let learned = LearnedSkeleton::measure(&pooled, &edges, &weights)
         .ok_or_else(|| PredictError::Input("skeleton: edge indices out of range".into()))?;
     pose::write_skeleton(&staged.path().join(SKELETON), &learned)?;
@@ -146,8 +148,7 @@ pub fn write_predictions(
         sessions: predictions.iter().map(|p| p.session.clone()).collect(),
         keypoints: predictor.keypoint_count(),
     };
-    let text = toml::to_string_pretty(&manifest)
-        .map_err(|e| PredictError::Input(format!("manifest: {e}")))?;
+    let text = toml::to_string_pretty(&manifest).map_err(PredictError::ManifestText)?;
     files::write_atomic(&staged.path().join(MANIFEST), text.as_bytes())?;
     staged.commit()?;
     Ok(predictions)
@@ -182,6 +183,8 @@ pub struct Predicted {
     pub out: PathBuf,
     /// Every session's keypoints.
     pub sessions: Vec<SessionPrediction>,
+    /// What opening the data noted (the dataset's warnings; a scene differing from the run's).
+    pub warnings: Vec<String>,
 }
 
 impl Predicted {
@@ -194,13 +197,17 @@ impl Predicted {
     }
 }
 
+/// What [`predict_run`] tells its caller before the first frame: the predictor (weights and
+/// preset), the names of the cameras used, and what opening the data noted.
+pub type Announce<'a> = dyn FnMut(&Predictor, &[String], &[String]) + 'a;
+
 /// Loads the run's weights, opens the dataset and writes its predictions folder;
-/// `announce` is told the weights and cameras before the first frame, `progress(done,
-/// total)` counts frame sets.
+/// `announce(predictor, cameras, warnings)` is told the weights, the cameras and what opening
+/// the data noted before the first frame, `progress(done, total)` counts frame sets.
 pub fn predict_run(
     request: &PredictRun,
     device: tch::Device,
-    announce: &mut dyn FnMut(&Predictor, &[String]),
+    announce: &mut Announce<'_>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Predicted, PredictError> {
     let predictor = Predictor::load(&request.run, device)?;
@@ -212,13 +219,21 @@ pub fn predict_run(
         .data_options
         .clone()
         .unwrap_or_else(|| predictor.data_options.clone());
-    let dataset = Dataset::open_with(&data, &options)?;
+    let mut dataset = Dataset::open_with(&data, &options)?;
+    let mut warnings = std::mem::take(&mut dataset.warnings);
+    if let Some(scene) = &predictor.scene {
+        warnings.extend(crate::train::setup::keep_run_scene(
+            &mut dataset,
+            scene,
+            &options,
+        ));
+    }
     let views = Predictor::views(&dataset, request.cameras.as_deref())?;
     let cameras: Vec<String> = views
         .iter()
         .map(|&v| dataset.rig.cameras()[v].name.clone())
         .collect();
-    announce(&predictor, &cameras);
+    announce(&predictor, &cameras, &warnings);
     let out = request
         .out
         .clone()
@@ -238,5 +253,6 @@ pub fn predict_run(
         cameras,
         out,
         sessions,
+        warnings,
     })
 }

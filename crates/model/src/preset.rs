@@ -17,19 +17,52 @@ const PRESETS: &[(&str, &str)] = &[
 /// Why a preset could not be resolved.
 #[derive(Debug, thiserror::Error)]
 pub enum PresetError {
+    /// No embedded preset has this name.
     #[error("unknown preset '{name}' (known: {known})")]
-    Unknown { name: String, known: String },
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The embedded presets' names, comma-separated.
+        known: String,
+    },
+    /// A configuration file (a user TOML file, a run's `config.toml`) could not be read.
     #[error("cannot read config file {path}: {source}")]
     Read {
+        /// The file.
         path: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
-    #[error("invalid TOML in {origin}: {message}")]
-    Toml { origin: String, message: String },
+    /// A configuration text is not TOML, or not of the expected tables.
+    #[error("invalid TOML in {origin}: {source}")]
+    Toml {
+        /// Where the text came from (`preset 'paper'`, a file path, `resolved preset`).
+        origin: String,
+        /// The TOML error.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// A `--set` override that is not `key.path=value`.
     #[error("override '{0}' is not of the form key.path=value")]
     OverrideSyntax(String),
+    /// A key of a configuration file or override that the preset does not have.
     #[error("unknown configuration key '{key}' (from {origin}); it is not in the preset")]
-    UnknownKey { key: String, origin: String },
+    UnknownKey {
+        /// The dotted key path.
+        key: String,
+        /// Where it came from (a file path, `--set key=value`).
+        origin: String,
+    },
+    /// The merged tables do not form a preset (a missing key, a value of the wrong type).
+    #[error("invalid configuration: {0}")]
+    Deserialize(#[source] toml::de::Error),
+    /// A preset or run configuration could not be written as TOML.
+    #[error("invalid configuration: {0}")]
+    Serialize(#[source] toml::ser::Error),
+    /// The network or loss configuration does not fit together.
+    #[error("invalid configuration: {0}")]
+    Model(#[from] crate::ModelError),
+    /// A training setting out of range (no steps, no batch, a learning rate <= 0, ...).
     #[error("invalid configuration: {0}")]
     Invalid(String),
 }
@@ -73,10 +106,13 @@ pub enum OptimizerKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OptimizerConfig {
+    /// The update rule.
     pub kind: OptimizerKind,
+    /// Learning rate (> 0).
     pub lr: f64,
     /// SGD momentum (ignored by Adam).
     pub momentum: f64,
+    /// L2 weight decay, added to the gradient as `weight_decay * parameter`.
     pub weight_decay: f64,
     /// Adam's (beta1, beta2) (ignored by SGD).
     pub betas: [f64; 2],
@@ -115,8 +151,11 @@ pub struct TrainConfig {
 pub struct Preset {
     /// Name of the preset it was built from.
     pub name: String,
+    /// The network (`[model]` table).
     pub model: ModelConfig,
+    /// The losses (`[loss]` table).
     pub loss: LossConfig,
+    /// The training loop (`[train]` table).
     pub train: TrainConfig,
 }
 
@@ -169,22 +208,20 @@ impl Preset {
 
     /// The resolved preset as TOML (what a run's `config.toml` holds).
     pub fn to_toml(&self) -> Result<String, PresetError> {
-        toml::to_string_pretty(self).map_err(|e| PresetError::Invalid(e.to_string()))
+        toml::to_string_pretty(self).map_err(PresetError::Serialize)
     }
 
     fn from_table(table: toml::Table) -> Result<Preset, PresetError> {
         let preset: Preset = toml::Value::Table(table)
             .try_into()
-            .map_err(|e: toml::de::Error| PresetError::Invalid(e.to_string()))?;
+            .map_err(PresetError::Deserialize)?;
         preset.validate()?;
         Ok(preset)
     }
 
     fn validate(&self) -> Result<(), PresetError> {
-        self.model
-            .validate()
-            .and_then(|()| self.loss.validate())
-            .map_err(|e| PresetError::Invalid(e.to_string()))?;
+        self.model.validate()?;
+        self.loss.validate()?;
         let t = &self.train;
         let problems = [
             (t.steps == 0, "train.steps must be > 0"),
@@ -210,10 +247,11 @@ impl Preset {
 }
 
 fn parse_table(text: &str, origin: &str) -> Result<toml::Table, PresetError> {
-    text.parse::<toml::Table>().map_err(|e| PresetError::Toml {
-        origin: origin.to_string(),
-        message: e.to_string(),
-    })
+    text.parse::<toml::Table>()
+        .map_err(|source| PresetError::Toml {
+            origin: origin.to_string(),
+            source,
+        })
 }
 
 /// Deep-merges `over` into `base`; every key of `over` must exist in `base`.

@@ -107,7 +107,7 @@ fn unprojection_samples_quarter_resolution_heatmap_at_the_projection() {
     for (v, e) in expected(&rig).iter().enumerate() {
         assert_eq!(
             grid.mask
-                .double_value(&[v as i64, (middle * 5 + middle) * 5 + middle]),
+                .double_value(&[0, v as i64, (middle * 5 + middle) * 5 + middle]),
             1.0
         );
         for c in 0..2 {
@@ -241,7 +241,7 @@ fn voxels_behind_a_camera_are_masked() {
     let c = camera.centre();
     let cams = cams(&rig, [c.x, c.y, c.z], 100.0);
     let grid = VoxelGrid::new(&cams, 4);
-    let seen = grid.mask.get(0).sum(Kind::Double).double_value(&[]);
+    let seen = grid.mask.get(0).get(0).sum(Kind::Double).double_value(&[]);
     assert!(
         seen < 32.0,
         "{seen} of 64 voxels around the camera counted as seen"
@@ -273,4 +273,52 @@ fn nan_in_a_camera_matrix_is_an_error_naming_the_camera() {
     let fisheye = Rig::new(cameras).unwrap();
     let err = CameraTensors::from_rig(&fisheye, INPUT, [0.0; 3], 400.0, Device::Cpu).unwrap_err();
     assert!(err.to_string().contains("fisheye"), "{err}");
+}
+
+#[test]
+fn a_batch_of_two_calibrations_projects_each_sample_with_its_own() {
+    let first = rig();
+    // Another rig: the same cameras moved and with other intrinsics.
+    let moved: Vec<Camera> = first
+        .cameras()
+        .iter()
+        .map(|c| {
+            let mut c = c.clone();
+            c.t += Vector3::new(35.0, -20.0, 60.0);
+            c.k[(0, 0)] *= 0.9;
+            c.k[(1, 2)] += 12.0;
+            c
+        })
+        .collect();
+    let second = Rig::new(moved).unwrap();
+    let (a, b) = (
+        cams(&first, [0.0; 3], 1000.0),
+        cams(&second, [40.0, 5.0, 0.0], 1000.0),
+    );
+    let both = CameraTensors::cat(&[&a, &b]).unwrap();
+    assert_eq!(both.sample_count(), 2);
+    let p = point();
+    let world = Tensor::from_slice(&[p.x, p.y, p.z, p.x, p.y, p.z]).view([2, 1, 3]);
+    let projected = project_points(&world, &both).normalized;
+    for (sample, rig) in [(0i64, &first), (1, &second)] {
+        for (v, e) in expected(rig).iter().enumerate() {
+            for (axis, want) in e.iter().enumerate() {
+                let got = projected.double_value(&[sample, v as i64, 0, axis as i64]);
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "sample {sample} view {v}: {got} vs {want}"
+                );
+            }
+        }
+    }
+    // Each sample's voxel centres sit in its own cube.
+    let centres = both.voxel_centres(3);
+    assert_eq!(centres.size(), [2, 27, 3]);
+    let middle = |s: i64, axis: i64| centres.double_value(&[s, 13, axis]);
+    assert_eq!([middle(0, 0), middle(1, 0), middle(1, 1)], [0.0, 40.0, 5.0]);
+    // A set of cameras of other views, size or cube side does not join.
+    let other_side = cams(&first, [0.0; 3], 500.0);
+    assert!(CameraTensors::cat(&[&a, &other_side]).is_err());
+    assert!(a.expand_to(3).unwrap().sample_count() == 3);
+    assert!(both.expand_to(3).is_err());
 }

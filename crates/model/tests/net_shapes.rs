@@ -7,7 +7,7 @@ use model::loss::config::LossConfig;
 use model::loss::perceptual::{tap_index, Vgg16};
 use model::loss::{LengthAverages, Losses};
 use model::network::config::{Bottleneck, EncoderConfig, ModelConfig, V2vConfig};
-use model::network::Bkind3d;
+use model::network::{Bkind3d, FramePair};
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::edge_maps;
 use tch::{nn, Device, Kind, Tensor};
@@ -56,6 +56,16 @@ fn cams(views: usize) -> CameraTensors {
     CameraTensors::from_rig(&rig, 64, [0.0; 3], 2.0, Device::Cpu).unwrap()
 }
 
+/// The training batch of frames `t`, `tk` seen by `cams`.
+fn pair<'a>(t: &'a Tensor, tk: &'a Tensor, cams: &'a CameraTensors) -> FramePair<'a> {
+    FramePair {
+        t,
+        tk,
+        cams_t: cams,
+        cams_tk: cams,
+    }
+}
+
 #[test]
 fn forward_train_shapes_and_gradients() {
     for bottleneck in [Bottleneck::Edge, Bottleneck::Point] {
@@ -69,7 +79,9 @@ fn forward_train_shapes_and_gradients() {
         let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
         net.check_frames(&frames_t, &cams).unwrap();
         assert!(net.check_frames(&frames_t.narrow(1, 0, 2), &cams).is_err());
-        let out = net.forward_train(&frames_t, &frames_tk, &cams);
+        let out = net
+            .forward_train(&pair(&frames_t, &frames_tk, &cams))
+            .unwrap();
         assert_eq!(out.reconstruction.size(), [2, 3, 1, 64, 64]);
         assert_eq!(out.t.keypoints.size(), [2, 4, 3]);
         assert_eq!(out.tk.normalized.size(), [2, 4, 3]);
@@ -116,7 +128,14 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
     let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
     let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
     let mut lengths = LengthAverages::new(config.pairs());
-    losses.backpropagate(&net, &cams, &frames_t, &frames_tk, true, &mut lengths);
+    losses
+        .backpropagate(
+            &net,
+            &pair(&frames_t, &frames_tk, &cams),
+            true,
+            &mut lengths,
+        )
+        .unwrap();
     let mut state: Vec<(String, Tensor, Tensor)> = vs
         .variables()
         .into_iter()
@@ -176,10 +195,10 @@ fn length_loss_uses_the_previous_average_then_updates_it() {
     };
     let (a, b) = (frames(1), frames(2));
     let mut state = LengthAverages::new(6);
-    let first = net.forward_train(&a, &b, &cams);
+    let first = net.forward_train(&pair(&a, &b, &cams)).unwrap();
     let _ = losses.compute(&first, &a, &b, false, &mut state);
     let after_first = state.clone();
-    let second = net.forward_train(&b, &a, &cams);
+    let second = net.forward_train(&pair(&b, &a, &cams)).unwrap();
     let terms = losses.compute(&second, &b, &a, false, &mut state);
     let points = Tensor::cat(&[&second.t.normalized, &second.tk.normalized], 0);
     let mut expected = 0.0;

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{quiet, tiny_dataset, tiny_preset};
+use common::{frames_dir, quiet, tiny_dataset, tiny_preset};
 use data::OpenOptions;
 use model::checkpoint;
 use model::train::metrics;
@@ -41,6 +41,7 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
         tiny_preset(STEPS, 2),
         Device::Cpu,
         &straight,
+        &frames_dir(&straight),
         &mut quiet,
     )
     .unwrap();
@@ -58,6 +59,7 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
         tiny_preset(STEPS, 2),
         Device::Cpu,
         &split,
+        &frames_dir(&split),
         &mut quiet,
     )
     .unwrap();
@@ -72,7 +74,8 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     assert_eq!(first.step(), STEPS / 2);
     drop(first);
     assert!(!split.join("final.json").exists());
-    let mut second = Trainer::resume(&split, Device::Cpu, None, &mut quiet).unwrap();
+    let mut second =
+        Trainer::resume(&split, Device::Cpu, None, &frames_dir(&split), &mut quiet).unwrap();
     assert_eq!(second.step(), STEPS / 2);
     assert_eq!(
         second.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
@@ -129,6 +132,7 @@ fn child_training_run() {
         tiny_preset(10_000, 2),
         Device::Cpu,
         Path::new(&run),
+        &frames_dir(Path::new(&run)),
         &mut quiet,
     )
     .unwrap();
@@ -173,7 +177,14 @@ fn killed_run_resumes_from_its_last_checkpoint() {
     let resumed_from = saved.sidecar.step;
     assert!(resumed_from >= 2 && resumed_from.is_multiple_of(2));
     let total = resumed_from + 3;
-    let mut trainer = Trainer::resume(&run, Device::Cpu, Some(total), &mut quiet).unwrap();
+    let mut trainer = Trainer::resume(
+        &run,
+        Device::Cpu,
+        Some(total),
+        &frames_dir(&run),
+        &mut quiet,
+    )
+    .unwrap();
     assert_eq!(trainer.step(), resumed_from);
     assert_eq!(
         trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{quiet, tiny_dataset, tiny_preset};
+use common::{frames_dir, quiet, tiny_dataset, tiny_preset};
 use data::OpenOptions;
 use model::predict::Predictor;
 use model::train::run_dir::RunConfig;
@@ -22,6 +22,7 @@ fn start_error(data: &Path, run: &Path) -> String {
         tiny_preset(2, 1),
         Device::Cpu,
         run,
+        &frames_dir(run),
         &mut quiet,
     );
     let message = match result {
@@ -58,10 +59,11 @@ fn tiny_run_trains_checkpoints_and_predicts() {
         tiny_preset(4, 2),
         Device::Cpu,
         &run,
+        &frames_dir(&run),
         &mut quiet,
     )
     .unwrap();
-    assert!(trainer.frame_bytes() > 0);
+    assert!(trainer.frames().0.bytes() > 0);
     // One training session of 12 frames, gap 2 -> 10 pairs, batch 2 -> 5 steps per epoch.
     assert_eq!(trainer.pairs(), (10, 5));
     assert_eq!(

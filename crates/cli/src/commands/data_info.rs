@@ -1,10 +1,13 @@
-//! `bkind3d data info DIR [--layout L ...]`: what a dataset folder holds (layout, sessions,
-//! cameras, frame counts, resolution, fps, ground truth) and every problem found.
+//! `bkind3d data info DIR [--layout L ...] [--picture cube.png]`: what a dataset folder holds
+//! (layout, sessions, cameras, frame counts, resolution, fps, ground truth, the scene and its
+//! reconstruction cube) and every problem found; `--picture` draws the cube over a frame of
+//! every view.
 
 use crate::args::DataArgs;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
+use data::cube::cube_picture;
 use data::info::inspect;
-use data::OpenOptions;
+use data::{Dataset, OpenOptions};
 use std::path::PathBuf;
 
 /// Dataset subcommands.
@@ -19,27 +22,62 @@ pub enum Command {
         /// Fail (exit status 1) when any problem is found, warnings included.
         #[arg(long)]
         strict: bool,
+        /// Also draw the reconstruction cube (its edges and centre) and the true joints over a
+        /// frame of every view into this PNG.
+        #[arg(long, value_name = "FILE.png")]
+        picture: Option<PathBuf>,
+        /// The session of the picture (default: the first).
+        #[arg(long, requires = "picture")]
+        session: Option<String>,
+        /// The frame of the picture (default: 0).
+        #[arg(long, default_value_t = 0, requires = "picture")]
+        frame: usize,
     },
 }
 
 /// Runs a dataset subcommand.
 pub fn run(command: Command) -> Result<()> {
-    match command {
-        Command::Info {
-            dir,
-            data_args,
-            strict,
-        } => {
-            let options = data_args.apply(&OpenOptions::default());
-            let report = inspect(&dir, &options);
-            print!("{report}");
-            if report.layout.is_none() {
-                bail!("{} could not be read as a dataset", dir.display());
-            }
-            if strict && !report.problems.is_empty() {
-                bail!("{} problems found", report.problems.len());
-            }
-            Ok(())
-        }
+    let Command::Info {
+        dir,
+        data_args,
+        strict,
+        picture,
+        session,
+        frame,
+    } = command;
+    let options = data_args.apply(&OpenOptions::default());
+    let report = inspect(&dir, &options);
+    print!("{report}");
+    if report.layout.is_none() {
+        bail!("{} could not be read as a dataset", dir.display());
     }
+    if let Some(path) = picture {
+        let dataset = Dataset::open_with(&dir, &options)?;
+        let index = match &session {
+            None => 0,
+            Some(name) => dataset
+                .sessions
+                .iter()
+                .position(|s| &s.name == name)
+                .with_context(|| format!("{}: no session {name}", dir.display()))?,
+        };
+        let frames = dataset.sessions[index].frame_count;
+        if frame >= frames {
+            bail!(
+                "--frame {frame}: session {} has {frames} frames",
+                dataset.sessions[index].name
+            );
+        }
+        let drawn = cube_picture(&dataset, &dataset.scene, index, frame)?;
+        data::picture::save_png(&drawn.image, &path)?;
+        eprintln!(
+            "wrote {}: the cube over frame {frame} of session {}",
+            path.display(),
+            dataset.sessions[index].name
+        );
+    }
+    if strict && !report.problems.is_empty() {
+        bail!("{} problems found", report.problems.len());
+    }
+    Ok(())
 }

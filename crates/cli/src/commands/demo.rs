@@ -3,7 +3,7 @@
 //! protocol, print the metrics table and write the HTML report; an interrupted demo continues
 //! where it stopped. `--quick` is a minute-long smoke run.
 
-use crate::args::Device;
+use crate::args::{Device, FrameStoreArgs};
 use crate::progress;
 use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
@@ -32,6 +32,8 @@ pub struct Args {
     /// Where to train and predict.
     #[arg(long, value_enum, default_value_t)]
     device: Device,
+    #[command(flatten)]
+    frame_store: FrameStoreArgs,
 }
 
 /// The dataset and the preset of the full demo and of `--quick`.
@@ -67,13 +69,20 @@ pub fn run(args: Args) -> Result<()> {
         );
         data::generate(&synth, &data, false, &|_, _| {}).context("generating the benchmark")?;
     }
-    let mut loading = progress::callback("loading frames", "frame sets");
+    let frames = args.frame_store.dir();
+    let mut loading = progress::callback("storing frames", "frame sets");
     let trainer = if paths.final_sidecar().exists() {
         eprintln!("{} is trained already", paths.root.display());
         None
     } else if paths.config.exists() {
         eprintln!("continuing the run in {}", paths.root.display());
-        Some(Trainer::resume(&paths.root, device, None, &mut loading)?)
+        Some(Trainer::resume(
+            &paths.root,
+            device,
+            None,
+            &frames,
+            &mut loading,
+        )?)
     } else {
         let preset = Preset::resolve(preset, None, &[])?;
         let options = OpenOptions::default();
@@ -83,6 +92,7 @@ pub fn run(args: Args) -> Result<()> {
             preset,
             device,
             &paths.root,
+            &frames,
             &mut loading,
         )?)
     };

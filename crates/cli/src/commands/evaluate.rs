@@ -128,7 +128,11 @@ pub fn run(args: Args) -> Result<()> {
                 &mut progress::announce_prediction,
                 &mut progress::callback("predicting", "frame sets"),
             )?;
-            report::score_dataset(&predicted.dataset, &predicted.poses(), &options)?
+            let dataset = &predicted.dataset;
+            if let Some(warning) = data::cube::outside_warning(dataset, &dataset.scene) {
+                eprintln!("warning: {warning}");
+            }
+            report::score_dataset(dataset, &predicted.poses(), &options)?
         }
         (None, None, Some(split_path)) => {
             let split = pose::read_split(split_path)?;

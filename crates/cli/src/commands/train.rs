@@ -2,7 +2,7 @@
 //! dataset with a progress bar; `--resume RUN` continues a run exactly from its latest
 //! checkpoint. Ctrl-C or SIGTERM saves a checkpoint and exits with status 130.
 
-use crate::args::{DataArgs, Device};
+use crate::args::{DataArgs, Device, FrameStoreArgs};
 use crate::progress;
 use crate::training::train_to_end;
 use anyhow::{bail, Context, Result};
@@ -39,12 +39,15 @@ pub struct Args {
     steps: Option<u64>,
     #[command(flatten)]
     data_args: DataArgs,
+    #[command(flatten)]
+    frame_store: FrameStoreArgs,
 }
 
 /// Runs `bkind3d train`.
 pub fn run(args: Args) -> Result<()> {
     let device = args.device.resolve()?;
-    let mut loading = progress::callback("loading frames", "frame sets");
+    let frames = args.frame_store.dir();
+    let mut loading = progress::callback("storing frames", "frame sets");
     let mut trainer = match (&args.resume, &args.out, &args.data) {
         (Some(run), _, _) => {
             if args.config.is_some() || !args.overrides.is_empty() {
@@ -53,7 +56,7 @@ pub fn run(args: Args) -> Result<()> {
                 );
             }
             eprintln!("resuming {}", run.display());
-            Trainer::resume(run, device, args.steps, &mut loading)?
+            Trainer::resume(run, device, args.steps, &frames, &mut loading)?
         }
         (None, Some(out), Some(data)) => {
             let mut overrides = args.overrides.clone();
@@ -63,7 +66,7 @@ pub fn run(args: Args) -> Result<()> {
             let preset = Preset::resolve(&args.preset, args.config.as_deref(), &overrides)
                 .with_context(|| format!("presets: {}", preset_names().join(", ")))?;
             let options = args.data_args.apply(&OpenOptions::default());
-            Trainer::start(data, &options, preset, device, out, &mut loading)?
+            Trainer::start(data, &options, preset, device, out, &frames, &mut loading)?
         }
         _ => bail!("give --data and --out, or --resume RUN"),
     };

@@ -8,9 +8,13 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 /// What the agent is doing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Behaviour {
+    /// Walking with a gait towards the next waypoint.
     Walk,
+    /// Standing still.
     Pause,
+    /// Rearing (rodent) or reaching (human).
     Rear,
+    /// Exploring with the head down, looking around.
     Explore,
 }
 
@@ -31,6 +35,7 @@ pub struct Signals {
     pub rear: f64,
     /// Gaze yaw and pitch, about [-1, 1].
     pub look: [f64; 2],
+    /// The behaviour of this frame.
     pub behaviour: Behaviour,
 }
 

@@ -16,9 +16,11 @@ use std::f64::consts::TAU;
 /// A generated session: per frame its signals, joint angles and world pose.
 #[derive(Clone, Debug)]
 pub struct Motion {
+    /// `[frames]` behaviour signals.
     pub signals: Vec<Signals>,
     /// `[frames][joints]` of (x, y, z) joint angles in degrees, inside the limits.
     pub angles: Vec<Vec<[f64; 3]>>,
+    /// `[frames]` world poses (every joint's position and orientation).
     pub poses: Vec<Pose>,
 }
 

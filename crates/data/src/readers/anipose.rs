@@ -10,14 +10,14 @@ use crate::frame_source::{FrameSource, VideoFrames, VideoView};
 use crate::options::OpenOptions;
 use crate::project;
 use crate::readers::anipose_config::{self, AniposeConfig};
-use crate::readers::scene_estimate::{self, SceneInputs};
+use crate::readers::ending::{finish, no_sessions, Read, SceneFrom, SplitFrom};
 use crate::readers::{
-    check_split, check_truth_frames, dataset_rig, fit_rig, keep_session, no_sessions,
-    sorted_entries, truth_before, Layout,
+    check_truth_frames, fit_rig, keep_session, sorted_entries, truth_before, Layout,
 };
 use crate::video::{FrameCache, VideoStream};
+use geometry::rig::DuplicateCamera;
 use geometry::{Camera, Rig};
-use pose::read_pose_csv;
+use pose::{read_pose_csv, PoseSequence};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -25,6 +25,7 @@ use std::path::{Path, PathBuf};
 /// Folders deeper than this under the project are not searched for videos.
 const MAX_DEPTH: usize = 8;
 
+/// Opens the anipose project at `root` as `layout` (anipose, or synthetic from its videos).
 pub(crate) fn open(
     root: &Path,
     options: &OpenOptions,
@@ -54,11 +55,14 @@ pub(crate) fn open(
                     let rig = read_rig(&calibration, &config)?;
                     rigs.insert(calibration.clone(), rig);
                 }
+                let calibrated = Calibrated {
+                    path: &calibration,
+                    rig: &rigs[&calibration],
+                };
                 open_session(
                     root,
                     name.clone(),
-                    &rigs[&calibration],
-                    &calibration,
+                    &calibrated,
                     &videos,
                     options,
                     &cache,
@@ -71,32 +75,20 @@ pub(crate) fn open(
     if sessions.is_empty() {
         return Err(no_sessions(root, &warnings));
     }
-    let mut split = project::read_split(root)?;
-    check_split(root, &mut split, &sessions, options, &mut warnings)?;
-    let rig = dataset_rig(&sessions, &mut warnings);
-    let fps = match &sessions[0].source {
-        FrameSource::Video(video) => video.views[0].stream.fps(),
-        FrameSource::ImageFolders { .. } => 0.0,
-    };
-    let scene = scene_estimate::derive(&SceneInputs {
-        overrides: config.scene.as_ref(),
-        cube_side: options.cube_side,
-        rig: &rig,
-        fps,
-        units: "calibration units",
-        truths: sessions
-            .iter()
-            .filter_map(|s| s.ground_truth.as_ref())
-            .collect(),
-    });
-    Ok(Dataset {
-        root: root.to_path_buf(),
+    finish(Read {
+        root,
         layout,
-        rig,
+        options,
         sessions,
-        split,
-        scene,
         warnings,
+        split: SplitFrom::File,
+        scene: SceneFrom::Derived {
+            overrides: config.scene.as_ref(),
+            units: None,
+            fps: None,
+            cube_side: None,
+            frame_gap_s: None,
+        },
     })
 }
 
@@ -200,10 +192,7 @@ fn find_calibration(
 
 /// The calibration's cameras, cropped where the config gives an offset.
 fn read_rig(path: &Path, config: &AniposeConfig) -> Result<Rig, DataError> {
-    let rig = geometry::calib::anipose::read(path).map_err(|e| DataError::Calibration {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let rig = geometry::calib::anipose::read(path).map_err(|e| DataError::calibration(path, e))?;
     for name in config.offsets.keys() {
         if rig.get(name).is_none() {
             return Err(DataError::Toml {
@@ -224,55 +213,108 @@ fn read_rig(path: &Path, config: &AniposeConfig) -> Result<Rig, DataError> {
             None => c.clone(),
         })
         .collect();
-    Rig::new(cameras).map_err(|name| DataError::Calibration {
-        path: path.to_path_buf(),
-        message: format!("duplicate camera {name}"),
+    Rig::new(cameras).map_err(|DuplicateCamera(name)| {
+        DataError::calibration_content(path, format!("duplicate camera {name}"))
     })
 }
 
-#[allow(clippy::too_many_arguments)]
+/// A calibration file and its cameras.
+struct Calibrated<'a> {
+    path: &'a Path,
+    rig: &'a Rig,
+}
+
+/// Session `name` of the videos `videos` (camera -> file) filmed by the cameras of
+/// `calibration`: one video per camera, cut to their common length, with the ground truth
+/// of `ground-truth/<name>.csv` when there is one.
 fn open_session(
     root: &Path,
     name: String,
-    rig: &Rig,
-    calibration: &Path,
+    calibration: &Calibrated,
     videos: &BTreeMap<String, PathBuf>,
     options: &OpenOptions,
     cache: &FrameCache,
     warnings: &mut Vec<String>,
 ) -> Result<Session, DataError> {
+    let paths = video_paths(&name, calibration, videos)?;
+    let streams: Vec<VideoStream> = paths
+        .par_iter()
+        .map(|path| VideoStream::open(std::slice::from_ref(*path)))
+        .collect::<Result<_, _>>()?;
+    let (frame_count, longest) = common_length(&name, calibration.rig, &streams, warnings);
+    let sizes: Vec<[u32; 2]> = streams.iter().map(VideoStream::size).collect();
+    let rig = fit_rig(calibration.rig, &sizes, options.size, calibration.path)?;
+    let ground_truth = session_truth(root, &name, frame_count, longest, warnings)?;
+    Ok(Session {
+        name,
+        frame_count,
+        ground_truth,
+        rig,
+        calibration: calibration.path.to_path_buf(),
+        source: FrameSource::Video(VideoFrames {
+            views: streams
+                .into_iter()
+                .map(|stream| VideoView {
+                    stream,
+                    frames: None,
+                })
+                .collect(),
+            size: options.size,
+            cache: cache.clone(),
+        }),
+    })
+}
+
+/// The video of every camera of the calibration, in rig order; an error for a video of a
+/// camera it does not have, fewer than 2 cameras, or a camera without video.
+fn video_paths<'a>(
+    name: &str,
+    calibration: &Calibrated,
+    videos: &'a BTreeMap<String, PathBuf>,
+) -> Result<Vec<&'a PathBuf>, DataError> {
+    let Calibrated { path: file, rig } = calibration;
     for (camera, path) in videos {
         if rig.get(camera).is_none() {
             return Err(DataError::layout(
                 path,
                 format!(
                     "video of camera {camera}, which {} does not have (it has {:?})",
-                    calibration.display(),
+                    file.display(),
                     rig.names()
                 ),
             ));
         }
     }
     if rig.len() < 2 {
-        return Err(DataError::Calibration {
-            path: calibration.to_path_buf(),
-            message: format!("needs at least 2 cameras, has {}", rig.len()),
-        });
+        return Err(DataError::calibration_content(
+            *file,
+            format!("needs at least 2 cameras, has {}", rig.len()),
+        ));
     }
-    let mut paths = Vec::with_capacity(rig.len());
-    for camera in rig.names() {
-        paths.push(videos.get(camera).ok_or_else(|| DataError::Calibration {
-            path: calibration.to_path_buf(),
-            message: format!(
-                "camera {camera} has no video for session {name} (videos found: {:?})",
-                videos.values().collect::<Vec<_>>()
-            ),
-        })?);
-    }
-    let streams: Vec<VideoStream> = paths
-        .par_iter()
-        .map(|path| VideoStream::open(std::slice::from_ref(*path)))
-        .collect::<Result<_, _>>()?;
+    rig.names()
+        .into_iter()
+        .map(|camera| {
+            videos.get(camera).ok_or_else(|| {
+                DataError::calibration_content(
+                    *file,
+                    format!(
+                        "camera {camera} has no video for session {name} (videos found: {:?})",
+                        videos.values().collect::<Vec<_>>()
+                    ),
+                )
+            })
+        })
+        .collect()
+}
+
+/// `(shortest, longest)` frame count of the session's videos, with a warning when they
+/// differ (the session keeps their common first frames).
+fn common_length(
+    name: &str,
+    rig: &Rig,
+    streams: &[VideoStream],
+    warnings: &mut Vec<String>,
+) -> (usize, usize) {
     let counts: Vec<usize> = streams.iter().map(VideoStream::frame_count).collect();
     let frame_count = counts.iter().copied().min().unwrap_or(0);
     if counts.iter().any(|&c| c != frame_count) {
@@ -287,39 +329,30 @@ fn open_session(
             listing.join(", ")
         ));
     }
-    let sizes: Vec<[u32; 2]> = streams.iter().map(VideoStream::size).collect();
-    let rig = fit_rig(rig, &sizes, options.size, calibration)?;
-    let truth_path = project::ground_truth_path(root, &name);
-    let ground_truth = if truth_path.is_file() {
-        let mut truth = read_pose_csv(&truth_path)?;
-        let longest = counts.iter().copied().max().unwrap_or(0);
-        check_truth_frames(&truth, longest, &truth_path, &name)?;
-        if truth.frames.iter().any(|&f| f >= frame_count) {
-            truth = truth_before(&truth, frame_count);
-            warnings.push(format!(
-                "{}: ground truth cut to the common first {frame_count} frames",
-                truth_path.display()
-            ));
-        }
-        Some(truth)
-    } else {
-        None
-    };
-    Ok(Session {
-        name,
-        frame_count,
-        ground_truth,
-        rig,
-        source: FrameSource::Video(VideoFrames {
-            views: streams
-                .into_iter()
-                .map(|stream| VideoView {
-                    stream,
-                    frames: None,
-                })
-                .collect(),
-            size: options.size,
-            cache: cache.clone(),
-        }),
-    })
+    (frame_count, counts.iter().copied().max().unwrap_or(0))
+}
+
+/// The ground truth of session `name`, when `ground-truth/<name>.csv` exists: an error for
+/// frames beyond the longest video, cut (with a warning) to the first `frame_count` frames.
+fn session_truth(
+    root: &Path,
+    name: &str,
+    frame_count: usize,
+    longest: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Option<PoseSequence>, DataError> {
+    let truth_path = project::ground_truth_path(root, name);
+    if !truth_path.is_file() {
+        return Ok(None);
+    }
+    let mut truth = read_pose_csv(&truth_path)?;
+    check_truth_frames(&truth, longest, &truth_path, name)?;
+    if truth.frames.iter().any(|&f| f >= frame_count) {
+        truth = truth_before(&truth, frame_count);
+        warnings.push(format!(
+            "{}: ground truth cut to the common first {frame_count} frames",
+            truth_path.display()
+        ));
+    }
+    Ok(Some(truth))
 }

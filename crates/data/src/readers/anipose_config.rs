@@ -2,9 +2,10 @@
 //! `video_extension`, `[pipeline] videos_raw` / `calibration_results`, `[triangulation]
 //! cam_regex`, `[cameras.<name>] offset = [x, y, width, height]` (videos cropped from the
 //! calibrated sensor), and bkind3d's optional `[bkind3d]` scene section (any subset of
-//! `units`, `fps`, `cube_centre`, `cube_side`, `frame_gap_frames`).
+//! `units`, `fps`, `cube_centre`, `cube_side`, `frame_gap_s` or `frame_gap_frames`).
 
 use crate::error::DataError;
+use geometry::units::LengthUnit;
 use regex::Regex;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -16,11 +17,12 @@ const DEFAULT_CAM_REGEX: &str = "-cam([A-Z])$";
 /// The scene values a project may fix; the rest are derived from the recording.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 pub(crate) struct SceneOverrides {
-    pub units: Option<String>,
+    pub units: Option<LengthUnit>,
     pub fps: Option<f64>,
     pub cube_centre: Option<[f64; 3]>,
     pub cube_side: Option<f64>,
     pub frame_gap_frames: Option<usize>,
+    pub frame_gap_s: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -72,13 +74,16 @@ pub(crate) fn read(path: &Path) -> Result<AniposeConfig, DataError> {
         message,
     };
     let text = std::fs::read_to_string(path).map_err(|e| DataError::io(path, e))?;
-    let file: File = toml::from_str(&text).map_err(|e| toml_error(e.to_string()))?;
+    let file: File = toml::from_str(&text).map_err(|e| DataError::toml_syntax(path, e))?;
     let pattern = file
         .triangulation
         .and_then(|t| t.cam_regex)
         .unwrap_or_else(|| DEFAULT_CAM_REGEX.into());
-    let cam_regex = Regex::new(&pattern)
-        .map_err(|e| toml_error(format!("[triangulation] cam_regex {pattern:?}: {e}")))?;
+    let cam_regex = Regex::new(&pattern).map_err(|source| DataError::CamRegex {
+        path: path.to_path_buf(),
+        pattern: pattern.clone(),
+        source,
+    })?;
     let mut offsets = BTreeMap::new();
     for (name, entry) in file.cameras {
         if let Some(offset) = entry.offset {
@@ -182,5 +187,14 @@ mod tests {
         assert!(bad.to_string().contains("config.toml") && bad.to_string().contains("cameras.A"));
         let regex = config("[triangulation]\ncam_regex = '('\n").unwrap_err();
         assert!(regex.to_string().contains("cam_regex"));
+        assert!(std::error::Error::source(&regex).is_some(), "{regex:?}");
+        let unit = config("[bkind3d]\nunits = 'furlong'\n").unwrap_err();
+        assert!(
+            unit.to_string().contains("config.toml")
+                && unit.to_string().contains("unknown length unit \"furlong\""),
+            "{unit}"
+        );
+        let metres = config("[bkind3d]\nunits = 'm'\n").unwrap();
+        assert_eq!(metres.scene.and_then(|s| s.units), Some(LengthUnit::Metre));
     }
 }

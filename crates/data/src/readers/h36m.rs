@@ -11,12 +11,10 @@ use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
 use crate::frame_source::FrameSource;
 use crate::options::OpenOptions;
-use crate::project::Split;
-use crate::readers::scene_estimate::{self, SceneInputs};
-use crate::readers::{
-    dataset_rig, fit_rig, keep_session, no_sessions, sorted_entries, split_by_subject, Layout,
-};
+use crate::readers::ending::{finish, Read, SceneFrom, SplitFrom};
+use crate::readers::{fit_rig, keep_session, sorted_entries, Layout};
 use geometry::nalgebra::Vector3;
+use geometry::units::LengthUnit;
 use geometry::Rig;
 use pose::PoseSequence;
 use std::collections::{BTreeMap, BTreeSet};
@@ -46,6 +44,10 @@ const JOINTS: [(usize, &str); 17] = [
 ];
 /// Frame rate of the Human3.6M videos.
 const FPS: f64 = 50.0;
+/// The paper's reconstruction cube for Human3.6M: the capture room, 7500 mm a side.
+const ROOM_CUBE_MM: f64 = 7500.0;
+/// The paper's frame gap for Human3.6M: 20 frames at 50 Hz.
+const FRAME_GAP_S: f64 = 20.0 / FPS;
 /// Cameras placing one joint further apart than this (mm) suggest a unit mismatch.
 const AGREEMENT_MM: f64 = 10.0;
 
@@ -57,6 +59,7 @@ struct Annotations {
     cameras: Vec<i64>,
 }
 
+/// Opens the Human3.6M subjects at `root`: one session per `S<n>/<Action>/annot.h5`.
 pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
     let subjects = sorted_entries(root, |p| p.is_dir() && is_subject(p))?;
     let test_subjects = options
@@ -78,36 +81,30 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
             keep_session(session, &name, options, &mut sessions, &mut warnings)?;
         }
     }
-    if sessions.is_empty() {
-        if warnings.is_empty() {
-            return Err(DataError::layout(root, "no S<n>/<Action>/annot.h5 found"));
-        }
-        return Err(no_sessions(root, &warnings));
+    if sessions.is_empty() && warnings.is_empty() {
+        return Err(DataError::layout(root, "no S<n>/<Action>/annot.h5 found"));
     }
-    let (test, train) = split_by_subject(&sessions, &test_subjects, |n| n.split('/').next());
-    let rig = dataset_rig(&sessions, &mut warnings);
-    let scene = scene_estimate::derive(&SceneInputs {
-        overrides: None,
-        cube_side: options.cube_side,
-        rig: &rig,
-        fps: FPS,
-        units: "mm",
-        truths: sessions
-            .iter()
-            .filter_map(|s| s.ground_truth.as_ref())
-            .collect(),
-    });
-    Ok(Dataset {
-        root: root.to_path_buf(),
+    finish(Read {
+        root,
         layout: Layout::H36m,
-        rig,
+        options,
         sessions,
-        split: Some(Split { train, test }),
-        scene,
         warnings,
+        split: SplitFrom::Subjects {
+            test_subjects: &test_subjects,
+            subject_of: |name| name.split('/').next(),
+        },
+        scene: SceneFrom::Derived {
+            overrides: None,
+            units: Some(LengthUnit::Millimetre),
+            fps: Some(FPS),
+            cube_side: Some(ROOM_CUBE_MM),
+            frame_gap_s: Some(FRAME_GAP_S),
+        },
     })
 }
 
+/// True for a subject folder, `S<digits>`.
 fn is_subject(path: &Path) -> bool {
     path.file_name()
         .and_then(|n| n.to_str())
@@ -115,6 +112,9 @@ fn is_subject(path: &Path) -> bool {
         .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// Session `name` (`S<n>/<Action>`) of the subject folder `subject_dir`: the subject's
+/// cameras, the annotations, the frames annotated and imaged in every camera (every
+/// `step`-th one), their image files and sizes, and the ground truth in world coordinates.
 fn open_session(
     subject_dir: &Path,
     name: &str,
@@ -123,66 +123,25 @@ fn open_session(
     warnings: &mut Vec<String>,
 ) -> Result<Session, DataError> {
     let calibration = subject_dir.join("calibration.toml");
-    let rig = geometry::calib::anipose::read(&calibration).map_err(|e| DataError::Calibration {
-        path: calibration.clone(),
-        message: e.to_string(),
-    })?;
+    let rig = geometry::calib::anipose::read(&calibration)
+        .map_err(|e| DataError::calibration(&calibration, e))?;
     let session_dir = subject_dir.join(name.rsplit('/').next().unwrap_or(name));
     let annot = session_dir.join("annot.h5");
     let annotations = read_annotations(&annot)?;
-    let images = session_dir.join("imageSequence");
-    for dir in sorted_entries(&images, |p| p.is_dir())? {
-        if rig.get(&dir).is_none() {
-            return Err(DataError::layout(
-                images.join(&dir),
-                format!(
-                    "images of camera {dir}, which {} does not have",
-                    calibration.display()
-                ),
-            ));
-        }
-    }
-    let mut rows: Vec<BTreeMap<i64, usize>> = Vec::with_capacity(rig.len());
-    for camera in rig.names() {
-        let dir = images.join(camera);
-        if !dir.is_dir() {
-            return Err(DataError::Calibration {
-                path: calibration.clone(),
-                message: format!("camera {camera} has no images in {}", dir.display()),
-            });
-        }
-        let by_frame: BTreeMap<i64, usize> = (0..annotations.frames.len())
-            .filter(|&r| annotations.cameras[r].to_string() == camera)
-            .map(|r| (annotations.frames[r], r))
-            .collect();
-        if by_frame.is_empty() {
-            return Err(DataError::layout(
-                &annot,
-                format!("has no rows of camera {camera}"),
-            ));
-        }
-        rows.push(by_frame);
-    }
-    let annotated: BTreeSet<i64> = rows[0]
-        .keys()
-        .filter(|f| rows.iter().all(|r| r.contains_key(f)))
-        .copied()
-        .collect();
-    let path_of =
-        |camera: &str, frame: i64| images.join(camera).join(format!("img_{frame:06}.jpg"));
-    let complete: Vec<i64> = annotated
+    let images = Images {
+        dir: session_dir.join("imageSequence"),
+    };
+    images.check_cameras(&rig, &calibration)?;
+    let rows = rows_by_camera(&annotations, &rig, &images, &calibration, &annot)?;
+    let complete = complete_frames(&rows, &rig, &images, &annot, warnings);
+    // Session frames are every `step`-th complete frame; every image recorded in every camera
+    // (annotated or not) stays readable as the later frame of a training pair.
+    let frames: Vec<i64> = complete.iter().step_by(step).copied().collect();
+    let recorded = images.recorded(&rig)?;
+    let selected: Vec<usize> = frames
         .iter()
-        .filter(|&&f| rig.names().iter().all(|c| path_of(c, f).is_file()))
-        .copied()
+        .filter_map(|&f| recorded.binary_search(&f).ok())
         .collect();
-    let dropped = rows.iter().map(BTreeMap::len).max().unwrap_or(0) - complete.len();
-    if dropped > 0 {
-        warnings.push(format!(
-            "{}: {dropped} annotated frames left out, not annotated or without an image in every camera",
-            annot.display()
-        ));
-    }
-    let frames: Vec<i64> = complete.into_iter().step_by(step).collect();
     if frames.is_empty() {
         return Err(DataError::layout(
             &annot,
@@ -192,17 +151,15 @@ fn open_session(
     let files: Vec<Vec<PathBuf>> = rig
         .names()
         .iter()
-        .map(|c| frames.iter().map(|&f| path_of(c, f)).collect())
+        .map(|c| recorded.iter().map(|&f| images.frame(c, f)).collect())
         .collect();
     let sizes = files
         .iter()
         .map(|view| {
-            image::image_dimensions(&view[0])
+            let first = &view[selected[0]];
+            image::image_dimensions(first)
                 .map(|(w, h)| [w, h])
-                .map_err(|e| DataError::Image {
-                    path: view[0].clone(),
-                    message: e.to_string(),
-                })
+                .map_err(|e| DataError::image(first, e))
         })
         .collect::<Result<Vec<_>, _>>()?;
     let truth = world_truth(&annotations, &rig, &rows, &frames, &annot, warnings);
@@ -212,17 +169,128 @@ fn open_session(
         frame_count: frames.len(),
         ground_truth: Some(truth),
         rig,
+        calibration,
         source: FrameSource::ImageFolders {
             files,
+            numbers: Some(recorded.iter().map(|&f| f as usize).collect()),
+            selected: Some(selected),
             size: options.size,
         },
     })
 }
 
+/// A session's `imageSequence` folder: `<camera id>/img_%06d.jpg` numbered by frame.
+struct Images {
+    dir: PathBuf,
+}
+
+impl Images {
+    /// The image of `frame` of `camera`.
+    fn frame(&self, camera: &str, frame: i64) -> PathBuf {
+        self.dir.join(camera).join(format!("img_{frame:06}.jpg"))
+    }
+
+    /// Frame numbers (sorted) of the `img_NNNNNN.jpg` images every camera of `rig` has.
+    fn recorded(&self, rig: &Rig) -> Result<Vec<i64>, DataError> {
+        let mut common: Option<BTreeSet<i64>> = None;
+        for camera in rig.names() {
+            let names = sorted_entries(&self.dir.join(camera), |p| p.is_file())?;
+            let numbers: BTreeSet<i64> = names
+                .iter()
+                .filter_map(|n| n.strip_prefix("img_")?.strip_suffix(".jpg")?.parse().ok())
+                .collect();
+            common = Some(match common {
+                None => numbers,
+                Some(known) => known.intersection(&numbers).copied().collect(),
+            });
+        }
+        Ok(common.unwrap_or_default().into_iter().collect())
+    }
+
+    /// An error for images of a camera that the calibration does not have.
+    fn check_cameras(&self, rig: &Rig, calibration: &Path) -> Result<(), DataError> {
+        for dir in sorted_entries(&self.dir, |p| p.is_dir())? {
+            if rig.get(&dir).is_none() {
+                return Err(DataError::layout(
+                    self.dir.join(&dir),
+                    format!(
+                        "images of camera {dir}, which {} does not have",
+                        calibration.display()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per camera of `rig`: annotated frame -> row of `annotations`; an error for a camera with
+/// no image folder or no rows.
+fn rows_by_camera(
+    annotations: &Annotations,
+    rig: &Rig,
+    images: &Images,
+    calibration: &Path,
+    annot: &Path,
+) -> Result<Vec<BTreeMap<i64, usize>>, DataError> {
+    let mut rows = Vec::with_capacity(rig.len());
+    for camera in rig.names() {
+        let dir = images.dir.join(camera);
+        if !dir.is_dir() {
+            return Err(DataError::calibration_content(
+                calibration,
+                format!("camera {camera} has no images in {}", dir.display()),
+            ));
+        }
+        let by_frame: BTreeMap<i64, usize> = (0..annotations.frames.len())
+            .filter(|&r| annotations.cameras[r].to_string() == camera)
+            .map(|r| (annotations.frames[r], r))
+            .collect();
+        if by_frame.is_empty() {
+            return Err(DataError::layout(
+                annot,
+                format!("has no rows of camera {camera}"),
+            ));
+        }
+        rows.push(by_frame);
+    }
+    Ok(rows)
+}
+
+/// The frames (numbers >= 0) annotated in every camera with an image in every camera, in
+/// increasing order; a warning counting the annotated frames left out.
+fn complete_frames(
+    rows: &[BTreeMap<i64, usize>],
+    rig: &Rig,
+    images: &Images,
+    annot: &Path,
+    warnings: &mut Vec<String>,
+) -> Vec<i64> {
+    let complete: Vec<i64> = rows[0]
+        .keys()
+        .filter(|&&f| f >= 0 && rows.iter().all(|r| r.contains_key(&f)))
+        .filter(|&&f| rig.names().iter().all(|c| images.frame(c, f).is_file()))
+        .copied()
+        .collect();
+    let dropped = rows.iter().map(BTreeMap::len).max().unwrap_or(0) - complete.len();
+    if dropped > 0 {
+        warnings.push(format!(
+            "{}: {dropped} annotated frames left out, not annotated or without an image in every camera",
+            annot.display()
+        ));
+    }
+    complete
+}
+
 /// Reads the datasets `pose/3d`, `frame` and `camera`, checking their shapes.
 fn read_annotations(path: &Path) -> Result<Annotations, DataError> {
     let fail = |message: String| DataError::layout(path, message);
-    let file = hdf5::File::open(path).map_err(|e| fail(format!("cannot read as HDF5: {e}")))?;
+    let hdf5_error = |what: &str, source| DataError::Hdf5 {
+        path: path.to_path_buf(),
+        what: what.to_string(),
+        source,
+    };
+    let file = hdf5::File::open(path).map_err(|e| hdf5_error("cannot read as HDF5", e))?;
     let dataset = |key: &str| {
         file.dataset(key).map_err(|_| {
             fail(format!(
@@ -240,11 +308,11 @@ fn read_annotations(path: &Path) -> Result<Annotations, DataError> {
         )));
     }
     let read_f64 =
-        |d: hdf5::Dataset, key: &str| d.read_raw::<f64>().map_err(|e| fail(format!("{key}: {e}")));
+        |d: hdf5::Dataset, key: &str| d.read_raw::<f64>().map_err(|e| hdf5_error(key, e));
     let read_i64 = |key: &str| {
         dataset(key)?
             .read_raw::<i64>()
-            .map_err(|e| fail(format!("{key}: {e}")))
+            .map_err(|e| hdf5_error(key, e))
     };
     let annotations = Annotations {
         poses: read_f64(poses, "pose/3d")?,

@@ -1,8 +1,10 @@
 //! The on-disk layouts a dataset is read from, their detection, and what they share
-//! (listing folders, fitting cameras to the frame size, checking ground truth and split).
+//! (listing folders, fitting cameras to the frame size, checking ground truth; the shared
+//! ending, from the sessions read to the [`Dataset`], is `ending`).
 
 mod anipose;
 mod anipose_config;
+mod ending;
 #[cfg(feature = "h36m")]
 mod h36m;
 mod rat7m;
@@ -12,8 +14,8 @@ mod synthetic;
 use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
 use crate::options::{Layout, OpenOptions};
-use crate::project::{self, Split};
-use geometry::rig::natural_cmp;
+use crate::project;
+use geometry::rig::{natural_cmp, DuplicateCamera};
 use geometry::Rig;
 use pose::PoseSequence;
 use std::path::Path;
@@ -27,30 +29,26 @@ impl Dataset {
     /// Opens and validates the dataset at `root` as `options` say (its layout detected first
     /// when `Auto`).
     pub fn open_with(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
-        open(root, options)
-    }
-}
-
-fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
-    if !root.is_dir() {
-        return Err(DataError::layout(root, "is not a dataset folder"));
-    }
-    let layout = match options.layout {
-        Layout::Auto => detect(root)?,
-        chosen => chosen,
-    };
-    match layout {
-        Layout::Synthetic => synthetic::open(root, options),
-        Layout::Anipose => anipose::open(root, options, Layout::Anipose),
-        Layout::Rat7m => rat7m::open(root, options),
-        #[cfg(feature = "h36m")]
-        Layout::H36m => h36m::open(root, options),
-        #[cfg(not(feature = "h36m"))]
-        Layout::H36m => Err(DataError::layout(
-            root,
-            "the h36m layout needs bkind3d built with the `h36m` feature (HDF5)",
-        )),
-        Layout::Auto => Err(DataError::layout(root, "layout detection returned auto")),
+        if !root.is_dir() {
+            return Err(DataError::layout(root, "is not a dataset folder"));
+        }
+        let layout = match options.layout {
+            Layout::Auto => detect(root)?,
+            chosen => chosen,
+        };
+        match layout {
+            Layout::Synthetic => synthetic::open(root, options),
+            Layout::Anipose => anipose::open(root, options, Layout::Anipose),
+            Layout::Rat7m => rat7m::open(root, options),
+            #[cfg(feature = "h36m")]
+            Layout::H36m => h36m::open(root, options),
+            #[cfg(not(feature = "h36m"))]
+            Layout::H36m => Err(DataError::layout(
+                root,
+                "the h36m layout needs bkind3d built with the `h36m` feature (HDF5)",
+            )),
+            Layout::Auto => Err(DataError::layout(root, "layout detection returned auto")),
+        }
     }
 }
 
@@ -68,7 +66,10 @@ pub fn detect(root: &Path) -> Result<Layout, DataError> {
                 "holds both config.toml (anipose) and mocap-*.mat (Rat7M) files: choose with --layout",
             ));
         }
-        let synthetic = anipose_config::read(&config)?.scene.is_some()
+        // A project whose `[bkind3d]` table states the whole scene (what `synth` writes) is
+        // synthetic; an anipose project may fix a few scene values there and stays anipose.
+        anipose_config::read(&config)?;
+        let synthetic = project::read_scene_section(root).is_ok()
             && root.join(project::CALIBRATION).is_file()
             && (root.join(project::FRAMES).is_dir() || root.join(project::VIDEOS).is_dir());
         return Ok(if synthetic {
@@ -125,13 +126,13 @@ pub(crate) fn fit_rig(
         let [cw, ch] = camera.size;
         let aspect = w as f64 / h as f64;
         if (cw as f64 / ch as f64 - aspect).abs() > 0.01 * aspect {
-            return Err(DataError::Calibration {
-                path: calibration.to_path_buf(),
-                message: format!(
+            return Err(DataError::calibration_content(
+                calibration,
+                format!(
                     "camera {} is calibrated at {cw}x{ch}, its frames are {w}x{h} (another aspect ratio)",
                     camera.name
                 ),
-            });
+            ));
         }
         let fitted = if [cw, ch] == [w, h] {
             camera.clone()
@@ -143,45 +144,9 @@ pub(crate) fn fit_rig(
             _ => fitted,
         });
     }
-    Rig::new(cameras).map_err(|name| DataError::Calibration {
-        path: calibration.to_path_buf(),
-        message: format!("duplicate camera {name}"),
+    Rig::new(cameras).map_err(|DuplicateCamera(name)| {
+        DataError::calibration_content(calibration, format!("duplicate camera {name}"))
     })
-}
-
-/// Checks that `split` names only existing sessions; with `skip_bad_sessions`, sessions left
-/// out are dropped from the split with a warning instead.
-pub(crate) fn check_split(
-    root: &Path,
-    split: &mut Option<Split>,
-    sessions: &[Session],
-    options: &OpenOptions,
-    warnings: &mut Vec<String>,
-) -> Result<(), DataError> {
-    let Some(split) = split else {
-        return Ok(());
-    };
-    let path = root.join(project::SPLIT);
-    for list in [&mut split.train, &mut split.test] {
-        let mut kept = Vec::with_capacity(list.len());
-        for name in list.drain(..) {
-            if sessions.iter().any(|s| s.name == name) {
-                kept.push(name);
-            } else if options.skip_bad_sessions {
-                warnings.push(format!(
-                    "{}: session {name} left out of the split",
-                    path.display()
-                ));
-            } else {
-                return Err(DataError::layout(
-                    &path,
-                    format!("names session {name}, which has no frames"),
-                ));
-            }
-        }
-        *list = kept;
-    }
-    Ok(())
 }
 
 /// Checks that ground truth read from `path` stays within the session's frames.
@@ -198,19 +163,6 @@ pub(crate) fn check_truth_frames(
         )),
         _ => Ok(()),
     }
-}
-
-/// The rig of the first session, which [`Dataset::rig`] exposes; a warning when sessions
-/// were calibrated differently.
-pub(crate) fn dataset_rig(sessions: &[Session], warnings: &mut Vec<String>) -> Rig {
-    let first = sessions[0].rig.clone();
-    if sessions.iter().any(|s| s.rig != first) {
-        warnings.push(format!(
-            "sessions have different calibrations; Dataset::rig is session {}'s, use Session::rig",
-            sessions[0].name
-        ));
-    }
-    first
 }
 
 /// Adds a session read to `sessions`; a failure is returned, or recorded in `warnings` when
@@ -230,27 +182,6 @@ pub(crate) fn keep_session(
         Err(error) => return Err(error),
     }
     Ok(())
-}
-
-/// The error of a dataset whose every session was left out.
-pub(crate) fn no_sessions(root: &Path, problems: &[String]) -> DataError {
-    DataError::layout(
-        root,
-        format!("no session could be read: {}", problems.join("; ")),
-    )
-}
-
-/// Session names split into `(test, train)`: test when `subject_of(name)` is one of
-/// `test_subjects`.
-pub(crate) fn split_by_subject(
-    sessions: &[Session],
-    test_subjects: &[String],
-    subject_of: impl Fn(&str) -> Option<&str>,
-) -> (Vec<String>, Vec<String>) {
-    sessions
-        .iter()
-        .map(|s| s.name.clone())
-        .partition(|n| subject_of(n).is_some_and(|s| test_subjects.iter().any(|t| t == s)))
 }
 
 /// `truth` without its frames at or after `frame_count`.

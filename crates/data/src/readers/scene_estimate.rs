@@ -1,76 +1,89 @@
-//! Scene parameters for recordings that do not state them. Each value comes from, in order:
-//! the user's option, the project's `[bkind3d]` section, the ground truth, the cameras.
-//! - cube centre: the middle of the ground truth's 1st..99th percentile box, else the point
-//!   closest (least squares) to every camera's optical axis;
-//! - cube side: 1.2 x the largest side of that box, else half the width that the narrowest
-//!   view sees at the distance of the nearest camera;
-//! - fps: the videos'; frame gap: a quarter of a second (at least one frame).
+//! Scene parameters for recordings that do not state them, from the recording only: ground
+//! truth is never read here (it is a label; it may only score results and warn). Each value
+//! comes from, in order: the user's option, the project's `[bkind3d]` section, the subject's
+//! motion (a track of the label-free localiser, `bkind3d locate`), the cameras.
+//! - cube centre: the middle of the motion's box, else the point closest (least squares) to
+//!   every camera's optical axis;
+//! - cube side: the motion box's largest side plus the subject's suggested cube (so the whole
+//!   body fits wherever the centre goes), else half the width that the narrowest view sees at
+//!   the distance of the nearest camera;
+//! - fps: the videos'; frame gap: the layout's (the paper's 0.66 s for Rat7M, 0.4 s for
+//!   Human3.6M), else a quarter of a second.
 
 use crate::dataset::Scene;
 use crate::readers::anipose_config::SceneOverrides;
 use geometry::nalgebra::{Matrix3, Point3, Vector3};
+use geometry::units::LengthUnit;
 use geometry::Rig;
-use pose::PoseSequence;
+
+/// Frame gap when neither the project nor the layout states one, seconds.
+pub(crate) const DEFAULT_FRAME_GAP_S: f64 = 0.25;
+
+/// Where the subject moved: the box its centre covered and the side of a cube that holds the
+/// whole body around that centre (from the localiser's tracks).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct MotionBox {
+    /// Smallest corner of the box of centres, world units.
+    pub min: [f64; 3],
+    /// Largest corner.
+    pub max: [f64; 3],
+    /// Side of a cube around one centre that holds the body.
+    pub body_side: f64,
+}
 
 /// What the scene is derived from.
 pub(crate) struct SceneInputs<'a> {
+    /// What the project's `[bkind3d]` section fixes.
     pub overrides: Option<&'a SceneOverrides>,
-    /// `--cube-side`-like option, stronger than the project's.
+    /// `--cube-centre`, stronger than the project's.
+    pub cube_centre: Option<[f64; 3]>,
+    /// `--cube-side`, stronger than the project's.
     pub cube_side: Option<f64>,
+    /// The subject's motion, when the dataset has localiser tracks.
+    pub motion: Option<MotionBox>,
+    /// The cameras (the first session's).
     pub rig: &'a Rig,
+    /// The recording's frame rate.
     pub fps: f64,
-    pub units: &'a str,
-    pub truths: Vec<&'a PoseSequence>,
+    /// The layout's unit of length, if it has one.
+    pub units: Option<LengthUnit>,
+    /// The layout's frame gap, seconds, if it has one.
+    pub frame_gap_s: Option<f64>,
 }
 
 /// The scene of a recording (see the module notes for the order of sources).
 pub(crate) fn derive(inputs: &SceneInputs) -> Scene {
     let fixed = inputs.overrides.cloned().unwrap_or_default();
-    let truth_box = truth_box(&inputs.truths);
     let fps = fixed.fps.unwrap_or(inputs.fps);
-    let cube_centre = fixed
+    let motion_centre = inputs
+        .motion
+        .map(|m| [0, 1, 2].map(|a| 0.5 * (m.min[a] + m.max[a])));
+    let cube_centre = inputs
         .cube_centre
-        .or(truth_box.map(|(c, _)| c))
+        .or(fixed.cube_centre)
+        .or(motion_centre)
         .unwrap_or_else(|| axes_meeting_point(inputs.rig));
+    let motion_side = inputs.motion.map(|m| {
+        let extent = (0..3).map(|a| m.max[a] - m.min[a]).fold(0.0, f64::max);
+        extent + m.body_side
+    });
     let cube_side = inputs
         .cube_side
         .or(fixed.cube_side)
-        .or(truth_box.map(|(_, s)| s))
+        .or(motion_side)
         .unwrap_or_else(|| visible_side(inputs.rig, &cube_centre));
+    let gap_of_frames = |frames: usize| (fps > 0.0).then(|| frames as f64 / fps);
     Scene {
-        units: fixed.units.unwrap_or_else(|| inputs.units.to_string()),
+        units: fixed.units.or(inputs.units),
         fps,
         cube_centre,
         cube_side,
-        frame_gap: fixed
-            .frame_gap_frames
-            .unwrap_or_else(|| ((fps / 4.0).round() as usize).max(1)),
+        frame_gap_s: fixed
+            .frame_gap_s
+            .or(fixed.frame_gap_frames.and_then(gap_of_frames))
+            .or(inputs.frame_gap_s)
+            .unwrap_or(DEFAULT_FRAME_GAP_S),
     }
-}
-
-/// Centre and 1.2 x largest side of the 1st..99th percentile box of the finite positions.
-fn truth_box(truths: &[&PoseSequence]) -> Option<([f64; 3], f64)> {
-    let mut axes: [Vec<f64>; 3] = Default::default();
-    for p in truths.iter().flat_map(|t| &t.positions) {
-        if p.iter().all(|v| v.is_finite()) {
-            for (axis, v) in axes.iter_mut().zip(p) {
-                axis.push(*v);
-            }
-        }
-    }
-    if axes[0].is_empty() {
-        return None;
-    }
-    let mut centre = [0.0; 3];
-    let mut side: f64 = 0.0;
-    for (c, axis) in centre.iter_mut().zip(axes.iter_mut()) {
-        axis.sort_by(f64::total_cmp);
-        let at = |q: f64| axis[((axis.len() - 1) as f64 * q).round() as usize];
-        let (low, high) = (at(0.01), at(0.99));
-        *c = 0.5 * (low + high);
-        side = side.max(high - low);
-    }
-    (side > 0.0).then_some((centre, 1.2 * side))
 }
 
 /// The point closest to every optical axis (mean camera centre when the axes are parallel).
@@ -135,57 +148,84 @@ mod tests {
         Rig::new(cameras).unwrap()
     }
 
+    fn inputs(rig: &Rig) -> SceneInputs<'_> {
+        SceneInputs {
+            overrides: None,
+            cube_centre: None,
+            cube_side: None,
+            motion: None,
+            rig,
+            fps: 30.0,
+            units: Some(LengthUnit::Millimetre),
+            frame_gap_s: None,
+        }
+    }
+
     #[test]
     fn the_cube_sits_where_the_camera_axes_meet_and_fits_the_views() {
         let rig = ring();
-        let scene = derive(&SceneInputs {
-            overrides: None,
-            cube_side: None,
-            rig: &rig,
-            fps: 30.0,
-            units: "mm",
-            truths: vec![],
-        });
+        let scene = derive(&inputs(&rig));
         for (got, want) in scene.cube_centre.iter().zip([1.0, 2.0, 0.5]) {
             assert!((got - want).abs() < 1e-9, "{:?}", scene.cube_centre);
         }
         // Distance 5, field 100 px / f 100 = 1: half of 5.
         assert!((scene.cube_side - 2.5).abs() < 1e-9);
-        assert_eq!((scene.frame_gap, scene.units.as_str()), (8, "mm"));
+        assert_eq!(
+            (scene.frame_gap_s, scene.units),
+            (DEFAULT_FRAME_GAP_S, Some(LengthUnit::Millimetre))
+        );
     }
 
     #[test]
-    fn ground_truth_and_options_take_precedence_over_the_cameras() {
+    fn options_then_the_project_then_the_motion_take_precedence_over_the_cameras() {
         let rig = ring();
-        let truth = PoseSequence {
-            joint_names: vec!["a".into(), "b".into(), "c".into()],
-            frames: vec![0],
-            positions: vec![[0.0, 0.0, 0.0], [10.0, 4.0, f64::NAN], [10.0, 4.0, 2.0]],
+        let motion = MotionBox {
+            min: [0.0, 0.0, 0.0],
+            max: [10.0, 4.0, 2.0],
+            body_side: 3.0,
         };
-        let inputs = SceneInputs {
-            overrides: None,
-            cube_side: None,
-            rig: &rig,
-            fps: 120.0,
-            units: "mm",
-            truths: vec![&truth],
+        let moving = SceneInputs {
+            motion: Some(motion),
+            ..inputs(&rig)
         };
-        let scene = derive(&inputs);
+        let scene = derive(&moving);
         assert_eq!(scene.cube_centre, [5.0, 2.0, 1.0]);
-        assert!((scene.cube_side - 12.0).abs() < 1e-12);
+        assert!((scene.cube_side - 13.0).abs() < 1e-12);
         let overrides = SceneOverrides {
             cube_side: Some(7.0),
+            cube_centre: Some([1.0, 1.0, 1.0]),
             fps: Some(60.0),
+            frame_gap_frames: Some(15),
             ..SceneOverrides::default()
         };
-        let fixed = derive(&SceneInputs {
+        let project = derive(&SceneInputs {
             overrides: Some(&overrides),
-            cube_side: Some(9.0),
-            ..inputs
+            ..moving
         });
         assert_eq!(
-            (fixed.cube_side, fixed.fps, fixed.frame_gap),
-            (9.0, 60.0, 15)
+            (
+                project.cube_centre,
+                project.cube_side,
+                project.fps,
+                project.frame_gap_s
+            ),
+            ([1.0; 3], 7.0, 60.0, 0.25)
         );
+        let user = derive(&SceneInputs {
+            overrides: Some(&overrides),
+            cube_centre: Some([2.0, 3.0, 4.0]),
+            cube_side: Some(9.0),
+            motion: Some(motion),
+            frame_gap_s: Some(0.66),
+            ..inputs(&rig)
+        });
+        assert_eq!((user.cube_centre, user.cube_side), ([2.0, 3.0, 4.0], 9.0));
+        // The project's gap beats the layout's.
+        assert_eq!(user.frame_gap_s, 0.25);
+        let layout_gap = derive(&SceneInputs {
+            frame_gap_s: Some(0.66),
+            ..inputs(&rig)
+        });
+        assert_eq!(layout_gap.frame_gap_s, 0.66);
     }
 }

@@ -2,18 +2,19 @@
 //! `config.toml` with `[bkind3d]`, `frames/<session>/<camera>/*.png`, ground truth and split.
 //! Without `frames/` the same project is read from its `videos-raw/` like any anipose one.
 
-use crate::dataset::{Dataset, Scene, Session};
+use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
 use crate::frame_source::FrameSource;
 use crate::options::OpenOptions;
 use crate::project;
-use crate::readers::{
-    anipose, check_split, check_truth_frames, dataset_rig, fit_rig, sorted_entries, Layout,
-};
+use crate::readers::ending::{finish, Read, SceneFrom, SplitFrom};
+use crate::readers::{anipose, check_truth_frames, fit_rig, sorted_entries, Layout};
 use geometry::Rig;
 use pose::read_pose_csv;
 use std::path::{Path, PathBuf};
 
+/// Opens the synthetic dataset at `root` (from its `videos-raw/` as an anipose project when
+/// there is no `frames/`).
 pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
     let frames_root = root.join(project::FRAMES);
     if !frames_root.is_dir() {
@@ -27,15 +28,13 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
     }
     let section = project::read_scene_section(root)?;
     let calibration = root.join(project::CALIBRATION);
-    let rig = geometry::calib::anipose::read(&calibration).map_err(|e| DataError::Calibration {
-        path: calibration.clone(),
-        message: e.to_string(),
-    })?;
+    let rig = geometry::calib::anipose::read(&calibration)
+        .map_err(|e| DataError::calibration(&calibration, e))?;
     if rig.len() < 2 {
-        return Err(DataError::Calibration {
-            path: calibration,
-            message: format!("needs at least 2 cameras, has {}", rig.len()),
-        });
+        return Err(DataError::calibration_content(
+            &calibration,
+            format!("needs at least 2 cameras, has {}", rig.len()),
+        ));
     }
     let mut files = Vec::new();
     for name in sorted_entries(&frames_root, |p| p.is_dir())? {
@@ -62,30 +61,23 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
             frame_count,
             ground_truth,
             rig: rig.clone(),
+            calibration: calibration.clone(),
             source: FrameSource::ImageFolders {
                 files: views,
+                numbers: None,
+                selected: None,
                 size: options.size,
             },
         });
     }
-    let mut warnings = Vec::new();
-    let mut split = project::read_split(root)?;
-    check_split(root, &mut split, &sessions, options, &mut warnings)?;
-    let rig = dataset_rig(&sessions, &mut warnings);
-    Ok(Dataset {
-        root: root.to_path_buf(),
+    finish(Read {
+        root,
         layout: Layout::Synthetic,
-        rig,
+        options,
         sessions,
-        split,
-        scene: Scene {
-            units: section.units,
-            fps: section.fps,
-            cube_centre: section.cube_centre,
-            cube_side: section.cube_side,
-            frame_gap: section.frame_gap_frames,
-        },
-        warnings,
+        warnings: Vec::new(),
+        split: SplitFrom::File,
+        scene: SceneFrom::Section(section),
     })
 }
 
@@ -134,10 +126,7 @@ fn common_image_size(sessions: &[(String, Vec<Vec<PathBuf>>)]) -> Result<[u32; 2
     let mut size: Option<([u32; 2], &PathBuf)> = None;
     for view in sessions.iter().flat_map(|(_, views)| views) {
         for path in [&view[0], &view[view.len() - 1]] {
-            let (w, h) = image::image_dimensions(path).map_err(|e| DataError::Image {
-                path: path.clone(),
-                message: e.to_string(),
-            })?;
+            let (w, h) = image::image_dimensions(path).map_err(|e| DataError::image(path, e))?;
             match size {
                 None => size = Some(([w, h], path)),
                 Some((s, first)) if s != [w, h] => {

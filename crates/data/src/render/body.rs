@@ -10,13 +10,17 @@ use nalgebra::{Matrix3, Vector3};
 /// One body part ready to render.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Primitive {
+    /// The solid, in world coordinates.
     pub shape: Shape,
     /// Albedo, 0-1 per channel.
     pub colour: [f32; 3],
+    /// Surface pattern.
     pub texture: Texture,
     /// World -> texture coordinates: `tex_frame * (p - tex_origin) * tex_scale`.
     pub tex_origin: V3,
+    /// Rotation world -> the part's own frame (the pattern moves with the body).
     pub tex_frame: Matrix3<f32>,
+    /// Texture coordinates per world unit.
     pub tex_scale: f32,
 }
 

@@ -23,7 +23,9 @@ pub const BACKGROUND_SAMPLES: usize = 4;
 /// One rendered view: the image and, per pixel, how many of the agent samples hit the agent
 /// (`0..=AGENT_SAMPLES^2`; > 0 is the agent's silhouette).
 pub struct RenderedView {
+    /// The rendered image.
     pub image: RgbImage,
+    /// Row-major, one entry per pixel: agent samples that hit the agent.
     pub coverage: Vec<u8>,
 }
 

@@ -3,25 +3,37 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+/// A point or direction of the renderer (f32, world units).
 pub type V3 = Vector3<f32>;
 
 /// A body-part solid in world coordinates.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
+    /// A ball.
     Sphere {
+        /// Centre, world units.
         centre: V3,
+        /// Radius, world units.
         radius: f32,
     },
+    /// The points within `radius` of the segment from `a` to `b`.
     Capsule {
+        /// One end of the axis, world units.
         a: V3,
+        /// The other end of the axis, world units.
         b: V3,
+        /// Radius, world units.
         radius: f32,
     },
-    /// `to_unit` maps `p - centre` into the unit sphere's space; `normal_map` = to_unit^T to_unit.
+    /// An ellipsoid: the image of the unit ball under `to_unit`'s inverse, moved to `centre`.
     Ellipsoid {
+        /// Centre, world units.
         centre: V3,
+        /// Maps `p - centre` into the unit sphere's space.
         to_unit: Matrix3<f32>,
+        /// `to_unit^T to_unit`, which maps `p - centre` to the (unnormalized) surface normal.
         normal_map: Matrix3<f32>,
+        /// Half the side of its axis-aligned bounding box, per axis, world units.
         extent: V3,
     },
 }

@@ -66,11 +66,15 @@ pub struct Backdrop {
 
 /// What a background ray sees: its colour and, when it is the arena floor, the floor point.
 pub struct BackgroundHit {
+    /// Colour, 0-255 per channel, before shadows.
     pub colour: [f32; 3],
+    /// The arena floor point hit, world units (`None` for walls, the lab floor outside
+    /// the arena, and the dark beyond).
     pub floor_point: Option<V3>,
 }
 
 impl Backdrop {
+    /// The floor and walls of `arena`.
     pub fn new(arena: &Arena) -> Backdrop {
         Backdrop {
             half: arena.half() as f32,

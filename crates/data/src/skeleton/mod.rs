@@ -2,6 +2,7 @@
 //! joint limits, colours, behaviour channels, plus the scene and motion defaults of the agent.
 
 use crate::error::DataError;
+use geometry::units::LengthUnit;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use validate::{order_parents_first, validate_values};
@@ -22,12 +23,21 @@ pub enum Part {
     #[default]
     None,
     /// A cylinder with hemispherical caps around the bone.
-    Capsule { radius: f64 },
-    /// An ellipsoid around the bone's midpoint: `radii = [sideways, upwards]`; along the bone it
-    /// reaches a little past both joints.
-    Ellipsoid { radii: [f64; 2] },
+    Capsule {
+        /// Radius of the cylinder and caps, world units.
+        radius: f64,
+    },
+    /// An ellipsoid around the bone's midpoint; along the bone it reaches a little past both
+    /// joints.
+    Ellipsoid {
+        /// `[sideways, upwards]` semi-axes, world units.
+        radii: [f64; 2],
+    },
     /// A sphere centred on the joint.
-    Sphere { radius: f64 },
+    Sphere {
+        /// Radius, world units.
+        radius: f64,
+    },
 }
 
 /// Surface pattern of a body part, in the part's own coordinates (it moves with the body).
@@ -49,6 +59,7 @@ pub enum Texture {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointSpec {
+    /// Joint name (unique; the ground truth's column prefix).
     pub name: String,
     /// Parent joint name; absent for the single root.
     #[serde(default)]
@@ -59,10 +70,13 @@ pub struct JointSpec {
     /// Limits of the joint's rotation about its x (roll), y (pitch), z (yaw) axes, degrees.
     #[serde(default = "free_limits")]
     pub limits: [[f64; 2]; 3],
+    /// The body part drawn along the bone to this joint.
     #[serde(default)]
     pub part: Part,
+    /// RGB colour of the part.
     #[serde(default = "grey")]
     pub colour: [u8; 3],
+    /// Surface pattern of the part.
     #[serde(default)]
     pub texture: Texture,
     /// True for joints that touch the floor (paws, feet).
@@ -105,24 +119,31 @@ fn grey() -> [u8; 3] {
 pub struct SceneDefaults {
     /// Arena (room) side, world units; also the model's cube side.
     pub arena: f64,
+    /// Height of the arena walls, world units.
     pub wall_height: f64,
     /// Side of the square the agent roams, as a fraction of the arena.
     #[serde(default = "default_roam")]
     pub roam: f64,
     /// Tallest the agent gets (rearing, reaching), for framing the cameras.
     pub agent_height: f64,
+    /// Frames per second of the rendered views.
     pub fps: f64,
+    /// Frames per session.
     pub frames: usize,
+    /// Suggested gap between the two frames of a training pair, frames.
     pub frame_gap: usize,
-    /// Camera circle radius and height as fractions of the arena side.
+    /// Camera circle radius as a fraction of the arena side.
     pub camera_distance: f64,
+    /// Camera height as a fraction of the arena side.
     pub camera_height: f64,
     /// Azimuth of the first camera, degrees (0: facing the middle of a wall, 45: from a corner).
     #[serde(default)]
     pub camera_azimuth: f64,
     /// Floor tile side, world units.
     pub floor_tile: f64,
+    /// RGB colour of the floor (its tiles alternate around it).
     pub floor_colour: [u8; 3],
+    /// RGB colour of the walls.
     pub wall_colour: [u8; 3],
 }
 
@@ -140,10 +161,13 @@ pub struct MotionParams {
     pub stride: f64,
     /// Largest heading rate, degrees per second.
     pub turn_rate: f64,
-    /// Relative frequencies of the behaviours.
+    /// Relative frequency of walking (the four frequencies need not sum to 1).
     pub walk: f64,
+    /// Relative frequency of pausing.
     pub pause: f64,
+    /// Relative frequency of rearing (rodent) or reaching (human).
     pub rear: f64,
+    /// Relative frequency of exploring with the head down.
     pub explore: f64,
     /// Waypoints are drawn from a grid x grid partition of the roaming square.
     #[serde(default = "default_grid")]
@@ -168,26 +192,37 @@ pub struct Variation {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SkeletonFile {
+    /// The skeleton's name (`rodent`, `human`, ...).
     pub name: String,
+    /// Unit of every length in the file (`"mm"` when absent).
     #[serde(default = "default_units")]
-    pub units: String,
+    pub units: LengthUnit,
+    /// Scene defaults for this agent.
     pub scene: SceneDefaults,
+    /// Behaviour generator parameters.
     pub motion: MotionParams,
+    /// How subjects differ.
     pub variation: Variation,
+    /// The joints, in any order.
     pub joints: Vec<JointSpec>,
 }
 
-fn default_units() -> String {
-    "mm".to_string()
+fn default_units() -> LengthUnit {
+    LengthUnit::Millimetre
 }
 
 /// A validated skeleton: joints ordered parents-first, parent indices resolved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Skeleton {
+    /// The skeleton's name.
     pub name: String,
-    pub units: String,
+    /// Unit of every world length of the agent and its scene.
+    pub units: LengthUnit,
+    /// Scene defaults for this agent.
     pub scene: SceneDefaults,
+    /// Behaviour generator parameters.
     pub motion: MotionParams,
+    /// How subjects differ.
     pub variation: Variation,
     /// Joints, every parent before its children.
     pub joints: Vec<JointSpec>,
@@ -213,10 +248,8 @@ impl Skeleton {
 
     /// Parses and validates a skeleton TOML text; `source_name` names it in errors.
     pub fn parse(text: &str, source_name: &str) -> Result<Skeleton, DataError> {
-        let file: SkeletonFile = toml::from_str(text).map_err(|e| DataError::Toml {
-            path: source_name.into(),
-            message: e.to_string(),
-        })?;
+        let file: SkeletonFile =
+            toml::from_str(text).map_err(|e| DataError::toml_syntax(source_name, e))?;
         let fail = |message: String| DataError::Skeleton {
             source_name: source_name.to_string(),
             message,
@@ -298,6 +331,27 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("twice"));
+    }
+
+    #[test]
+    fn units_are_read_typed_and_an_unknown_one_is_named() {
+        assert_eq!(
+            Skeleton::builtin_or_file("rodent").unwrap().units,
+            LengthUnit::Millimetre
+        );
+        let rodent = BUILTIN[0].1;
+        assert!(rodent.contains("units = \"mm\""));
+        let metres = rodent.replacen("units = \"mm\"", "units = \"m\"", 1);
+        assert_eq!(
+            Skeleton::parse(&metres, "m.toml").unwrap().units,
+            LengthUnit::Metre
+        );
+        let furlong = rodent.replacen("units = \"mm\"", "units = \"furlong\"", 1);
+        let error = Skeleton::parse(&furlong, "f.toml").unwrap_err().to_string();
+        assert!(
+            error.contains("f.toml") && error.contains("unknown length unit \"furlong\""),
+            "{error}"
+        );
     }
 
     #[test]

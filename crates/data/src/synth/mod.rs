@@ -16,6 +16,7 @@ use geometry::Rig;
 use image::RgbImage;
 use std::path::{Path, PathBuf};
 
+mod readme;
 mod write;
 
 /// Everything that determines a synthetic dataset.
@@ -29,9 +30,11 @@ pub struct SynthConfig {
     pub test_sessions: Option<usize>,
     /// Frames per session (`None`: the preset's).
     pub frames: Option<usize>,
+    /// Cameras on a ring around the arena.
     pub cameras: usize,
     /// Image size `[width, height]`.
     pub size: [u32; 2],
+    /// Seed of every random draw (the same seed and version give byte-identical files).
     pub seed: u64,
     /// Lens distortion on the cameras.
     pub distortion: bool,
@@ -64,22 +67,35 @@ impl Default for SynthConfig {
 /// What was written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SynthSummary {
+    /// The dataset folder.
     pub root: PathBuf,
+    /// The skeleton's name.
     pub skeleton: String,
+    /// Number of joints.
     pub joints: usize,
+    /// Frames of every session.
     pub frames_per_session: usize,
+    /// The train / test split written.
     pub split: Split,
+    /// The `[bkind3d]` scene section written.
     pub scene: SceneSection,
 }
 
 /// A prepared generator: skeleton, scene, rig and renderer, before anything is written.
 pub struct Generator {
+    /// The settings it was built from.
     pub config: SynthConfig,
+    /// The agent's skeleton.
     pub skeleton: Skeleton,
+    /// The arena (floor, walls).
     pub arena: Arena,
+    /// The cameras.
     pub rig: Rig,
+    /// The renderer of every view.
     pub renderer: Renderer,
+    /// Frames per session.
     pub frames: usize,
+    /// Frames per second.
     pub fps: f64,
     rng: Rng,
 }
@@ -186,7 +202,7 @@ impl Generator {
     /// The `[bkind3d]` section for this dataset.
     pub fn scene_section(&self) -> SceneSection {
         SceneSection {
-            units: self.skeleton.units.clone(),
+            units: self.skeleton.units,
             fps: self.fps,
             cube_centre: [0.0, 0.0, self.arena.side / 2.0],
             cube_side: self.arena.side,

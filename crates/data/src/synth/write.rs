@@ -1,11 +1,12 @@
 //! Writing a generated dataset: staging folder, calibration, ground truth, frames (PNG and/or
 //! video), contact sheet, config, split, skeleton and README, then the rename into place.
 
+use super::readme::{readme, Description};
 use super::{session_name, sheet_frames, Generator, SynthSummary};
 use crate::contact_sheet::{contact_sheet, Overlay};
 use crate::error::DataError;
 use crate::motion::Motion;
-use crate::project;
+use crate::project::{self, Split};
 use crate::subject::Subject;
 use crate::video::{OddSize, VideoWriter};
 use pose::{write_pose_csv, PoseSequence};
@@ -32,8 +33,6 @@ impl Generator {
                 out.display()
             )));
         }
-        // Leftovers of a killed earlier run (its staging folder) go first.
-        files::remove_stale(files::parent_of(out))?;
         let staging = files::StagedDir::new(out)?;
         let summary = self.write_into(staging.path(), progress)?;
         staging.commit()?;
@@ -52,12 +51,8 @@ impl Generator {
         mkdir(&root.join("calibration"))?;
         mkdir(&root.join(project::GROUND_TRUTH))?;
         let calibration = root.join(project::CALIBRATION);
-        geometry::calib::anipose::write(&self.rig, &calibration).map_err(|e| {
-            DataError::Calibration {
-                path: calibration.clone(),
-                message: e.to_string(),
-            }
-        })?;
+        geometry::calib::anipose::write(&self.rig, &calibration)
+            .map_err(|e| DataError::calibration(&calibration, e))?;
         let split = self.split();
         let total = (self.config.sessions * self.frames) as u64;
         let done = AtomicU64::new(0);
@@ -100,10 +95,9 @@ impl Generator {
         });
         let sheet = contact_sheet(&sheet_rows, overlay);
         let sheet_path = root.join(project::CONTACT_SHEET);
-        sheet.save(&sheet_path).map_err(|e| DataError::Image {
-            path: sheet_path,
-            message: e.to_string(),
-        })?;
+        sheet
+            .save(&sheet_path)
+            .map_err(|e| DataError::image(&sheet_path, e))?;
         let scene = self.scene_section();
         project::write_config(
             root,
@@ -115,7 +109,7 @@ impl Generator {
         std::fs::write(&skeleton_path, &self.skeleton.source)
             .map_err(|e| DataError::io(&skeleton_path, e))?;
         let readme_path = root.join(project::README);
-        std::fs::write(&readme_path, crate::readme::readme(self, &split))
+        std::fs::write(&readme_path, readme(&self.description(&split)))
             .map_err(|e| DataError::io(&readme_path, e))?;
         Ok(SynthSummary {
             root: root.to_path_buf(),
@@ -125,6 +119,27 @@ impl Generator {
             split,
             scene,
         })
+    }
+
+    /// What the README says about this dataset.
+    fn description<'a>(&'a self, split: &'a Split) -> Description<'a> {
+        Description {
+            skeleton: &self.skeleton.name,
+            joints: self.skeleton.len(),
+            units: self.skeleton.units,
+            seed: self.config.seed,
+            arena_side: self.arena.side,
+            wall_height: self.arena.wall_height,
+            cameras: self.rig.names(),
+            size: self.config.size,
+            distortion: self.config.distortion,
+            sessions: self.config.sessions,
+            frames: self.frames,
+            fps: self.fps,
+            split,
+            png: self.config.png,
+            video: self.config.video,
+        }
     }
 
     fn ground_truth(&self, motion: &Motion) -> PoseSequence {

@@ -82,10 +82,10 @@ impl FrameReader {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| {
-                fail(format!(
-                    "cannot run ffmpeg ({e}); install it (e.g. `apt-get install ffmpeg`)"
-                ))
+            .map_err(|source| DataError::ToolMissing {
+                path: info.path.clone(),
+                tool: "ffmpeg",
+                source,
             })?;
         let (Some(stdout), Some(mut stderr)) = (child.stdout.take(), child.stderr.take()) else {
             return Err(fail("ffmpeg started without output pipes".into()));
@@ -125,10 +125,12 @@ impl FrameReader {
     pub fn read_next(&mut self) -> Result<Option<RgbImage>, DataError> {
         let bytes = self.size[0] as usize * self.size[1] as usize * 3;
         let mut buffer = vec![0u8; bytes];
-        let filled = read_full(&mut self.stdout, &mut buffer).map_err(|e| DataError::Video {
-            path: self.path.clone(),
-            message: format!("reading decoded frames: {e}"),
-        })?;
+        let filled =
+            read_full(&mut self.stdout, &mut buffer).map_err(|source| DataError::VideoIo {
+                path: self.path.clone(),
+                what: "reading decoded frames",
+                source,
+            })?;
         if filled == bytes && self.next >= self.frame_count {
             return Err(self.failure(format!(
                 "decodes to more frames than the {} its packets count",
@@ -154,9 +156,10 @@ impl FrameReader {
 
     /// Waits for ffmpeg after the last frame and reports a failing exit.
     fn finish(&mut self) -> Result<(), DataError> {
-        let status = self.child.wait().map_err(|e| DataError::Video {
+        let status = self.child.wait().map_err(|source| DataError::VideoIo {
             path: self.path.clone(),
-            message: format!("waiting for ffmpeg: {e}"),
+            what: "waiting for ffmpeg",
+            source,
         })?;
         if status.success() {
             Ok(())

@@ -10,6 +10,7 @@ use std::process::Command;
 /// The probed facts of one video's first video stream.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VideoInfo {
+    /// The video file.
     pub path: PathBuf,
     /// Decoded frame size `[width, height]` as displayed (rotation metadata applied, as
     /// ffmpeg's decoder applies it).
@@ -84,15 +85,22 @@ pub fn probe(path: &Path) -> Result<VideoInfo, DataError> {
         .arg("stream=codec_name,width,height,avg_frame_rate,r_frame_rate,time_base,nb_frames:stream_side_data=rotation:stream_tags=rotate:packet=pts,flags:format=start_time")
         .arg(path)
         .output()
-        .map_err(|e| fail(format!("cannot run ffprobe ({e}); install ffmpeg (e.g. `apt-get install ffmpeg`)")))?;
+        .map_err(|source| DataError::ToolMissing {
+            path: path.to_path_buf(),
+            tool: "ffprobe",
+            source,
+        })?;
     if !output.status.success() {
         return Err(fail(format!(
             "ffprobe cannot read it: {}",
             String::from_utf8_lossy(&output.stderr).trim()
         )));
     }
-    let probe: Probe = serde_json::from_slice(&output.stdout)
-        .map_err(|e| fail(format!("unexpected ffprobe output: {e}")))?;
+    let probe: Probe =
+        serde_json::from_slice(&output.stdout).map_err(|source| DataError::ProbeOutput {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let stream = probe
         .streams
         .first()

@@ -98,10 +98,10 @@ impl VideoWriter {
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| {
-                fail(format!(
-                    "cannot run ffmpeg ({e}); install it (e.g. `apt-get install ffmpeg`)"
-                ))
+            .map_err(|source| DataError::ToolMissing {
+                path: path.to_path_buf(),
+                tool: "ffmpeg",
+                source,
             })?;
         Ok(VideoWriter {
             child: Some(child),
@@ -140,7 +140,11 @@ impl VideoWriter {
             image::imageops::replace(&mut canvas, frame, 0, 0);
             stdin.write_all(canvas.as_raw())
         };
-        written.map_err(|e| fail(format!("ffmpeg stopped reading frames: {e}")))
+        written.map_err(|source| DataError::VideoIo {
+            path: self.path.clone(),
+            what: "ffmpeg stopped reading frames",
+            source,
+        })
     }
 
     /// Closes the input, waits for ffmpeg to finish the file and renames it into place.
@@ -156,7 +160,11 @@ impl VideoWriter {
         drop(child.stdin.take());
         let output = child
             .wait_with_output()
-            .map_err(|e| fail(format!("waiting for ffmpeg: {e}")))?;
+            .map_err(|source| DataError::VideoIo {
+                path: self.path.clone(),
+                what: "waiting for ffmpeg",
+                source,
+            })?;
         if !output.status.success() {
             let _ = std::fs::remove_file(&self.temporary);
             return Err(fail(format!(

@@ -6,7 +6,8 @@
 //! World units are whatever the calibration board was measured in; the file does not say.
 
 use crate::calib::toml_section::Section;
-use crate::calib::{write_atomic, CalibError};
+use crate::calib::CalibError;
+use crate::rig::DuplicateCamera;
 use crate::rotation::{matrix_to_rodrigues, rodrigues_to_matrix};
 use crate::{Camera, Distortion, Rig};
 use std::fmt::Write as _;
@@ -22,9 +23,10 @@ pub fn read(path: &Path) -> Result<Rig, CalibError> {
     from_toml_str(&text, path)
 }
 
-/// Writes `rig` as an anipose `calibration.toml` (temporary file, then renamed into place).
+/// Writes `rig` as an anipose `calibration.toml` atomically (`files::write_atomic`: a
+/// temporary beside it, flushed to disk, then renamed into place).
 pub fn write(rig: &Rig, path: &Path) -> Result<(), CalibError> {
-    write_atomic(path, to_toml_string(rig).as_bytes())
+    Ok(files::write_atomic(path, to_toml_string(rig).as_bytes())?)
 }
 
 /// Parses the text of an anipose calibration; `path_for_errors` only labels errors.
@@ -79,6 +81,7 @@ pub(crate) fn parse_table(text: &str, path: &Path) -> Result<Table, CalibError> 
     text.parse::<Table>().map_err(|e| CalibError::Syntax {
         path: path.to_path_buf(),
         problem: format!("not valid TOML: {}", e.message()),
+        source: Some(Box::new(e)),
     })
 }
 
@@ -109,7 +112,7 @@ pub(crate) fn rig_from_table(table: &Table, path: &Path) -> Result<Rig, CalibErr
             hint: "expected [cam_N] tables with name, size, matrix, distortions, rotation, translation".into(),
         });
     }
-    Rig::new(cameras).map_err(|name| CalibError::DuplicateCamera {
+    Rig::new(cameras).map_err(|DuplicateCamera(name)| CalibError::DuplicateCamera {
         path: path.to_path_buf(),
         name,
     })

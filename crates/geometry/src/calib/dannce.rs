@@ -7,6 +7,7 @@
 use crate::calib::mat_camera::{FieldNames, MatSection};
 use crate::calib::CalibError;
 use crate::matv5::{self, MatFile, Value};
+use crate::rig::DuplicateCamera;
 use crate::Rig;
 use std::path::Path;
 
@@ -87,7 +88,7 @@ pub fn from_mat(
             .camera(name, size, &FIELDS)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Rig::new(cameras).map_err(|name| CalibError::DuplicateCamera {
+    Rig::new(cameras).map_err(|DuplicateCamera(name)| CalibError::DuplicateCamera {
         path: path.to_path_buf(),
         name,
     })

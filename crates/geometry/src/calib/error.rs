@@ -37,6 +37,9 @@ pub enum CalibError {
         path: PathBuf,
         /// What the parser said.
         problem: String,
+        /// The TOML parser's error, when it was one.
+        #[source]
+        source: Option<Box<toml::de::Error>>,
     },
     /// A field of one section (camera) is missing or invalid.
     #[error("{path}: [{section}] {field}: {problem}", path = .path.display())]
@@ -88,4 +91,14 @@ pub enum CalibError {
     /// A MATLAB file that could not be parsed.
     #[error(transparent)]
     Mat(#[from] MatError),
+}
+
+/// A failed atomic write (`files::write_atomic`) of a calibration file.
+impl From<files::WriteError> for CalibError {
+    fn from(error: files::WriteError) -> CalibError {
+        CalibError::Write {
+            path: error.path,
+            source: error.source,
+        }
+    }
 }

@@ -26,7 +26,7 @@ pub struct CameraSummary {
     pub cx: f64,
     /// See `fx`.
     pub cy: f64,
-    /// Skew entry K[0][1].
+    /// Skew entry `K[0][1]`.
     pub skew: f64,
     /// `pinhole` or `fisheye`.
     pub model: &'static str,
@@ -208,6 +208,7 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<Point3<f64>>, CalibError> {
     let problem = |problem: String| CalibError::Syntax {
         path: path.to_path_buf(),
         problem,
+        source: None,
     };
     let mut lines = text
         .lines()

@@ -14,11 +14,10 @@ mod toml_section;
 pub use error::CalibError;
 
 use crate::matv5;
-use crate::units::LengthUnit;
+use crate::units::{check_scene_units, LengthUnit, UnitMismatch};
 use crate::Rig;
 use std::fmt;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The file formats [`load`] reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,8 +58,26 @@ pub struct Calibration {
     /// The format the file was read as.
     pub format: CalibFormat,
     /// The world unit, where the format defines one (Pose2Sim: metres); `None` when the
-    /// file does not say (see `units::check_scene_units` to catch mismatches).
+    /// file does not say (see [`Calibration::check_units`] to catch mismatches).
     pub unit: Option<LengthUnit>,
+}
+
+impl Calibration {
+    /// Checks that this calibration fits a scene `scene_extent` long in `unit`: first the
+    /// unit the format declares, if any, then the spread of the camera centres
+    /// ([`check_scene_units`]).
+    pub fn check_units(&self, scene_extent: f64, unit: LengthUnit) -> Result<(), UnitMismatch> {
+        if let Some(declared) = self.unit {
+            if declared != unit {
+                return Err(UnitMismatch::Declared {
+                    declared,
+                    expected: unit,
+                    factor: declared.in_metres() / unit.in_metres(),
+                });
+            }
+        }
+        check_scene_units(&self.rig, scene_extent, unit)
+    }
 }
 
 /// What [`load_with`] needs beyond the file.
@@ -71,7 +88,8 @@ pub struct LoadOptions {
     pub image_size: Option<[u32; 2]>,
 }
 
-/// Reads a calibration of any supported format (see [`detect_format`]).
+/// Reads a calibration of any supported format, recognized from the content (a MAT file
+/// with `params` or `cameras`, or TOML text of anipose or Pose2Sim).
 pub fn load(path: &Path) -> Result<Calibration, CalibError> {
     load_with(path, &LoadOptions::default())
 }
@@ -135,25 +153,30 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Calibration, Cali
     })
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it into place.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), CalibError> {
-    let error = |source| CalibError::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut temporary = PathBuf::from(path);
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| error(std::io::Error::other("not a file path")))?;
-    let mut temporary_name = std::ffi::OsString::from(".");
-    temporary_name.push(file_name);
-    temporary_name.push(format!(".{}.tmp", std::process::id()));
-    temporary.set_file_name(temporary_name);
-    let result = std::fs::File::create(&temporary)
-        .and_then(|mut file| file.write_all(bytes).and_then(|()| file.sync_all()))
-        .and_then(|()| std::fs::rename(&temporary, path));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&temporary);
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_rigs::ring as rig;
+
+    #[test]
+    fn declared_units_are_compared_first() {
+        let calibration = Calibration {
+            rig: rig(1.0),
+            format: CalibFormat::Pose2Sim,
+            unit: Some(LengthUnit::Metre),
+        };
+        let error = calibration
+            .check_units(1000.0, LengthUnit::Millimetre)
+            .unwrap_err();
+        assert_eq!(
+            error,
+            UnitMismatch::Declared {
+                declared: LengthUnit::Metre,
+                expected: LengthUnit::Millimetre,
+                factor: 1000.0
+            }
+        );
+        assert!(error.to_string().contains("multiply translations by 1000"));
+        assert_eq!(calibration.check_units(1.0, LengthUnit::Metre), Ok(()));
     }
-    result.map_err(error)
 }

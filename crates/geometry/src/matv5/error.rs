@@ -23,5 +23,8 @@ pub enum MatError {
         offset: usize,
         /// What is wrong.
         problem: String,
+        /// The decompressor's error, for a corrupt compressed element.
+        #[source]
+        source: Option<flate2::DecompressError>,
     },
 }

@@ -262,5 +262,6 @@ pub fn parse(bytes: &[u8], path_for_errors: &Path) -> Result<MatFile, MatError> 
         path: path_for_errors.to_path_buf(),
         offset: e.offset,
         problem: e.problem,
+        source: e.source,
     })
 }

@@ -1,15 +1,15 @@
 //! Byte-level parsing of MAT v5 data elements (MATLAB's "MAT-File Format", 2019 edition):
 //! every read is bounds-checked, so truncated or corrupt files give errors, never panics.
 
-use super::numbers::{numbers, numeric_class, MI_INT32, MI_INT8, MI_UINT16, MI_UINT32, MI_UINT8};
-use super::{CellArray, CharArray, MatFile, Numeric, NumericClass, StructArray, Value};
+mod arrays;
+
+use super::numbers::{MI_INT32, MI_INT8, MI_UINT32, MI_UINT8};
+use super::{MatFile, Numeric, NumericClass, Value};
 use flate2::{Decompress, FlushDecompress, Status};
 
 const HEADER_LEN: usize = 128;
 const MI_MATRIX: u32 = 14;
 const MI_COMPRESSED: u32 = 15;
-const MI_UTF8: u32 = 16;
-const MI_UTF16: u32 = 17;
 /// Nesting deeper than this (cells in structs in cells ...) is taken as a corrupt file.
 const MAX_DEPTH: usize = 64;
 
@@ -17,6 +17,8 @@ const MAX_DEPTH: usize = 64;
 pub(super) struct ParseError {
     pub offset: usize,
     pub problem: String,
+    /// The decompressor's error, for a corrupt compressed element.
+    pub source: Option<flate2::DecompressError>,
 }
 
 type Result<T> = std::result::Result<T, ParseError>;
@@ -26,6 +28,7 @@ pub(super) fn parse_file(bytes: &[u8]) -> Result<MatFile> {
     let fail = |offset, problem: &str| ParseError {
         offset,
         problem: problem.to_string(),
+        source: None,
     };
     if bytes.len() < HEADER_LEN {
         return Err(fail(
@@ -66,8 +69,11 @@ pub(super) fn parse_file(bytes: &[u8]) -> Result<MatFile> {
         let parsed = match element.kind {
             MI_MATRIX => Some(reader.child(&element).matrix(0)?),
             MI_COMPRESSED => {
-                let inflated =
-                    inflate(element.data).map_err(|problem| fail(tag_offset, &problem))?;
+                let inflated = inflate(element.data).map_err(|(problem, source)| ParseError {
+                    offset: tag_offset,
+                    problem,
+                    source,
+                })?;
                 let mut inner = Reader::new(&inflated, 0, None, tag_offset, big_endian);
                 let matrix = inner.element()?;
                 if matrix.kind != MI_MATRIX {
@@ -85,8 +91,9 @@ pub(super) fn parse_file(bytes: &[u8]) -> Result<MatFile> {
     Ok(file)
 }
 
-/// Inflates a zlib stream, failing unless the stream ends properly (a truncated file).
-fn inflate(data: &[u8]) -> std::result::Result<Vec<u8>, String> {
+/// Inflates a zlib stream, failing unless the stream ends properly (a truncated file); the
+/// error says what is wrong, with the decompressor's error when it has one.
+fn inflate(data: &[u8]) -> std::result::Result<Vec<u8>, (String, Option<flate2::DecompressError>)> {
     let mut decompress = Decompress::new(true);
     let mut out = Vec::with_capacity(data.len().saturating_mul(4).max(1024));
     loop {
@@ -97,13 +104,16 @@ fn inflate(data: &[u8]) -> std::result::Result<Vec<u8>, String> {
         let input = &data[consumed.min(data.len())..];
         let status = decompress
             .decompress_vec(input, &mut out, FlushDecompress::None)
-            .map_err(|e| format!("corrupt compressed element: {e}"))?;
+            .map_err(|e| (format!("corrupt compressed element: {e}"), Some(e)))?;
         if status == Status::StreamEnd {
             return Ok(out);
         }
         let stalled = decompress.total_in() as usize == consumed && out.len() == produced;
         if stalled && out.len() < out.capacity() {
-            return Err("truncated compressed element (the file ends early)".into());
+            return Err((
+                "truncated compressed element (the file ends early)".into(),
+                None,
+            ));
         }
     }
 }
@@ -177,6 +187,7 @@ impl<'a> Reader<'a> {
         Err(ParseError {
             offset: self.offset(),
             problem: problem.into(),
+            source: None,
         })
     }
 
@@ -290,120 +301,6 @@ impl<'a> Reader<'a> {
     fn nested(&mut self, depth: usize) -> Result<Value> {
         let element = self.expect(&[MI_MATRIX], "a nested array")?;
         Ok(self.child(&element).matrix(depth + 1)?.1)
-    }
-
-    fn cell(&mut self, dims: Vec<usize>, numel: usize, depth: usize) -> Result<Value> {
-        let cells = (0..numel)
-            .map(|_| self.nested(depth))
-            .collect::<Result<Vec<_>>>()?;
-        Ok(Value::Cell(CellArray { dims, cells }))
-    }
-
-    fn structure(&mut self, dims: Vec<usize>, numel: usize, depth: usize) -> Result<Value> {
-        let length_element = self.expect(&[MI_INT32], "the field name length")?;
-        let length = match word(length_element.data, 0, self.big_endian) {
-            Some(l) if l > 0 => l as usize,
-            _ => return self.fail("invalid struct field name length"),
-        };
-        let names_element = self.expect(&[MI_INT8, MI_UINT8], "struct field names")?;
-        if !names_element.data.len().is_multiple_of(length) {
-            return self.fail("struct field names do not fill whole slots");
-        }
-        let field_names: Vec<String> = names_element
-            .data
-            .chunks(length)
-            .map(|chunk| {
-                let end = chunk.iter().position(|&b| b == 0).unwrap_or(chunk.len());
-                String::from_utf8_lossy(&chunk[..end]).into_owned()
-            })
-            .collect();
-        let elements = (0..numel)
-            .map(|_| {
-                (0..field_names.len())
-                    .map(|_| self.nested(depth))
-                    .collect::<Result<Vec<_>>>()
-            })
-            .collect::<Result<Vec<_>>>()?;
-        Ok(Value::Struct(StructArray {
-            dims,
-            field_names,
-            elements,
-        }))
-    }
-
-    fn char_array(&mut self, dims: Vec<usize>, numel: usize) -> Result<Value> {
-        if numel == 0 && self.remaining() == 0 {
-            return Ok(Value::Char(CharArray {
-                dims,
-                chars: Vec::new(),
-            }));
-        }
-        let data = self.element()?;
-        let chars: Vec<char> = match data.kind {
-            MI_UTF8 => String::from_utf8_lossy(data.data).chars().collect(),
-            MI_UINT16 | MI_UTF16 => {
-                let units: Vec<u16> = data
-                    .data
-                    .chunks_exact(2)
-                    .map(|b| {
-                        if self.big_endian {
-                            u16::from_be_bytes([b[0], b[1]])
-                        } else {
-                            u16::from_le_bytes([b[0], b[1]])
-                        }
-                    })
-                    .collect();
-                char::decode_utf16(units)
-                    .map(|c| c.unwrap_or(char::REPLACEMENT_CHARACTER))
-                    .collect()
-            }
-            MI_UINT8 | MI_INT8 => data.data.iter().map(|&b| b as char).collect(),
-            other => return self.fail(format!("char data of unsupported type {other}")),
-        };
-        if chars.len() != numel {
-            return self.fail(format!(
-                "char array of {numel} elements holds {}",
-                chars.len()
-            ));
-        }
-        Ok(Value::Char(CharArray { dims, chars }))
-    }
-
-    fn numeric(
-        &mut self,
-        class: u8,
-        dims: Vec<usize>,
-        numel: usize,
-        complex: bool,
-        logical: bool,
-    ) -> Result<Value> {
-        let part = |reader: &mut Reader<'a>| -> Result<Vec<f64>> {
-            let element = reader.element()?;
-            let values = numbers(element.kind, element.data, reader.big_endian).map_or_else(
-                || reader.fail(format!("numeric data of unsupported type {}", element.kind)),
-                Ok,
-            )?;
-            if values.len() != numel {
-                return reader.fail(format!(
-                    "array of {numel} elements holds {} numbers",
-                    values.len()
-                ));
-            }
-            Ok(values)
-        };
-        let real = if numel == 0 && self.remaining() == 0 {
-            Vec::new()
-        } else {
-            part(self)?
-        };
-        let imag = if complex { Some(part(self)?) } else { None };
-        Ok(Value::Numeric(Numeric {
-            class: numeric_class(class),
-            logical,
-            dims,
-            real,
-            imag,
-        }))
     }
 }
 

@@ -7,7 +7,7 @@ pub mod flops;
 pub mod process;
 
 use crate::loss::{LengthAverages, Losses};
-use crate::network::Bkind3d;
+use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
 use crate::train::optim::{clip_grad_norm, Optimizer};
 use crate::train::setup::parameter_groups;
@@ -22,6 +22,7 @@ use tch::{nn, Device, Kind, Tensor};
 /// How to run a benchmark.
 #[derive(Clone, Debug)]
 pub struct BenchOptions {
+    /// Cameras V of the synthetic ring rig ([`ring_rig`]).
     pub views: usize,
     /// Training batch (multi-view samples per step); `None`: the preset's.
     pub batch: Option<usize>,
@@ -29,19 +30,26 @@ pub struct BenchOptions {
     pub steps: usize,
     /// Frame sets per inference batch; inference is timed over `steps` batches.
     pub inference_batch: usize,
+    /// Where the network and the frames live.
     pub device: Device,
 }
 
 /// What a benchmark measured.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchResult {
+    /// Name of the preset benchmarked.
     pub preset: String,
+    /// Side H = W of the square network input, pixels.
     pub input_size: u32,
+    /// Voxels per cube side B.
     pub volume_side: usize,
+    /// Views V per multi-view sample.
     pub views: usize,
+    /// Multi-view samples N per training step.
     pub batch: usize,
     /// libtorch intra-op threads.
     pub threads: i32,
+    /// The device, as tch writes it (`Cpu`, `Cuda(0)`).
     pub device: String,
     /// Median wall seconds per training step.
     pub step_seconds: f64,
@@ -51,8 +59,12 @@ pub struct BenchResult {
     pub peak_resident_mib: f64,
     /// Convolution GFLOP of one training step (2 per multiply-add, backward included).
     pub step_gflop: f64,
+    /// Convolution GFLOP per wall second of a training step (`step_gflop / step_seconds`).
     pub step_gflops: f64,
+    /// Frame sets (the V views of one time) per wall second through the keypoint half of the
+    /// network (no decoder, no gradients), from the median time of an inference batch.
     pub inference_frame_sets_per_second: f64,
+    /// Convolution GFLOP per wall second of inference.
     pub inference_gflops: f64,
 }
 
@@ -76,7 +88,7 @@ pub fn ring_rig(views: usize, radius: f64) -> Result<Rig, ModelError> {
             )
         })
         .collect();
-    Rig::new(cameras).map_err(ModelError::Config)
+    Ok(Rig::new(cameras)?)
 }
 
 fn median(mut values: Vec<f64>) -> f64 {
@@ -117,19 +129,27 @@ pub fn run(
     let mut train_step = || {
         network_optimizer.zero_grad();
         edge_optimizer.zero_grad();
-        losses.backpropagate(&net, &cams, &frames_t, &frames_tk, true, &mut lengths);
+        let pair = FramePair {
+            t: &frames_t,
+            tk: &frames_tk,
+            cams_t: &cams,
+            cams_tk: &cams,
+        };
+        losses.backpropagate(&net, &pair, true, &mut lengths)?;
         clip_grad_norm(
             network_optimizer.params().chain(edge_optimizer.params()),
             preset.train.grad_clip,
         );
         network_optimizer.step();
         edge_optimizer.step();
+        Ok::<(), ModelError>(())
     };
-    let ((), step_macs) = crate::bench::flops::count(&mut train_step);
+    let (first, step_macs) = crate::bench::flops::count(&mut train_step);
+    first?;
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for done in 0..options.steps {
         let (started, cpu_started) = (Instant::now(), process::cpu_seconds());
-        train_step();
+        train_step()?;
         wall.push(started.elapsed().as_secs_f64());
         cpu.push(
             process::cpu_seconds()

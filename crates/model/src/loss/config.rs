@@ -22,8 +22,9 @@ pub struct LossConfig {
     pub w_len: f64,
     /// Momentum of the running average of edge lengths (0.99).
     pub length_momentum: f64,
-    /// SSIM Gaussian window side (11) and sigma (1.5).
+    /// SSIM Gaussian window side in pixels (11; odd).
     pub ssim_window: usize,
+    /// SSIM Gaussian window sigma in pixels (1.5).
     pub ssim_sigma: f64,
     /// Sigma of the Gaussian blur of the structure map (1).
     pub blur_sigma: f64,

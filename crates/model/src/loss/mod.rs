@@ -9,8 +9,7 @@ pub mod ssim;
 use crate::loss::config::LossConfig;
 use crate::loss::perceptual::{tap_index, Vgg16};
 use crate::loss::ssim::frame_pair_target;
-use crate::network::{Bkind3d, TrainOutput};
-use crate::volume::cameras::CameraTensors;
+use crate::network::{Bkind3d, FramePair, TrainOutput};
 use crate::ModelError;
 use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor};
@@ -53,13 +52,20 @@ impl LengthAverages {
 /// The loss terms of one step, each a scalar tensor (`total` carries the gradient).
 #[derive(Debug)]
 pub struct LossTerms {
+    /// What is minimized: `recon`, plus `w_len length + w_sep separation` when the
+    /// constraints are on.
     pub total: Tensor,
     /// perceptual + pixel.
     pub recon: Tensor,
+    /// Weighted VGG16 feature MSEs between reconstruction and target, summed over views.
     pub perceptual: Tensor,
+    /// Weighted pixel MSE between reconstruction and target, summed over views.
     pub pixel: Tensor,
-    /// Computed every step for logging; in `total` only when the constraints are on.
+    /// Separation of the keypoints (Gaussian of their pairwise distances, cube-normalized
+    /// units). Computed every step for logging, like `length`; in `total` only when the
+    /// constraints are on.
     pub separation: Tensor,
+    /// Squared deviation of the active edges' 3D lengths from their running averages.
     pub length: Tensor,
 }
 
@@ -132,21 +138,19 @@ impl Losses {
         }
     }
 
-    /// One training pass of `net` on frames `[N, V, 3, H, W]` at t and t+k: forward, the
-    /// loss terms (see [`Self::compute`]), and their gradients in every parameter.
+    /// One training pass of `net` on `pair`: forward, the loss terms (see
+    /// [`Self::compute`]), and their gradients in every parameter.
     pub fn backpropagate(
         &self,
         net: &Bkind3d,
-        cams: &CameraTensors,
-        frames_t: &Tensor,
-        frames_tk: &Tensor,
+        pair: &FramePair,
         constraints_on: bool,
         length_state: &mut LengthAverages,
-    ) -> LossTerms {
-        let out = net.forward_train(frames_t, frames_tk, cams);
-        let terms = self.compute(&out, frames_t, frames_tk, constraints_on, length_state);
+    ) -> Result<LossTerms, ModelError> {
+        let out = net.forward_train(pair)?;
+        let terms = self.compute(&out, pair.t, pair.tk, constraints_on, length_state);
         net.backward(&out, &terms.total);
-        terms
+        Ok(terms)
     }
 
     /// (perceptual, pixel) between `reconstruction` and `target`, both `[N, V, 1, H, W]`:

@@ -13,7 +13,9 @@ pub enum EncoderConfig {
     /// A small residual CNN: a stride-2 stem then one stride-2 stage per entry of `widths`
     /// (4 entries: the pyramid widths), `blocks` basic residual blocks per stage.
     Small {
+        /// Output channels of the four stages (the pyramid widths), finest first.
         widths: Vec<usize>,
+        /// Basic residual blocks per stage (at least 1 is built).
         blocks: Vec<usize>,
     },
 }
@@ -53,6 +55,7 @@ pub struct V2vConfig {
 pub struct ModelConfig {
     /// Side of the square network input in pixels (a multiple of 32).
     pub input_size: u32,
+    /// The appearance encoder.
     pub encoder: EncoderConfig,
     /// Width of the feature-pyramid (GlobalNet) geometry head.
     pub head_width: usize,
@@ -62,9 +65,11 @@ pub struct ModelConfig {
     pub volume_side: usize,
     /// Keypoints J.
     pub keypoints: usize,
+    /// The volume-to-volume network.
     pub v2v: V2vConfig,
     /// Multiplier of the 3D heatmap logits before the soft-argmax softmax (fixed).
     pub softargmax_multiplier: f64,
+    /// What the projected keypoints are drawn as for the decoder.
     pub bottleneck: Bottleneck,
     /// Gaussian variance of the drawn edges / blobs per decoder block, coarsest first, in
     /// normalized [-1, 1] image units (5 entries: drawn at input/32 .. input/2).

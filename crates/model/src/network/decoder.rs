@@ -8,6 +8,10 @@ use crate::network::encoder::ConvBn;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
+/// The reconstruction decoder psi: the deepest encoder features of the N V images at t,
+/// `[N V, F, H/32, W/32]`, and the keypoint drawings of t and t + k side by side at five
+/// scales, `[N V, 2 E, H/32 * 2^i, W/32 * 2^i]` for i = 0..4, -> the predicted
+/// spatiotemporal difference `[N V, 1, H, W]`.
 #[derive(Debug)]
 pub struct Decoder {
     blocks: Vec<ConvBn>,

@@ -114,7 +114,10 @@ impl ModuleT for Residual {
     }
 }
 
-/// The encoder: a stem then four stages.
+/// The appearance encoder Phi: a stem then four stages. The M V images of M frame sets
+/// `[M V, 3, H, W]` (floats in [0, 1]) -> a feature pyramid of four levels
+/// `[M V, widths[i], H/s, W/s]` at strides s = 4, 8, 16, 32, finest first; the geometry head
+/// reads all four, the decoder the deepest (F = `widths[3]` channels).
 #[derive(Debug)]
 pub struct Encoder {
     stem: ConvBn,
@@ -125,6 +128,7 @@ pub struct Encoder {
 }
 
 impl Encoder {
+    /// Builds the encoder `config` describes under `vs` (randomly initialized).
     pub fn new(vs: &nn::Path, config: &EncoderConfig) -> Self {
         match config {
             EncoderConfig::Resnet50 {} => {

@@ -6,6 +6,9 @@ use crate::network::encoder::ConvBn;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
+/// The geometry head Psi: the encoder pyramid of the M V images of M frame sets (finest
+/// first, `[M V, widths[i], H/s, W/s]` at strides s = 4, 8, 16, 32) -> raw heatmaps
+/// `[M V, C, H/4, W/4]`, which `crate::volume::unproject` lifts into the cube.
 #[derive(Debug)]
 pub struct GeometryHead {
     laterals: Vec<ConvBn>,

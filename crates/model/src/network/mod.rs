@@ -6,6 +6,7 @@ pub mod config;
 pub mod decoder;
 pub mod encoder;
 pub mod head;
+pub mod memory;
 pub mod v2v;
 
 use crate::network::config::{Bottleneck, ModelConfig};
@@ -23,6 +24,21 @@ use tch::{nn, Tensor};
 
 /// Raw edge weight at initialization: softplus(1) = 1.31, every pair active.
 const INITIAL_RAW_EDGE_WEIGHT: f64 = 1.0;
+
+/// A training batch: frames at t and t+k, `[N, V, 3, H, W]` floats in [0, 1], and the
+/// cameras that saw them (each S = 1 or S = N samples; the same object for both when the
+/// cube does not move between the two frames).
+#[derive(Clone, Copy)]
+pub struct FramePair<'a> {
+    /// Frames at t.
+    pub t: &'a Tensor,
+    /// Frames at t + k.
+    pub tk: &'a Tensor,
+    /// Cameras (and cubes) of the frames at t.
+    pub cams_t: &'a CameraTensors,
+    /// Cameras (and cubes) of the frames at t + k.
+    pub cams_tk: &'a CameraTensors,
+}
 
 /// 3D keypoints of a batch and what they look like in each view.
 #[derive(Debug)]
@@ -42,11 +58,13 @@ pub struct KeypointOutput {
 pub struct TrainOutput {
     /// `[N, V, 1, H, W]` predicted spatiotemporal difference S_hat.
     pub reconstruction: Tensor,
-    /// Keypoints at t and at t+k.
+    /// Keypoints at t.
     pub t: KeypointOutput,
+    /// Keypoints at t + k.
     pub tk: KeypointOutput,
-    /// `[P]` softplus'd edge weights and `[P]` raw ones (active = raw > 0).
+    /// `[P]` softplus'd edge weights (what the edge maps are drawn with).
     pub edge_weights: Tensor,
+    /// `[P]` raw edge weights (a pair is active, in the skeleton, when > 0).
     pub raw_edge_weights: Tensor,
     /// The P keypoint pairs, in the order of the weights.
     pub pairs: Vec<(usize, usize)>,
@@ -88,6 +106,19 @@ struct Encoded {
     volumetric_cut: Option<VolumetricCut>,
 }
 
+/// The BKinD-3D network. [`Bkind3d::keypoints`] maps N frame sets `[N, V, 3, H, W]` (floats
+/// in [0, 1]) and their cameras to 3D keypoints: the [`Encoder`] and the [`GeometryHead`]
+/// turn each of the N V images into C heatmaps `[N, V, C, h, w]` (h = H/4); these are
+/// unprojected into the cube of B^3 voxels and softmax-aggregated over views
+/// (`[N, C, B, B, B]`);
+/// the [`V2v`] makes J keypoint volumes `[N, J, B, B, B]`, and a 3D soft-argmax their points
+/// `[N, J, 3]` in world units, projected into every view (`[N, V, J, 2]`, see
+/// [`KeypointOutput`]). Training ([`Bkind3d::forward_train`]) runs the frames at t and t + k
+/// through that in one batch of M = 2 N frame sets, draws the projected keypoints of both
+/// times as edge maps (or point blobs) at five scales, and the [`Decoder`] reconstructs from
+/// them and the encoder's deepest features at t the spatiotemporal difference
+/// `[N, V, 1, H, W]` (see [`TrainOutput`]). The P learned edge weights are variables under
+/// `edges` (they have their own optimizer).
 #[derive(Debug)]
 pub struct Bkind3d {
     config: ModelConfig,
@@ -140,6 +171,7 @@ impl Bkind3d {
         }
     }
 
+    /// The configuration the network was built from.
     pub fn config(&self) -> &ModelConfig {
         &self.config
     }
@@ -159,7 +191,8 @@ impl Bkind3d {
         self.pairs.clone()
     }
 
-    /// Checks `frames` is `[N, V, 3, S, S]` with V = the cameras' views, S = input_size.
+    /// Checks `frames` is `[N, V, 3, H, W]` with V = the cameras' views, H = W = input_size,
+    /// and that the cameras hold 1 or N samples.
     pub fn check_frames(&self, frames: &Tensor, cams: &CameraTensors) -> Result<(), ModelError> {
         let s = self.config.input_size as i64;
         let expected = [cams.views() as i64, 3, s, s];
@@ -170,6 +203,13 @@ impl Bkind3d {
                 cams.views()
             )));
         }
+        let samples = cams.sample_count() as i64;
+        if samples != 1 && samples != size[0] {
+            return Err(ModelError::Input(format!(
+                "{samples} camera samples for a batch of {} frame sets",
+                size[0]
+            )));
+        }
         Ok(())
     }
 
@@ -178,17 +218,23 @@ impl Bkind3d {
         self.encode(frames, cams, train).keypoints
     }
 
-    /// One training forward pass: frames at t and t+k `[N, V, 3, H, W]` go through the
-    /// encoder in one batch of 2 N V images.
-    pub fn forward_train(
-        &self,
-        frames_t: &Tensor,
-        frames_tk: &Tensor,
-        cams: &CameraTensors,
-    ) -> TrainOutput {
-        let size = frames_t.size();
+    /// One training forward pass: the frames at t and t+k of `pair` go through the encoder
+    /// in one batch of 2 N V images.
+    pub fn forward_train(&self, pair: &FramePair) -> Result<TrainOutput, ModelError> {
+        let size = pair.t.size();
         let (n, v) = (size[0], size[1]);
-        let encoded = self.encode(&Tensor::cat(&[frames_t, frames_tk], 0), cams, true);
+        let both_cams;
+        let cams = if std::ptr::eq(pair.cams_t, pair.cams_tk) && pair.cams_t.sample_count() == 1 {
+            pair.cams_t
+        } else {
+            let count = n as usize;
+            both_cams = CameraTensors::cat(&[
+                &pair.cams_t.expand_to(count)?,
+                &pair.cams_tk.expand_to(count)?,
+            ])?;
+            &both_cams
+        };
+        let encoded = self.encode(&Tensor::cat(&[pair.t, pair.tk], 0), cams, true);
         let both = encoded.keypoints;
         let features_t = encoded.features.narrow(0, 0, n * v);
         let (features_t, recompute) = match encoded.volumetric_cut {
@@ -237,7 +283,7 @@ impl Bkind3d {
         let (u_t, u_tk) = split(&both.normalized);
         let (p_t, p_tk) = split(&both.keypoints_2d);
         let (c_t, c_tk) = split(&both.confidence);
-        TrainOutput {
+        Ok(TrainOutput {
             reconstruction,
             t: KeypointOutput {
                 keypoints: k_t,
@@ -255,7 +301,7 @@ impl Bkind3d {
             edge_weights: weights,
             pairs: self.pairs.clone(),
             recompute,
-        }
+        })
     }
 
     /// Back-propagates `loss`, a function of `out`, into every parameter (recomputing the

@@ -75,6 +75,10 @@ struct Level {
     merge: Res3d,
 }
 
+/// The volume-to-volume network rho: the view-aggregated heatmap volumes `[N, C, B, B, B]` ->
+/// one raw (pre-softmax) volume per keypoint, `[N, J, B, B, B]`, at the same resolution; the
+/// 3D soft-argmax takes the keypoints from them. An encoder-decoder over `widths.len()`
+/// resolution levels (B halves per level), with residual skips at every level.
 #[derive(Debug)]
 pub struct V2v {
     front: ConvBn3,

@@ -11,11 +11,17 @@ pub struct StepMetrics {
     pub step: u64,
     /// Epochs completed at the start of the step (fractional).
     pub epoch: f64,
+    /// The minimized loss (`crate::loss::LossTerms::total`).
     pub total: f64,
+    /// Reconstruction loss: perceptual + pixel.
     pub recon: f64,
+    /// Perceptual (VGG16 feature) reconstruction term.
     pub perceptual: f64,
+    /// Pixel reconstruction term.
     pub pixel: f64,
+    /// Separation loss (logged also while the constraints are off).
     pub separation: f64,
+    /// Edge-length loss (logged also while the constraints are off).
     pub length: f64,
     /// Joint gradient norm before clipping.
     pub grad_norm: f64,
@@ -43,9 +49,7 @@ impl MetricsLog {
                 .filter(|m| m.step <= keep_up_to)
                 .map(|m| serde_json::to_string(&m).map(|line| line + "\n"))
                 .collect::<Result<_, _>>()?;
-            let tmp = path.with_extension("jsonl.tmp");
-            std::fs::write(&tmp, kept)?;
-            std::fs::rename(&tmp, path)?;
+            files::write_atomic(path, kept.as_bytes()).map_err(|e| e.source)?;
         }
         let file = std::fs::OpenOptions::new()
             .create(true)

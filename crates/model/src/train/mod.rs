@@ -11,13 +11,14 @@ pub mod setup;
 
 use crate::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
 use crate::preset::Preset;
+use crate::ModelError;
 use curriculum::Curriculum;
 use data::OpenOptions;
 use metrics::{MetricsLog, StepMetrics};
 use optim::{clip_grad_norm, Optimizer};
 use run_dir::{RunConfig, RunPaths};
 use sampling::PairSampler;
-use setup::Setup;
+use setup::{Setup, TrainData};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -26,23 +27,63 @@ use tch::Tensor;
 /// Why training could not start or go on.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
+    /// A request or dataset that cannot train, with no underlying error: a run folder that
+    /// holds a run already, a total of steps below those done, too few cameras, sessions with
+    /// different numbers of cameras, no training session or pair.
     #[error("{0}")]
     Input(String),
+    /// The dataset could not be opened.
+    #[error("dataset {}: {source}", dataset.display())]
+    Data {
+        /// The dataset folder.
+        dataset: PathBuf,
+        /// Why it could not be opened (boxed: a `DataError` is large).
+        #[source]
+        source: Box<data::DataError>,
+    },
+    /// The cameras of a training session cannot be used by the network (an invalid or
+    /// fisheye camera, a cube no camera sees).
+    #[error("dataset {}, session {session}: {source}", dataset.display())]
+    Cameras {
+        /// The dataset folder.
+        dataset: PathBuf,
+        /// The session whose calibration was refused.
+        session: String,
+        /// What is wrong with its cameras.
+        #[source]
+        source: ModelError,
+    },
+    /// A checkpoint could not be written or read, or does not fit the run.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    /// A run file (`config.toml`) could not be written.
+    #[error(transparent)]
+    Write(#[from] files::WriteError),
+    /// The preset or the run's `config.toml` is invalid.
     #[error(transparent)]
     Preset(#[from] crate::preset::PresetError),
+    /// Training frames could not be decoded or stored.
     #[error(transparent)]
     Frames(#[from] crate::frames::BatchError),
+    /// A file or folder of the run could not be read, written or created.
     #[error("{path}: {source}")]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
+    /// The loss or the gradient norm became NaN or infinite.
     #[error("the loss became {value} at step {step}; lower the learning rate or check the data")]
-    NonFinite { step: u64, value: f64 },
-    #[error("{0}")]
-    Model(String),
+    NonFinite {
+        /// The step (1-based) whose loss or gradient was not finite.
+        step: u64,
+        /// The non-finite loss, or the gradient norm when the loss was finite.
+        value: f64,
+    },
+    /// The network or the losses cannot run on this configuration or batch.
+    #[error(transparent)]
+    Model(#[from] ModelError),
 }
 
 /// How a call to [`Trainer::run`] ended.
@@ -68,14 +109,15 @@ pub struct Trainer {
 
 impl Trainer {
     /// Starts a new run in `run` (which must not hold a run already) on the dataset at
-    /// `data`, opened with `options`.
-    /// `progress(done, total)` follows the preloading of frames.
+    /// `data`, opened with `options`, its frames stored under `frames_dir`.
+    /// `progress(done, total)` follows the building of the frame store.
     pub fn start(
         data: &Path,
         options: &OpenOptions,
         preset: Preset,
         device: tch::Device,
         run: &Path,
+        frames_dir: &Path,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Trainer, TrainError> {
         let paths = RunPaths::new(run);
@@ -85,36 +127,48 @@ impl Trainer {
                 run.display()
             )));
         }
-        let setup = Setup::new(data, options, preset, device, progress)?;
+        let source = TrainData {
+            path: data,
+            options,
+            scene: None,
+        };
+        let setup = Setup::new(&source, preset, device, frames_dir, progress)?;
         std::fs::create_dir_all(&paths.checkpoints).map_err(|source| TrainError::Io {
             path: paths.checkpoints.clone(),
             source,
         })?;
         let config = RunConfig {
-            data: data.to_path_buf(),
+            data: std::path::absolute(data).unwrap_or_else(|_| data.to_path_buf()),
             data_options: options.clone(),
+            scene: Some(setup.scene.clone()),
             preset: setup.preset.clone(),
         };
-        checkpoint::write_atomic(&paths.config, config.to_toml()?.as_bytes())?;
+        files::write_atomic(&paths.config, config.to_toml()?.as_bytes())?;
         Trainer::assemble(setup, paths, 0)
     }
 
-    /// Resumes the run in `run` from its latest checkpoint; `steps` extends or shortens
-    /// the planned total.
+    /// Resumes the run in `run` from its latest checkpoint (frames stored under
+    /// `frames_dir`); `steps` extends or shortens the planned total (never below the steps
+    /// done). A run that stopped before its first checkpoint starts again from step 0.
     pub fn resume(
         run: &Path,
         device: tch::Device,
         steps: Option<u64>,
+        frames_dir: &Path,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Trainer, TrainError> {
         let paths = RunPaths::new(run);
         let config = RunConfig::read(run)?;
-        let saved = checkpoint::load(&checkpoint::latest(&paths.checkpoints)?)?;
-        let mut preset = config.preset;
-        if let Some(steps) = steps {
-            preset.train.steps = steps;
-        }
-        let mut setup = Setup::new(&config.data, &config.data_options, preset, device, progress)?;
+        let saved = match checkpoint::latest(&paths.checkpoints) {
+            Ok(latest) => checkpoint::load(&latest)?,
+            Err(CheckpointError::Missing { .. }) if !has_checkpoint_files(&paths.checkpoints) => {
+                return Trainer::restart(config, paths, device, steps, frames_dir, progress);
+            }
+            Err(error) => return Err(error.into()),
+        };
+        checkpoint::check_network(&saved, &config.preset.model)?;
+        let planned = steps.map(|s| (s, saved.sidecar.step));
+        let mut setup = setup_of(&config, planned, run, device, frames_dir, progress)?;
         setup.restore(&saved)?;
         let step = saved.sidecar.step;
         let mut trainer = Trainer::assemble(setup, paths, step)?;
@@ -133,6 +187,25 @@ impl Trainer {
             .load_state("optimizer/edges/", edge_steps, &lookup)
             .map_err(corrupt)?;
         Ok(trainer)
+    }
+
+    /// Starts the run of `config` again from step 0 in its own folder (it never wrote a
+    /// checkpoint: it failed or was killed before the first one).
+    fn restart(
+        config: RunConfig,
+        paths: RunPaths,
+        device: tch::Device,
+        steps: Option<u64>,
+        frames_dir: &Path,
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Trainer, TrainError> {
+        let planned = steps.map(|s| (s, 0));
+        let setup = setup_of(&config, planned, &paths.root, device, frames_dir, progress)?;
+        std::fs::create_dir_all(&paths.checkpoints).map_err(|source| TrainError::Io {
+            path: paths.checkpoints.clone(),
+            source,
+        })?;
+        Trainer::assemble(setup, paths, 0)
     }
 
     fn assemble(setup: Setup, paths: RunPaths, step: u64) -> Result<Trainer, TrainError> {
@@ -183,9 +256,14 @@ impl Trainer {
         (self.sampler.len(), self.sampler.steps_per_epoch())
     }
 
-    /// Bytes of preloaded frames.
-    pub fn frame_bytes(&self) -> usize {
-        self.setup.frames.bytes()
+    /// What opening the data noted (the dataset's warnings; a scene differing from the run's).
+    pub fn warnings(&self) -> &[String] {
+        &self.setup.warnings
+    }
+
+    /// The training frames on disk, and whether they were reused or (why) built.
+    pub fn frames(&self) -> (&crate::frames::FrameStore, &crate::frames::StoreStatus) {
+        (&self.setup.frames, &self.setup.frames_status)
     }
 
     /// The run folder's paths.
@@ -297,6 +375,51 @@ impl Trainer {
         };
         Ok(checkpoint::save(dir, stem, &tensors, sidecar)?)
     }
+}
+
+/// The setup of the run `config` (its data, scene and preset) in `run`, with a new planned
+/// total of steps `(total, done so far)` when given.
+fn setup_of(
+    config: &RunConfig,
+    planned: Option<(u64, u64)>,
+    run: &Path,
+    device: tch::Device,
+    frames_dir: &Path,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Setup, TrainError> {
+    let mut preset = config.preset.clone();
+    if let Some((steps, done)) = planned {
+        check_total(steps, done, run)?;
+        preset.train.steps = steps;
+    }
+    let source = TrainData {
+        path: &config.data,
+        options: &config.data_options,
+        scene: config.scene.as_ref(),
+    };
+    Setup::new(&source, preset, device, frames_dir, progress)
+}
+
+/// Checks a new planned total of steps for a run that has done `done`.
+fn check_total(steps: u64, done: u64, run: &Path) -> Result<(), TrainError> {
+    if steps == 0 || steps < done {
+        return Err(TrainError::Input(format!(
+            "{}: --steps {steps}: the run has done {done} steps already; give a total of at least {}",
+            run.display(),
+            done.max(1)
+        )));
+    }
+    Ok(())
+}
+
+/// True when `checkpoints` holds a checkpoint sidecar (`step-*.json`).
+fn has_checkpoint_files(checkpoints: &Path) -> bool {
+    std::fs::read_dir(checkpoints).is_ok_and(|entries| {
+        entries.flatten().any(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.starts_with("step-") && name.ends_with(".json")
+        })
+    })
 }
 
 /// The libtorch seed of a step: any randomness inside the network (dropout, noise) depends

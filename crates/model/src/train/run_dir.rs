@@ -4,7 +4,7 @@
 //! `predictions/` and `report/`.
 
 use crate::preset::{Preset, PresetError};
-use data::OpenOptions;
+use data::{OpenOptions, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -17,6 +17,12 @@ pub struct RunConfig {
     /// How that dataset was opened (layout, frame steps, ...).
     #[serde(default)]
     pub data_options: OpenOptions,
+    /// The scene the run trained in: the cube (centre, side), units, frame rate and frame
+    /// gap. Prediction uses it (not the scene a dataset derives when reopened); absent in runs
+    /// made before bkind3d kept it.
+    #[serde(default)]
+    pub scene: Option<Scene>,
+    /// The resolved preset.
     pub preset: Preset,
 }
 
@@ -28,24 +34,28 @@ impl RunConfig {
             path: path.clone(),
             source,
         })?;
-        toml::from_str(&text).map_err(|e| PresetError::Toml {
+        toml::from_str(&text).map_err(|source| PresetError::Toml {
             origin: path.display().to_string(),
-            message: e.to_string(),
+            source,
         })
     }
 
     /// The TOML text of `config.toml`.
     pub fn to_toml(&self) -> Result<String, PresetError> {
-        toml::to_string_pretty(self).map_err(|e| PresetError::Invalid(e.to_string()))
+        toml::to_string_pretty(self).map_err(PresetError::Serialize)
     }
 }
 
 /// Paths inside a run folder.
 #[derive(Clone, Debug)]
 pub struct RunPaths {
+    /// The run folder.
     pub root: PathBuf,
+    /// `config.toml`: the resolved preset and the dataset ([`RunConfig`]).
     pub config: PathBuf,
+    /// `metrics.jsonl`: one record per optimizer step.
     pub metrics: PathBuf,
+    /// `checkpoints/`: `step-XXXXXX.{safetensors,json}` and the `latest` marker.
     pub checkpoints: PathBuf,
     /// `bkind3d predict`'s default output folder.
     pub predictions: PathBuf,

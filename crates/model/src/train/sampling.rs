@@ -1,15 +1,20 @@
-//! Training pairs (t, t+k): every frame t of the training sessions whose partner t+k
-//! exists, visited in a fresh permutation each epoch. The permutation of an epoch is a pure
+//! Training pairs (t, t+k), visited in a fresh permutation each epoch. The permutation of an epoch is a pure
 //! function of (seed, epoch), so the batch of any step is known without replaying the run:
 //! that makes resumed runs draw exactly the batches an uninterrupted run draws.
 
 use data::rng::Rng;
 
-/// One training pair: rows of frame t and frame t+k in the frame store.
+/// One training pair: rows of frame t and frame t+k in the frame store, and the stored
+/// session they belong to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Pair {
+    /// Frame-store row of the frame set at t.
     pub first: i64,
+    /// Frame-store row of the frame set at t + k.
     pub second: i64,
+    /// Index of the session among the run's training sessions (into
+    /// `Setup::session_cameras`).
+    pub session: usize,
 }
 
 /// Deterministic epoch-wise sampler of training pairs.
@@ -23,24 +28,8 @@ pub struct PairSampler {
 }
 
 impl PairSampler {
-    /// Pairs from sessions with the given frame counts; `row(session, t)` maps a frame to
-    /// its frame-store row. Sessions shorter than `gap + 1` frames give no pair.
-    pub fn new(
-        frame_counts: &[usize],
-        gap: usize,
-        row: &dyn Fn(usize, usize) -> i64,
-        seed: u64,
-        batch_size: usize,
-    ) -> PairSampler {
-        let pairs = frame_counts
-            .iter()
-            .enumerate()
-            .flat_map(|(s, &count)| (0..count.saturating_sub(gap)).map(move |t| (s, t)))
-            .map(|(s, t)| Pair {
-                first: row(s, t),
-                second: row(s, t + gap),
-            })
-            .collect();
+    /// The sampler of `pairs`, `batch_size` a step, shuffled per epoch from `seed`.
+    pub fn new(pairs: Vec<Pair>, seed: u64, batch_size: usize) -> PairSampler {
         PairSampler {
             pairs,
             seed,
@@ -97,16 +86,19 @@ impl PairSampler {
 mod tests {
     use super::*;
 
+    /// Sessions of 10 and 7 frames, pairs 3 frames apart; row = 100 session + frame.
     fn sampler(seed: u64, batch: usize) -> PairSampler {
-        PairSampler::new(&[10, 7], 3, &|s, t| (s * 100 + t) as i64, seed, batch)
-    }
-
-    #[test]
-    fn pairs_are_gap_apart_within_a_session() {
-        let s = sampler(1, 2);
-        assert_eq!(s.len(), 7 + 4);
-        assert!(s.pairs.iter().all(|p| p.second - p.first == 3));
-        assert!(s.pairs.iter().all(|p| p.first / 100 == p.second / 100));
+        let pairs = [10usize, 7]
+            .iter()
+            .enumerate()
+            .flat_map(|(s, &count)| (0..count - 3).map(move |t| (s, t)))
+            .map(|(s, t)| Pair {
+                first: (s * 100 + t) as i64,
+                second: (s * 100 + t + 3) as i64,
+                session: s,
+            })
+            .collect();
+        PairSampler::new(pairs, seed, batch)
     }
 
     #[test]

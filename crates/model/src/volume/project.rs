@@ -19,19 +19,18 @@ pub struct Projection {
     pub valid: Tensor,
 }
 
-/// Projects world points `[N, P, 3]` into every view of `cams`; depths are clamped to
-/// [`MIN_DEPTH`] so points behind a camera give finite (flagged) coordinates.
+/// Projects world points `[N, P, 3]` into every view of `cams` (S = 1 or S = N samples);
+/// depths are clamped to [`MIN_DEPTH`] so points behind a camera give finite (flagged)
+/// coordinates.
 pub fn project_points(points: &Tensor, cams: &CameraTensors) -> Projection {
     let v = cams.views() as i64;
-    let camera = points
-        .unsqueeze(1)
-        .matmul(&cams.r.transpose(-1, -2).unsqueeze(0))
-        + cams.t.view([1, v, 1, 3]);
+    let s = cams.sample_count() as i64;
+    let camera = points.unsqueeze(1).matmul(&cams.r.transpose(-1, -2)) + cams.t.view([s, v, 1, 3]);
     let depth = camera.select(-1, 2);
     let z = depth.clamp_min(MIN_DEPTH);
     let x = camera.select(-1, 0) / &z;
     let y = camera.select(-1, 1) / &z;
-    let coefficient = |i: i64| cams.distortion.select(1, i).view([1, v, 1]);
+    let coefficient = |i: i64| cams.distortion.select(2, i).view([s, v, 1]);
     let (k1, k2, p1, p2, k3) = (
         coefficient(0),
         coefficient(1),
@@ -45,7 +44,7 @@ pub fn project_points(points: &Tensor, cams: &CameraTensors) -> Projection {
     let xd = &x * &radial + &p1 * &xy * 2.0 + &p2 * (&r2 + &x * &x * 2.0);
     let yd = &y * &radial + &p1 * (&r2 + &y * &y * 2.0) + &p2 * &xy * 2.0;
     let monotonic = ((&k3 * &r2 * 7.0 + &k2 * 5.0) * &r2 + &k1 * 3.0) * &r2 + 1.0;
-    let entry = |i: i64, j: i64| cams.k_normalized.select(1, i).select(1, j).view([1, v, 1]);
+    let entry = |i: i64, j: i64| cams.k_normalized.select(2, i).select(2, j).view([s, v, 1]);
     let u = &xd * entry(0, 0) + &yd * entry(0, 1) + entry(0, 2);
     let w = &yd * entry(1, 1) + entry(1, 2);
     Projection {

@@ -12,7 +12,8 @@ pub struct SoftArgmax {
     pub peak: Tensor,
 }
 
-/// `volumes` `[N, J, B, B, B]`, `centres` `[B^3, 3]` (see `CameraTensors::voxel_centres`).
+/// `volumes` `[N, J, B, B, B]`, `centres` `[S, B^3, 3]` with S = 1 or N (see
+/// `CameraTensors::voxel_centres`).
 pub fn soft_argmax(volumes: &Tensor, centres: &Tensor, multiplier: f64) -> SoftArgmax {
     let (n, j) = (volumes.size()[0], volumes.size()[1]);
     let probabilities = (volumes.view([n, j, -1]) * multiplier).softmax(-1, volumes.kind());

@@ -13,11 +13,11 @@ const OUTSIDE: f64 = 3.0;
 /// Where the voxel centres of a cube fall in every view.
 #[derive(Debug)]
 pub struct VoxelGrid {
-    /// `[V, B^3, 2]` normalized image coordinates of the voxel centres.
+    /// `[S, V, B^3, 2]` normalized image coordinates of the voxel centres.
     pub normalized: Tensor,
-    /// `[V, B^3]` 1 where the view sees the voxel (in front, inside the image), else 0.
+    /// `[S, V, B^3]` 1 where the view sees the voxel (in front, inside the image), else 0.
     pub mask: Tensor,
-    /// `[V, B^3, 2]` the sampling grid: `normalized` where seen, else a point far outside
+    /// `[S, V, B^3, 2]` the sampling grid: `normalized` where seen, else a point far outside
     /// the image, so `grid_sample` with zero padding returns exactly 0 there (no mask pass).
     sampling: Tensor,
     /// Voxels per side B.
@@ -25,16 +25,15 @@ pub struct VoxelGrid {
 }
 
 impl VoxelGrid {
-    /// Projects the `side`^3 voxel centres of the cameras' cube into every view (no autograd).
+    /// Projects the `side`^3 voxel centres of each sample's cube into its views (no
+    /// autograd).
     pub fn new(cams: &CameraTensors, side: usize) -> Self {
         let _guard = tch::no_grad_guard();
-        let centres = cams.voxel_centres(side).unsqueeze(0);
-        let projection = project_points(&centres, cams);
-        let normalized = projection.normalized.squeeze_dim(0);
+        let projection = project_points(&cams.voxel_centres(side), cams);
+        let normalized = projection.normalized;
         let inside = normalized.abs().le(1.0).all_dim(-1, false);
         let mask = projection
             .valid
-            .squeeze_dim(0)
             .logical_and(&inside)
             .to_kind(normalized.kind());
         let outside = Tensor::full_like(&normalized, OUTSIDE);
@@ -48,7 +47,8 @@ impl VoxelGrid {
     }
 }
 
-/// Samples heatmaps `[N, V, C, h, w]` at the voxel centres: `[N, V, C, B, B, B]`.
+/// Samples heatmaps `[N, V, C, h, w]` at the voxel centres of a grid of S = 1 or S = N
+/// samples: `[N, V, C, B, B, B]`.
 pub fn unproject(heatmaps: &Tensor, grid: &VoxelGrid) -> Tensor {
     let size = heatmaps.size();
     let (n, v, c) = (size[0], size[1], size[2]);
@@ -56,7 +56,6 @@ pub fn unproject(heatmaps: &Tensor, grid: &VoxelGrid) -> Tensor {
     let voxels = b * b * b;
     let sampling = grid
         .sampling
-        .unsqueeze(0)
         .expand([n, v, voxels, 2], false)
         .reshape([n * v, 1, voxels, 2]);
     heatmaps

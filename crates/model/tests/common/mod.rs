@@ -62,3 +62,8 @@ pub fn tiny_preset(steps: u64, checkpoint_every: u64) -> Preset {
 
 /// No progress reporting.
 pub fn quiet(_: usize, _: usize) {}
+
+/// The frame-store folder of a test whose run is `run` (beside it, so each test has its own).
+pub fn frames_dir(run: &Path) -> PathBuf {
+    run.with_extension("frames")
+}

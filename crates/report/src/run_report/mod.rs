@@ -86,7 +86,16 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
         .clone()
         .unwrap_or_else(|| config.data_options.clone());
     match Dataset::open_with(&data_root, &data_options) {
-        Ok(dataset) => add_predictions(&dataset, &predictions, run, options, &out, &mut input)?,
+        Ok(mut dataset) => {
+            if let Some(scene) = &config.scene {
+                input.notes.extend(model::train::setup::keep_run_scene(
+                    &mut dataset,
+                    scene,
+                    &data_options,
+                ));
+            }
+            add_predictions(&dataset, &predictions, run, options, &out, &mut input)?
+        }
         Err(e) => input.notes.push(format!(
             "dataset {} does not open ({e}): no overlays, no evaluation; pass --data DIR",
             data_root.display()

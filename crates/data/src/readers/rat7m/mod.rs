@@ -11,19 +11,27 @@ use crate::dataset::{Dataset, Session};
 use crate::error::DataError;
 use crate::frame_source::{FrameSource, VideoFrames, VideoView};
 use crate::options::OpenOptions;
-use crate::project::Split;
-use crate::readers::scene_estimate::{self, SceneInputs};
-use crate::readers::{
-    dataset_rig, fit_rig, keep_session, no_sessions, sorted_entries, split_by_subject, Layout,
-};
+use crate::readers::ending::{finish, no_sessions, Read, SceneFrom, SplitFrom};
+use crate::readers::{fit_rig, keep_session, sorted_entries, Layout};
 use crate::video::{probe, FrameCache, VideoInfo, VideoStream};
-use geometry::matv5::{self, MatFile, StructArray, Value};
+use geometry::matv5::{self, MatFile};
+use geometry::units::LengthUnit;
+use geometry::Rig;
 use pose::PoseSequence;
 use rayon::prelude::*;
 use regex::Regex;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::LazyLock;
+
+mod mocap;
+
+use mocap::{frame_map, read_markers, struct_variable, Markers};
+
+/// The paper's reconstruction cube for Rat7M: the arena, 1000 mm a side.
+const ROOM_CUBE_MM: f64 = 1000.0;
+/// The paper's frame gap for Rat7M: 80 frames of the 120 Hz videos.
+const FRAME_GAP_S: f64 = 80.0 / 120.0;
 
 static MAT_NAME: LazyLock<Regex> =
     LazyLock::new(|| Regex::new(r"^mocap-(s\d+)-(d\d+)\.mat$").expect("valid pattern"));
@@ -43,6 +51,7 @@ pub(crate) fn session_of_mat(path: &Path) -> Option<String> {
 /// Session -> camera number -> chunks `(START, file)` in START order.
 type VideoIndex = BTreeMap<String, BTreeMap<u32, Vec<(usize, PathBuf)>>>;
 
+/// Opens the Rat7M recordings at `root`: one session per `mocap-sX-dY.mat` with videos.
 pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
     let mats: Vec<PathBuf> = sorted_entries(root, |p| p.is_file() && session_of_mat(p).is_some())?
         .into_iter()
@@ -87,31 +96,23 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
         .test_subjects
         .clone()
         .unwrap_or_else(|| vec!["s5".into()]);
-    let (test, train) = split_by_subject(&sessions, &test_subjects, |n| n.split('-').next());
-    let rig = dataset_rig(&sessions, &mut warnings);
-    let fps = match &sessions[0].source {
-        FrameSource::Video(video) => video.views[0].stream.fps(),
-        FrameSource::ImageFolders { .. } => 0.0,
-    };
-    let scene = scene_estimate::derive(&SceneInputs {
-        overrides: None,
-        cube_side: options.cube_side,
-        rig: &rig,
-        fps,
-        units: "mm",
-        truths: sessions
-            .iter()
-            .filter_map(|s| s.ground_truth.as_ref())
-            .collect(),
-    });
-    Ok(Dataset {
-        root: root.to_path_buf(),
+    finish(Read {
+        root,
         layout: Layout::Rat7m,
-        rig,
+        options,
         sessions,
-        split: Some(Split { train, test }),
-        scene,
         warnings,
+        split: SplitFrom::Subjects {
+            test_subjects: &test_subjects,
+            subject_of: |name| name.split('-').next(),
+        },
+        scene: SceneFrom::Derived {
+            overrides: None,
+            units: Some(LengthUnit::Millimetre),
+            fps: None,
+            cube_side: Some(ROOM_CUBE_MM),
+            frame_gap_s: Some(FRAME_GAP_S),
+        },
     })
 }
 
@@ -139,6 +140,9 @@ fn index_videos(dir: &Path, depth: usize, index: &mut VideoIndex) -> Result<(), 
     Ok(())
 }
 
+/// Session `name` of the day `mat_path`, whose videos are `videos` (camera number -> chunks):
+/// the day's cameras and their videos, the mocap markers, the samples kept (every
+/// `rat7m_frame_step`-th one that every camera has a frame of), and the session of them.
 fn open_session(
     mat_path: &Path,
     name: String,
@@ -147,84 +151,40 @@ fn open_session(
     cache: &FrameCache,
     warnings: &mut Vec<String>,
 ) -> Result<Session, DataError> {
-    let calib_error = |message: String| DataError::Calibration {
-        path: mat_path.to_path_buf(),
-        message,
-    };
-    let mat = matv5::read(mat_path).map_err(|e| calib_error(e.to_string()))?;
+    let mat = matv5::read(mat_path).map_err(|e| DataError::calibration(mat_path, e.into()))?;
     let mocap = struct_variable(&mat, "mocap", mat_path)?;
-    let streams: BTreeMap<u32, VideoStream> = videos
-        .iter()
-        .map(|(&camera, chunks)| Ok((camera, chunk_stream(chunks)?)))
-        .collect::<Result<_, DataError>>()?;
-    let first_size = streams.values().next().map(VideoStream::size);
-    let rig = geometry::calib::rat7m::from_mat(&mat, mat_path, first_size)
-        .map_err(|e| calib_error(e.to_string()))?;
-    let numbers: Vec<u32> = rig
-        .names()
-        .iter()
-        .map(|n| {
-            CAMERA_NAME
-                .captures(n)
-                .and_then(|c| c[1].parse().ok())
-                .ok_or_else(|| calib_error(format!("camera {n} is not named CameraN")))
-        })
-        .collect::<Result<_, _>>()?;
-    for (camera, chunks) in videos {
-        if !numbers.contains(camera) {
-            return Err(DataError::layout(
-                &chunks[0].1,
-                format!(
-                    "video of camera {camera}, which {} does not have",
-                    mat_path.display()
-                ),
-            ));
-        }
-    }
-    let (joint_names, markers, samples) = read_markers(mocap, mat_path)?;
+    let DayCameras {
+        rig,
+        numbers,
+        streams,
+    } = read_cameras(&mat, mat_path, videos)?;
+    let Markers {
+        names: joint_names,
+        positions: markers,
+        samples,
+    } = read_markers(mocap, mat_path)?;
     let cameras = struct_variable(&mat, "cameras", mat_path)?;
     let mut maps = Vec::with_capacity(rig.len());
     let mut chosen = Vec::with_capacity(rig.len());
     for (camera_name, number) in rig.names().iter().zip(&numbers) {
         let stream = streams.get(number).ok_or_else(|| {
-            calib_error(format!(
-                "camera {camera_name} has no {name}-camera{number}-START.mp4 video"
-            ))
+            DataError::calibration_content(
+                mat_path,
+                format!("camera {camera_name} has no {name}-camera{number}-START.mp4 video"),
+            )
         })?;
         maps.push(frame_map(cameras, camera_name, samples, mat_path)?);
         chosen.push(stream.clone());
     }
     let step = options.rat7m_frame_step.max(1);
-    let kept: Vec<usize> = (0..samples)
-        .step_by(step)
-        .filter(|&i| {
-            maps.iter()
-                .zip(&chosen)
-                .all(|(map, s)| map[i].is_some_and(|f| f < s.frame_count()))
-        })
-        .collect();
-    let expected = samples.div_ceil(step);
-    if kept.len() < expected {
-        warnings.push(format!(
-            "{}: {} of {expected} mocap samples dropped: their `frame` is missing or beyond a camera's videos",
-            mat_path.display(),
-            expected - kept.len()
-        ));
-    }
-    if kept.is_empty() {
-        return Err(calib_error(
-            "no mocap sample has a frame in every camera's videos".into(),
-        ));
-    }
-    let joints = joint_names.len();
-    let mut positions = Vec::with_capacity(kept.len() * joints);
-    for &i in &kept {
-        positions.extend(markers.iter().map(|m| m[i]));
-    }
+    let kept = kept_samples(mat_path, &maps, &chosen, samples, step, warnings)?;
     let ground_truth = PoseSequence {
-        joint_names,
         frames: (0..kept.len()).collect(),
-        positions,
+        positions: kept
+            .iter()
+            .flat_map(|&i| markers.iter().map(move |m| m[i]))
+            .collect(),
+        joint_names,
     };
     let sizes: Vec<[u32; 2]> = chosen.iter().map(VideoStream::size).collect();
     let rig = fit_rig(&rig, &sizes, options.size, mat_path)?;
@@ -241,12 +201,106 @@ fn open_session(
         frame_count: kept.len(),
         ground_truth: Some(ground_truth),
         rig,
+        calibration: mat_path.to_path_buf(),
         source: FrameSource::Video(VideoFrames {
             views,
             size: options.size,
             cache: cache.clone(),
         }),
     })
+}
+
+/// The cameras of a recording day and their videos.
+struct DayCameras {
+    /// The cameras (`cameras` of the MAT file), sized like the first video.
+    rig: Rig,
+    /// The N of each camera's name `CameraN`, in rig order.
+    numbers: Vec<u32>,
+    /// Camera number -> its video chunks as one stream.
+    streams: BTreeMap<u32, VideoStream>,
+}
+
+/// The day's cameras and videos; an error for a video of a camera the MAT file does not
+/// have.
+fn read_cameras(
+    mat: &MatFile,
+    mat_path: &Path,
+    videos: &BTreeMap<u32, Vec<(usize, PathBuf)>>,
+) -> Result<DayCameras, DataError> {
+    let streams: BTreeMap<u32, VideoStream> = videos
+        .iter()
+        .map(|(&camera, chunks)| Ok((camera, chunk_stream(chunks)?)))
+        .collect::<Result<_, DataError>>()?;
+    let first_size = streams.values().next().map(VideoStream::size);
+    let rig = geometry::calib::rat7m::from_mat(mat, mat_path, first_size)
+        .map_err(|e| DataError::calibration(mat_path, e))?;
+    let numbers: Vec<u32> = rig
+        .names()
+        .iter()
+        .map(|n| {
+            CAMERA_NAME
+                .captures(n)
+                .and_then(|c| c[1].parse().ok())
+                .ok_or_else(|| {
+                    DataError::calibration_content(
+                        mat_path,
+                        format!("camera {n} is not named CameraN"),
+                    )
+                })
+        })
+        .collect::<Result<_, _>>()?;
+    for (camera, chunks) in videos {
+        if !numbers.contains(camera) {
+            return Err(DataError::layout(
+                &chunks[0].1,
+                format!(
+                    "video of camera {camera}, which {} does not have",
+                    mat_path.display()
+                ),
+            ));
+        }
+    }
+    Ok(DayCameras {
+        rig,
+        numbers,
+        streams,
+    })
+}
+
+/// The mocap samples kept: every `step`-th one whose frame exists in the videos of every
+/// camera (`maps`: per camera, the video frame of each sample; `streams`: its video); a
+/// warning for those dropped, an error when none is left.
+fn kept_samples(
+    mat_path: &Path,
+    maps: &[Vec<Option<usize>>],
+    streams: &[VideoStream],
+    samples: usize,
+    step: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<usize>, DataError> {
+    let kept: Vec<usize> = (0..samples)
+        .step_by(step)
+        .filter(|&i| {
+            maps.iter()
+                .zip(streams)
+                .all(|(map, s)| map[i].is_some_and(|f| f < s.frame_count()))
+        })
+        .collect();
+    let expected = samples.div_ceil(step);
+    if kept.len() < expected {
+        warnings.push(format!(
+            "{}: {} of {expected} mocap samples dropped: their `frame` is missing or beyond a camera's videos",
+            mat_path.display(),
+            expected - kept.len()
+        ));
+    }
+    if kept.is_empty() {
+        return Err(DataError::calibration_content(
+            mat_path,
+            "no mocap sample has a frame in every camera's videos",
+        ));
+    }
+    Ok(kept)
 }
 
 /// A camera's chunks as one stream, checked to follow each other without gaps.
@@ -268,97 +322,4 @@ fn chunk_stream(chunks: &[(usize, PathBuf)]) -> Result<VideoStream, DataError> {
         next += info.frame_count();
     }
     VideoStream::from_chunks(infos)
-}
-
-/// The 1x1 struct variable `name`, or an error naming the file and what it holds.
-fn struct_variable<'a>(
-    mat: &'a MatFile,
-    name: &str,
-    path: &Path,
-) -> Result<&'a StructArray, DataError> {
-    match mat.get(name) {
-        Some(Value::Struct(s)) if s.len() == 1 => Ok(s),
-        other => Err(DataError::Calibration {
-            path: path.to_path_buf(),
-            message: format!(
-                "expected a 1x1 struct `{name}`, found {} (variables: {:?})",
-                other.map_or("nothing".into(), Value::describe),
-                mat.names()
-            ),
-        }),
-    }
-}
-
-/// Marker names (file order), positions `[marker][sample]` and the sample count.
-#[allow(clippy::type_complexity)]
-fn read_markers(
-    mocap: &StructArray,
-    path: &Path,
-) -> Result<(Vec<String>, Vec<Vec<[f64; 3]>>, usize), DataError> {
-    let mut samples = None;
-    let mut markers = Vec::with_capacity(mocap.field_names.len());
-    for name in &mocap.field_names {
-        let bad = |problem: String| DataError::Calibration {
-            path: path.to_path_buf(),
-            message: format!("mocap.{name}: {problem}"),
-        };
-        let value = mocap.field(name).ok_or_else(|| bad("missing".into()))?;
-        let numeric = value
-            .as_numeric()
-            .filter(|n| n.dims.len() == 2 && n.dims[1] == 3)
-            .ok_or_else(|| {
-                bad(format!(
-                    "expected a [T, 3] array, found {}",
-                    value.describe()
-                ))
-            })?;
-        let t = numeric.dims[0];
-        if *samples.get_or_insert(t) != t {
-            return Err(bad(format!(
-                "has {t} samples, other markers {}",
-                samples.unwrap_or(0)
-            )));
-        }
-        let column = |j: usize| &numeric.real[j * t..(j + 1) * t];
-        let (x, y, z) = (column(0), column(1), column(2));
-        markers.push((0..t).map(|i| [x[i], y[i], z[i]]).collect());
-    }
-    let samples = samples.ok_or_else(|| DataError::Calibration {
-        path: path.to_path_buf(),
-        message: "`mocap` has no markers".into(),
-    })?;
-    Ok((mocap.field_names.clone(), markers, samples))
-}
-
-/// `cameras.<camera>.frame`: the video frame of every mocap sample (`None` for NaN or
-/// negative values).
-fn frame_map(
-    cameras: &StructArray,
-    camera: &str,
-    samples: usize,
-    path: &Path,
-) -> Result<Vec<Option<usize>>, DataError> {
-    let bad = |problem: String| DataError::Calibration {
-        path: path.to_path_buf(),
-        message: format!("cameras.{camera}.frame: {problem}"),
-    };
-    let frame = cameras
-        .field(camera)
-        .and_then(Value::as_struct)
-        .and_then(|s| s.field("frame"))
-        .ok_or_else(|| bad("missing (the video frame of every mocap sample)".into()))?;
-    let numeric = frame
-        .as_numeric()
-        .ok_or_else(|| bad(format!("expected numbers, found {}", frame.describe())))?;
-    if numeric.len() != samples {
-        return Err(bad(format!(
-            "has {} entries, `mocap` has {samples} samples",
-            numeric.len()
-        )));
-    }
-    Ok(numeric
-        .real
-        .iter()
-        .map(|&f| (f.is_finite() && f >= 0.0 && f.fract() == 0.0).then_some(f as usize))
-        .collect())
 }

@@ -1,154 +1,101 @@
-//! Frames -> tensors: the resized frames of chosen sessions preloaded once into one u8
-//! tensor, and float batches gathered from it by index (no image decoding in the loop).
+//! Frames -> tensors: decoded frame sets checked against their cameras and resized to the
+//! square network input (the half-pixel-centre rule of `geometry::Camera::resized`), and the
+//! training frames stored on disk ([`store`]).
+
+pub mod store;
+
+pub use store::{FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
 
 use data::Dataset;
 use rayon::prelude::*;
-use tch::{Device, Kind, Tensor};
+use std::path::PathBuf;
+use tch::{Kind, Tensor};
 
 /// Why frames could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum BatchError {
-    #[error("session '{session}', frame {frame}: {message}")]
+    /// A frame of some view could not be read or decoded.
+    #[error("session '{session}', frame {frame}: {source}")]
     Frame {
+        /// The session.
         session: String,
+        /// The session frame index t.
         frame: usize,
-        message: String,
+        /// Why the frame could not be loaded (boxed: a `DataError` is large).
+        #[source]
+        source: Box<data::DataError>,
     },
+    /// A view's frames are not of the size its camera was calibrated at.
     #[error(
         "session '{session}': view '{view}' has frames of {got:?} pixels but its camera says {want:?}"
     )]
     Size {
+        /// The session.
         session: String,
+        /// The camera's name.
         view: String,
+        /// The frame's `[width, height]`, pixels.
         got: [u32; 2],
+        /// The camera's `[width, height]`, pixels.
         want: [u32; 2],
     },
+    /// The frame store's file is unusable, or a frame set does not fit it.
+    #[error("frame cache {}: {problem}", path.display())]
+    Cache {
+        /// The store's file.
+        path: PathBuf,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The frame store's file or folder could not be read or created.
+    #[error("frame cache {}: {source}", path.display())]
+    CacheIo {
+        /// The file or folder.
+        path: PathBuf,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The frame store's file could not be written atomically.
+    #[error(transparent)]
+    Write(#[from] files::WriteError),
 }
 
-/// Every frame of some sessions, all views, resized to `size` x `size`.
-pub struct FrameStore {
-    /// `[frames, views, 3, size, size]` u8 on the CPU.
-    frames: Tensor,
-    /// Index into `frames` of each stored session's first frame.
-    offsets: Vec<usize>,
-    /// Frames of each stored session.
-    counts: Vec<usize>,
-}
-
-impl FrameStore {
-    /// Loads sessions `sessions` (indices into `dataset.sessions`) with the cameras
-    /// `views` (indices into the rig), resizing each frame to `size` x `size` with the
-    /// half-pixel-centre rule of [`geometry::Camera::resized`]. `progress(done, total)`
-    /// is called after every frame set.
-    pub fn load(
-        dataset: &Dataset,
-        sessions: &[usize],
-        views: &[usize],
-        size: u32,
-        progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<FrameStore, BatchError> {
-        let counts: Vec<usize> = sessions
-            .iter()
-            .map(|&s| dataset.sessions[s].frame_count)
-            .collect();
-        let total: usize = counts.iter().sum();
-        let offsets = counts
-            .iter()
-            .scan(0, |next, &count| {
-                let offset = *next;
-                *next += count;
-                Some(offset)
-            })
-            .collect();
-        let frames: Vec<(usize, usize)> = sessions
-            .iter()
-            .flat_map(|&s| (0..dataset.sessions[s].frame_count).map(move |t| (s, t)))
-            .collect();
-        let mut sets = Vec::with_capacity(total);
-        for chunk in frames.chunks(LOAD_CHUNK) {
-            // PNG decoding dominates: decode a chunk in parallel, then resize with libtorch.
-            let decoded: Vec<Result<Vec<image::RgbImage>, BatchError>> = chunk
-                .par_iter()
-                .map(|&(s, t)| decode_frame_set(dataset, s, t, views))
-                .collect();
-            for images in decoded {
-                sets.push(resize_set(&images?, size));
-                progress(sets.len(), total);
-            }
-        }
-        Ok(FrameStore {
-            frames: Tensor::stack(&sets, 0),
-            offsets,
-            counts,
-        })
-    }
-
-    /// Bytes held by the preloaded frames.
-    pub fn bytes(&self) -> usize {
-        self.frames.numel()
-    }
-
-    /// Number of stored sessions.
-    pub fn session_count(&self) -> usize {
-        self.counts.len()
-    }
-
-    /// Frames of the `i`-th stored session.
-    pub fn frame_count(&self, session: usize) -> usize {
-        self.counts[session]
-    }
-
-    /// Row of frame `t` of the `i`-th stored session.
-    pub fn row(&self, session: usize, t: usize) -> i64 {
-        (self.offsets[session] + t) as i64
-    }
-
-    /// Frame sets at `rows` as floats in [0, 1] on `device`: `[rows, views, 3, size, size]`.
-    pub fn gather(&self, rows: &[i64], device: Device) -> Tensor {
-        let index = Tensor::from_slice(rows);
-        self.frames
-            .index_select(0, &index)
-            .to_device(device)
-            .to_kind(Kind::Float)
-            / 255.0
-    }
-}
-
-/// Frame sets decoded in parallel per chunk while preloading.
-const LOAD_CHUNK: usize = 64;
-
-/// Frame `t` of session `session` seen by cameras `views` (rig indices), resized:
+/// The frame `offset` frames of the recording's clock after frame `t` of session `session`
+/// (offset 0: frame `t`), seen by cameras `views` (rig indices), resized:
 /// `[views, 3, size, size]` u8. Each image must have its camera's size.
 pub fn frame_set_tensor(
     dataset: &Dataset,
     session: usize,
-    t: usize,
+    (t, offset): (usize, usize),
     views: &[usize],
     size: u32,
 ) -> Result<Tensor, BatchError> {
     Ok(resize_set(
-        &decode_frame_set(dataset, session, t, views)?,
+        &decode_frame_set(dataset, session, (t, offset), views)?,
         size,
     ))
 }
 
-/// The images of cameras `views` at frame `t`, each checked against its camera's size.
+/// The images of cameras `views` `offset` clock frames after frame `t`, each checked against
+/// its camera's size.
 fn decode_frame_set(
     dataset: &Dataset,
     session: usize,
-    t: usize,
+    (t, offset): (usize, usize),
     views: &[usize],
 ) -> Result<Vec<image::RgbImage>, BatchError> {
     let session = &dataset.sessions[session];
     let cameras = session.rig.cameras();
-    let frame_error = |message: String| BatchError::Frame {
-        session: session.name.clone(),
-        frame: t,
-        message,
-    };
-    let images = session
-        .load_views(views, t)
-        .map_err(|e| frame_error(e.to_string()))?;
+    let images = views
+        .par_iter()
+        .map(|&view| session.load_frame_after(view, t, offset))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|source| BatchError::Frame {
+            session: session.name.clone(),
+            frame: t,
+            source: Box::new(source),
+        })?;
     let mut chosen = Vec::with_capacity(views.len());
     for (&v, image) in views.iter().zip(images) {
         let got = [image.width(), image.height()];

@@ -1,0 +1,174 @@
+//! The static background of every view: the per-pixel, per-channel median of frames sampled
+//! evenly over the session at the work size, and each view's foreground threshold from the
+//! differences of those same frames to it.
+
+use super::foreground::difference;
+use super::options::LocateOptions;
+use super::resample::{downscale, work_dimensions};
+use super::threshold::Histogram;
+use crate::dataset::Session;
+use crate::error::DataError;
+use image::RgbImage;
+use rayon::prelude::*;
+
+/// One view's background model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Background {
+    /// The median image at the work size.
+    pub image: RgbImage,
+    /// Size `[width, height]` of the session's frames of this view.
+    pub full_size: [u32; 2],
+    /// Foreground threshold (strictly above it is foreground), grey levels of the largest
+    /// channel difference.
+    pub threshold: f64,
+    /// Median of the differences of the sampled frames to the background (the noise level).
+    pub noise_median: f64,
+    /// Their median absolute deviation.
+    pub noise_mad: f64,
+}
+
+/// `count` frame indices spread evenly from the first to the last frame of a session of
+/// `frame_count` frames (every frame when it has no more than `count`).
+pub fn sample_frames(frame_count: usize, count: usize) -> Vec<usize> {
+    if frame_count <= count || count < 2 {
+        return (0..frame_count).collect();
+    }
+    let mut frames: Vec<usize> = (0..count)
+        .map(|i| (i * (frame_count - 1) + (count - 1) / 2) / (count - 1))
+        .collect();
+    frames.dedup();
+    frames
+}
+
+/// The size check every frame of the localiser passes: the frame must be as large as the
+/// session's camera says.
+pub(super) fn check_size(
+    session: &Session,
+    view: usize,
+    frame: usize,
+    image: &RgbImage,
+) -> Result<[u32; 2], DataError> {
+    let camera = session.rig.cameras().get(view).ok_or_else(|| {
+        DataError::Config(format!(
+            "session {}: no camera for view {view} (the rig has {})",
+            session.name,
+            session.rig.len()
+        ))
+    })?;
+    let size = [image.width(), image.height()];
+    if size != camera.size {
+        return Err(DataError::Config(format!(
+            "session {}: frame {frame} of view {view} ({}) is {}x{}, its calibration says {}x{}",
+            session.name, camera.name, size[0], size[1], camera.size[0], camera.size[1]
+        )));
+    }
+    Ok(size)
+}
+
+/// The background of every view of `session` (rig order) from
+/// `options.background_frames` frames sampled over it. Only the sampled frames, at the work
+/// size, are held in memory.
+pub fn estimate_backgrounds(
+    session: &Session,
+    options: &LocateOptions,
+) -> Result<Vec<Background>, DataError> {
+    options.validate()?;
+    let frames = sample_frames(session.frame_count, options.background_frames);
+    if frames.len() < 3 {
+        return Err(DataError::Config(format!(
+            "session {}: {} frames are too few for a background (at least 3)",
+            session.name, session.frame_count
+        )));
+    }
+    let views: Vec<usize> = (0..session.view_count()).collect();
+    let mut samples: Vec<Vec<RgbImage>> = vec![Vec::with_capacity(frames.len()); views.len()];
+    let mut full_sizes = vec![[0u32; 2]; views.len()];
+    for &t in &frames {
+        let images = session.load_views(&views, t)?;
+        let reduced: Vec<(RgbImage, [u32; 2])> = images
+            .into_par_iter()
+            .enumerate()
+            .map(|(view, image)| {
+                let size = check_size(session, view, t, &image)?;
+                let (w, h) = work_dimensions(size[0], size[1], options.work_size);
+                Ok((downscale(&image, w, h), size))
+            })
+            .collect::<Result<_, DataError>>()?;
+        for (view, (image, size)) in reduced.into_iter().enumerate() {
+            samples[view].push(image);
+            full_sizes[view] = size;
+        }
+    }
+    Ok(samples
+        .par_iter()
+        .zip(full_sizes)
+        .map(|(samples, full_size)| {
+            let image = median_image(samples);
+            let mut histogram = Histogram::default();
+            for sample in samples {
+                histogram.add(&difference(sample, &image));
+            }
+            Background {
+                threshold: histogram.threshold(options.threshold, options.min_threshold),
+                noise_median: histogram.median(),
+                noise_mad: histogram.mad(),
+                image,
+                full_size,
+            }
+        })
+        .collect())
+}
+
+/// The per-pixel, per-channel median of `samples` (same size each, at least one; an even
+/// count averages the two middle values).
+pub fn median_image(samples: &[RgbImage]) -> RgbImage {
+    let Some(first) = samples.first() else {
+        return RgbImage::new(1, 1);
+    };
+    let (w, h) = first.dimensions();
+    let n = samples.len();
+    let raws: Vec<&[u8]> = samples.iter().map(|s| s.as_raw().as_slice()).collect();
+    let mut out = vec![0u8; first.as_raw().len()];
+    let mut values = vec![0u8; n];
+    for (p, target) in out.iter_mut().enumerate() {
+        for (value, raw) in values.iter_mut().zip(&raws) {
+            *value = raw.get(p).copied().unwrap_or(0);
+        }
+        values.sort_unstable();
+        *target = if n % 2 == 1 {
+            values[n / 2]
+        } else {
+            (u16::from(values[n / 2 - 1]) + u16::from(values[n / 2])).div_ceil(2) as u8
+        };
+    }
+    RgbImage::from_raw(w, h, out).unwrap_or_else(|| RgbImage::new(w, h))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    #[test]
+    fn samples_span_the_session() {
+        assert_eq!(sample_frames(5, 32), vec![0, 1, 2, 3, 4]);
+        let frames = sample_frames(900, 32);
+        assert_eq!(frames.len(), 32);
+        assert_eq!((frames[0], frames[31]), (0, 899));
+        assert!(frames.windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn a_subject_seen_in_a_minority_of_frames_leaves_the_median() {
+        let background = Rgb([90, 100, 120]);
+        let samples: Vec<RgbImage> = (0..7)
+            .map(|i| {
+                let mut image = RgbImage::from_pixel(8, 8, background);
+                image.put_pixel(i, 3, Rgb([250, 10, 10]));
+                image
+            })
+            .collect();
+        let median = median_image(&samples);
+        assert!(median.pixels().all(|p| *p == background));
+    }
+}

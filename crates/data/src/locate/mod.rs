@@ -1,0 +1,220 @@
+//! Label-free localisation of the moving subject in a calibrated multi-view recording: where
+//! the animal or person is in every frame, how big it is, and the side of a cube centred on
+//! it that holds the whole body (for a subject-centred volume instead of a room-sized one).
+//!
+//! Nothing here reads ground truth. Per view, a background is the per-pixel median of frames
+//! sampled over the session ([`background`]); per frame and view the foreground is the
+//! thresholded difference to it without cast shadows, opened, and its largest component
+//! gives a 2D centre, area, bounding box and confidence ([`foreground`]); the centres are
+//! triangulated with the weighted DLT, dropping views whose residual is too large for their
+//! foreground ([`triangulation`]); the per-frame centres are median-filtered, averaged and
+//! interpolated over gaps ([`smooth`]); the bounding boxes back-projected at the subject's
+//! depth give its size and the suggested cube ([`size`]). The result is a [`SubjectTrack`]
+//! ([`track`], CSV on disk) and a picture of it ([`draw`]).
+//!
+//! Measured on the synthetic rodent (`tests/locate.rs`: 2 sessions x 120 frames, 4 cameras,
+//! 128 px), the median distance to the mean of the true joints is 8.2 / 7.4 / 16.5 mm in
+//! arenas of 500 / 1000 / 2000 mm (1.6 / 0.7 / 0.8 % of the side). What remains is mostly
+//! the difference between the body's visible bulk and the joints' mean (legs and tail hold
+//! many joints but few pixels) and, in the 2000 mm arena, pixel quantization (a rat about
+//! 15 pixels long).
+//!
+//! Frames are streamed: besides the sampled background frames (at the work size), only
+//! one small result per processed frame is kept. Image folders are read several frames at a
+//! time in parallel; videos frame by frame in order (views in parallel), so their decoders
+//! never seek.
+//!
+//! Assumptions: static cameras and scene, one moving subject, and a subject that moves
+//! enough that every pixel shows the empty scene in more than half of the sampled frames.
+//! A subject that stays in one place for most of the session leaves a ghost in the
+//! background and is found only when it leaves that place.
+
+pub mod background;
+pub mod components;
+pub mod draw;
+pub mod extent;
+pub mod foreground;
+pub mod morphology;
+pub mod options;
+pub mod resample;
+pub mod size;
+pub mod smooth;
+pub mod threshold;
+pub mod track;
+pub mod triangulation;
+
+pub use background::{estimate_backgrounds, Background};
+pub use draw::{draw_track, track_picture};
+pub use extent::{motion_extent, track_path};
+pub use foreground::{detect, ViewDetection};
+pub use options::{CentreMethod, LocateOptions, ShadowModel, ThresholdMethod};
+pub use track::SubjectTrack;
+pub use triangulation::{triangulate_frame, Triangulated};
+
+use crate::dataset::{Dataset, Session};
+use crate::error::DataError;
+use rayon::prelude::*;
+
+/// Frames of an image-folder session measured in parallel at a time.
+const IMAGE_BATCH: usize = 16;
+
+/// Every view's detection in frame `t` of `session` (decoded in parallel, one per view of
+/// `backgrounds`) and their triangulation (`None`: no usable measurement).
+pub fn measure_frame(
+    session: &Session,
+    backgrounds: &[Background],
+    options: &LocateOptions,
+    t: usize,
+) -> Result<(Vec<Option<ViewDetection>>, Option<Triangulated>), DataError> {
+    let detections = backgrounds
+        .par_iter()
+        .enumerate()
+        .map(|(view, background)| {
+            let image = session.load_frame(view, t)?;
+            background::check_size(session, view, t, &image)?;
+            Ok(detect(&image, background, options))
+        })
+        .collect::<Result<Vec<_>, DataError>>()?;
+    let triangulated = triangulate_frame(session.rig.cameras(), &detections, options);
+    Ok((detections, triangulated))
+}
+
+/// The frames [`locate_session`] measures: every `frame_step`-th from 0, and the last frame.
+pub fn processed_frames(frame_count: usize, frame_step: usize) -> Vec<usize> {
+    let mut frames: Vec<usize> = (0..frame_count).step_by(frame_step.max(1)).collect();
+    if let Some(&last) = frames.last() {
+        if last + 1 < frame_count {
+            frames.push(frame_count - 1);
+        }
+    }
+    frames
+}
+
+/// One processed frame's result: centre, confidence, size.
+type Measurement = Option<([f64; 3], f64, f64)>;
+
+/// Localises the subject in every frame of `session` (see the module documentation).
+///
+/// `progress(done, total)` is called as frame sets are read: first the
+/// `options.background_frames` sampled for the background, then the processed frames.
+///
+/// A session in which no processed frame has a usable measurement (nothing moves, or the
+/// moving thing is never seen consistently by two views) is an error
+/// ([`DataError::Layout`] naming the session), not a made-up constant track.
+pub fn locate_session(
+    session: &Session,
+    options: &LocateOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<SubjectTrack, DataError> {
+    options.validate()?;
+    let views = session.view_count();
+    if views != session.rig.len() {
+        return Err(DataError::Config(format!(
+            "session {}: {views} views of frames but {} cameras",
+            session.name,
+            session.rig.len()
+        )));
+    }
+    if views < 2 {
+        return Err(DataError::Config(format!(
+            "session {}: localisation needs at least 2 views, it has {views}",
+            session.name
+        )));
+    }
+    let frames = processed_frames(session.frame_count, options.frame_step);
+    let samples = background::sample_frames(session.frame_count, options.background_frames).len();
+    let total = samples + frames.len();
+    let backgrounds = estimate_backgrounds(session, options)?;
+    progress(samples, total);
+    let batch = if session.is_video() { 1 } else { IMAGE_BATCH };
+    let mut measurements: Vec<Measurement> = Vec::with_capacity(frames.len());
+    for chunk in frames.chunks(batch) {
+        let results = chunk
+            .par_iter()
+            .map(|&t| {
+                let (_, triangulated) = measure_frame(session, &backgrounds, options, t)?;
+                Ok(triangulated.map(|m| (m.point, m.confidence, m.size)))
+            })
+            .collect::<Result<Vec<Measurement>, DataError>>()?;
+        measurements.extend(results);
+        progress(samples + measurements.len(), total);
+    }
+    track_from_measurements(session, &frames, &measurements, &backgrounds, options)
+}
+
+/// Smooths, fills and sizes the per-frame measurements into a track.
+fn track_from_measurements(
+    session: &Session,
+    frames: &[usize],
+    measurements: &[Measurement],
+    backgrounds: &[Background],
+    options: &LocateOptions,
+) -> Result<SubjectTrack, DataError> {
+    let mut known = Vec::new();
+    let mut points = Vec::new();
+    let mut sizes = Vec::new();
+    let mut confidence = vec![0.0; session.frame_count];
+    for (&t, m) in frames.iter().zip(measurements) {
+        if let Some((point, c, size)) = m {
+            known.push(t);
+            points.push(*point);
+            sizes.push(*size);
+            confidence[t] = *c;
+        }
+    }
+    if known.is_empty() {
+        let thresholds: Vec<String> = backgrounds
+            .iter()
+            .map(|b| format!("{:.0}", b.threshold))
+            .collect();
+        return Err(DataError::layout(
+            &session.name,
+            format!(
+                "no moving subject found: none of the {} processed frames has a foreground seen \
+                 consistently by 2 or more of the {} views (foreground thresholds per view: {} \
+                 grey levels); is anything moving in this session?",
+                frames.len(),
+                session.view_count(),
+                thresholds.join(", ")
+            ),
+        ));
+    }
+    let smoothed = smooth::moving_average(
+        &smooth::median_filter(&points, options.median_window),
+        options.mean_window,
+    );
+    let centres = smooth::fill_gaps(&known, &smoothed, session.frame_count);
+    let estimate = size::estimate_size(&sizes, options);
+    let (extent_min, extent_max) = size::extent(&centres).unwrap_or(([f64::NAN; 3], [f64::NAN; 3]));
+    Ok(SubjectTrack {
+        session: session.name.clone(),
+        frames: (0..session.frame_count).collect(),
+        centres,
+        confidence,
+        size: estimate.as_ref().map_or(0.0, |e| e.size),
+        suggested_side: estimate.as_ref().map_or(0.0, |e| e.suggested_side),
+        extent_min,
+        extent_max,
+        measured: known.len(),
+        processed: frames.len(),
+        frame_step: options.frame_step,
+    })
+}
+
+/// [`locate_session`] for every session of `dataset`, in order; `progress(session, done,
+/// total)` reports each session's frame sets.
+pub fn locate_dataset(
+    dataset: &Dataset,
+    options: &LocateOptions,
+    progress: &mut dyn FnMut(&str, usize, usize),
+) -> Result<Vec<SubjectTrack>, DataError> {
+    dataset
+        .sessions
+        .iter()
+        .map(|session| {
+            locate_session(session, options, &mut |done, total| {
+                progress(&session.name, done, total)
+            })
+        })
+        .collect()
+}
