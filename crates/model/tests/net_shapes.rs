@@ -6,7 +6,7 @@ use model::bench::ring_rig;
 use model::loss::config::LossConfig;
 use model::loss::perceptual::{tap_index, Vgg16};
 use model::loss::{LengthAverages, Losses};
-use model::network::config::{Bottleneck, EncoderConfig, ModelConfig, V2vConfig};
+use model::network::config::{Bottleneck, CubeMode, EncoderConfig, ModelConfig, V2vConfig};
 use model::network::{Bkind3d, FramePair};
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::edge_maps;
@@ -14,6 +14,7 @@ use tch::{nn, Device, Kind, Tensor};
 
 fn config(bottleneck: Bottleneck) -> ModelConfig {
     ModelConfig {
+        cube: CubeMode::Room,
         input_size: 64,
         encoder: EncoderConfig::Small {
             widths: vec![8, 8, 16, 16],

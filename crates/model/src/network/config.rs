@@ -49,6 +49,18 @@ pub struct V2vConfig {
     pub recompute: bool,
 }
 
+/// Where the reconstruction cube is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CubeMode {
+    /// One fixed cube for the whole recording, the scene's (the paper's room cube).
+    #[default]
+    Room,
+    /// A cube of the scene's subject side centred on the subject at every frame (the
+    /// label-free localiser's track), each view cropped around the cube's projection.
+    Subject,
+}
+
 /// The whole network.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -63,6 +75,9 @@ pub struct ModelConfig {
     pub heatmap_channels: usize,
     /// Voxels per cube side B.
     pub volume_side: usize,
+    /// Where the cube is: fixed in the room, or following the subject.
+    #[serde(default)]
+    pub cube: CubeMode,
     /// Keypoints J.
     pub keypoints: usize,
     /// The volume-to-volume network.

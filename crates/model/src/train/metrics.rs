@@ -25,6 +25,10 @@ pub struct StepMetrics {
     pub length: f64,
     /// Joint gradient norm before clipping.
     pub grad_norm: f64,
+    /// Seconds of the step spent reading its frames from the frame store (0 in logs written
+    /// before this was measured).
+    #[serde(default)]
+    pub data_seconds: f64,
     /// Whether the separation and length losses were on.
     pub constraints: bool,
     /// Edges whose raw weight is > 0 after the step.

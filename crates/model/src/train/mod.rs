@@ -280,7 +280,7 @@ impl Trainer {
         let batch = self.sampler.batch(self.step);
         self.network_optimizer.zero_grad();
         self.edge_optimizer.zero_grad();
-        let terms = self.setup.forward_backward(&batch, constraints)?;
+        let (terms, data_seconds) = self.setup.forward_backward(&batch, constraints)?;
         let grad_norm = clip_grad_norm(
             self.network_optimizer
                 .params()
@@ -308,6 +308,7 @@ impl Trainer {
             separation: value(&terms.separation),
             length: value(&terms.length),
             grad_norm,
+            data_seconds,
             constraints,
             active_edges: self.setup.active_edges(),
             seconds: started.elapsed().as_secs_f64(),

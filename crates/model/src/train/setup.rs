@@ -349,16 +349,19 @@ impl Setup {
         parameter_groups(&self.vs)
     }
 
-    /// Loss terms for one batch of pairs, back-propagated into the parameters' gradients.
+    /// Loss terms for one batch of pairs, back-propagated into the parameters' gradients, and
+    /// the seconds spent reading the batch's frames.
     pub fn forward_backward(
         &mut self,
         batch: &[Pair],
         constraints: bool,
-    ) -> Result<LossTerms, TrainError> {
+    ) -> Result<(LossTerms, f64), TrainError> {
         let first: Vec<i64> = batch.iter().map(|p| p.first).collect();
         let second: Vec<i64> = batch.iter().map(|p| p.second).collect();
+        let reading = std::time::Instant::now();
         let frames_t = self.frames.gather(&first, self.device)?;
         let frames_tk = self.frames.gather(&second, self.device)?;
+        let data_seconds = reading.elapsed().as_secs_f64();
         let sets: Vec<usize> = batch
             .iter()
             .map(|p| self.session_cameras[p.session])
@@ -377,9 +380,10 @@ impl Setup {
             cams_t: cams,
             cams_tk: cams,
         };
-        Ok(self
+        let terms = self
             .losses
-            .backpropagate(&self.net, &pair, constraints, &mut self.lengths)?)
+            .backpropagate(&self.net, &pair, constraints, &mut self.lengths)?;
+        Ok((terms, data_seconds))
     }
 
     /// Edges whose raw weight is > 0 (the learned skeleton).
