@@ -36,3 +36,35 @@ pub fn announce_prediction(predictor: &model::Predictor, cameras: &[String], war
         cameras.join(",")
     );
 }
+
+/// Runs the label-free localiser on the sessions of `data` that have no subject track yet
+/// (what a subject-centred run needs), saying so and showing its progress.
+pub fn locate_missing(data: &std::path::Path, options: &data::OpenOptions) -> anyhow::Result<()> {
+    let mut current = String::new();
+    let mut bar: Box<dyn FnMut(usize, usize)> = Box::new(|_, _| {});
+    let located = data::locate::locate_missing(
+        data,
+        options,
+        &data::locate::LocateOptions::default(),
+        &mut |session, done, total| {
+            if session != current {
+                current = session.to_string();
+                bar = Box::new(callback("locating the subject", "frames"));
+            }
+            bar(done, total)
+        },
+    )?;
+    if !located.is_empty() {
+        eprintln!(
+            "located the subject in {} session(s) without a track ({}); tracks in {}",
+            located.len(),
+            located.join(", "),
+            options
+                .tracks
+                .clone()
+                .unwrap_or_else(|| data.join(data::project::TRACKS))
+                .display()
+        );
+    }
+    Ok(())
+}

@@ -179,6 +179,8 @@ pub fn save(
     mut sidecar: Sidecar,
 ) -> Result<PathBuf, CheckpointError> {
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+    // What a killed save left (temporaries of dead processes) goes first.
+    files::remove_stale(dir)?;
     let file = format!("{stem}.safetensors");
     let tensor_path = dir.join(&file);
     let tmp = files::temporary_path(&tensor_path);
@@ -212,24 +214,97 @@ pub fn save(
     Ok(path)
 }
 
-/// Loads the checkpoint whose sidecar is `path`, checking the tensor file's length and
-/// checksum first.
-pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
-    let text = std::fs::read(path).map_err(io_error(path))?;
+/// Largest sidecar read: a real one is a few kilobytes (the preset and one length average
+/// per keypoint pair).
+pub const MAX_SIDECAR_BYTES: u64 = 16 << 20;
+
+/// Parses and checks the bytes of a sidecar; `path` names it in errors. Beyond the JSON
+/// layout: the format version, a tensor file that is a plain `.safetensors` name in the
+/// sidecar's folder with a 64-digit hex SHA-256, length averages with one `seen` flag per
+/// finite value, optimizer counters that do not exceed the step, and a preset that passes
+/// the preset's own checks.
+pub fn parse_sidecar(bytes: &[u8], path: &Path) -> Result<Sidecar, CheckpointError> {
     let sidecar: Sidecar =
-        serde_json::from_slice(&text).map_err(|source| CheckpointError::SidecarJson {
+        serde_json::from_slice(bytes).map_err(|source| CheckpointError::SidecarJson {
             path: path.to_path_buf(),
             source,
         })?;
+    let invalid = |message: String| CheckpointError::Sidecar {
+        path: path.to_path_buf(),
+        message,
+    };
     if sidecar.format != FORMAT_VERSION {
+        return Err(invalid(format!(
+            "format {} is not the supported {FORMAT_VERSION}",
+            sidecar.format
+        )));
+    }
+    let file = &sidecar.tensors.file;
+    let plain = Path::new(file)
+        .file_name()
+        .is_some_and(|name| name == std::ffi::OsStr::new(file));
+    if !plain || !file.ends_with(".safetensors") {
+        return Err(invalid(format!(
+            "tensors.file {file:?} is not the name of a .safetensors file beside the sidecar"
+        )));
+    }
+    let hex = &sidecar.tensors.sha256;
+    if hex.len() != 64 || !hex.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(invalid(format!(
+            "tensors.sha256 {hex:?} is not a SHA-256 (64 hexadecimal digits)"
+        )));
+    }
+    let lengths = &sidecar.length_averages;
+    if lengths.values.len() != lengths.seen.len() {
+        return Err(invalid(format!(
+            "length_averages has {} values and {} seen flags",
+            lengths.values.len(),
+            lengths.seen.len()
+        )));
+    }
+    if let Some(bad) = lengths.values.iter().find(|v| !v.is_finite()) {
+        return Err(invalid(format!("length_averages holds {bad}")));
+    }
+    if let Some(&steps) = sidecar.optimizer_steps.iter().find(|&&n| n > sidecar.step) {
+        return Err(invalid(format!(
+            "optimizer_steps {steps} is more than the {} steps done",
+            sidecar.step
+        )));
+    }
+    let checked = sidecar
+        .preset
+        .to_toml()
+        .and_then(|text| Preset::from_toml(&text));
+    if let Err(error) = checked {
+        return Err(invalid(format!("preset: {error}")));
+    }
+    Ok(sidecar)
+}
+
+/// Reads and checks the sidecar at `path` ([`parse_sidecar`]; at most
+/// [`MAX_SIDECAR_BYTES`]).
+pub fn read_sidecar(path: &Path) -> Result<Sidecar, CheckpointError> {
+    let file = std::fs::File::open(path).map_err(io_error(path))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_SIDECAR_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_error(path))?;
+    if bytes.len() as u64 > MAX_SIDECAR_BYTES {
         return Err(CheckpointError::Sidecar {
             path: path.to_path_buf(),
             message: format!(
-                "format {} is not the supported {FORMAT_VERSION}",
-                sidecar.format
+                "larger than {} MiB: not a checkpoint sidecar",
+                MAX_SIDECAR_BYTES >> 20
             ),
         });
     }
+    parse_sidecar(&bytes, path)
+}
+
+/// Loads the checkpoint whose sidecar is `path`, checking the sidecar ([`read_sidecar`])
+/// and then the tensor file's length and checksum.
+pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
+    let sidecar = read_sidecar(path)?;
     let folder = path.parent().unwrap_or(Path::new("."));
     let tensor_path = folder.join(&sidecar.tensors.file);
     let (bytes, sha256) = checksum(&tensor_path)?;

@@ -24,8 +24,9 @@ pub struct Pose3d {
 }
 
 /// Reads a pose CSV of either layout: the frame column is `frame` or `fnum`, the joints are
-/// the `<name>_x` columns (in order) that have `<name>_y` and `<name>_z`; other columns are
-/// ignored. Empty cells and `NaN` are missing values.
+/// the `<name>_x` columns (in order), each with its `<name>_y` and `<name>_z`; other columns
+/// are ignored. A repeated column, or a joint missing one of its three coordinate columns, is
+/// an error (line 1). Empty cells and `NaN` are missing values.
 pub fn read_pose_csv(path: &Path) -> Result<PoseSequence, FormatError> {
     Ok(read_pose3d_csv(path)?.poses)
 }
@@ -38,11 +39,26 @@ pub fn read_pose3d_csv(path: &Path) -> Result<Pose3d, FormatError> {
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines
+    let (header_line, header) = lines
         .next()
         .ok_or_else(|| FormatError::invalid(path, "empty file: no header line"))?;
     let columns: Vec<&str> = header.split(',').map(unquote).collect();
-    let position: HashMap<&str, usize> = columns.iter().enumerate().map(|(i, &c)| (c, i)).collect();
+    let header_error = |problem: String| FormatError::Line {
+        path: path.to_path_buf(),
+        line: header_line + 1,
+        problem,
+    };
+    let mut position: HashMap<&str, usize> = HashMap::with_capacity(columns.len());
+    for (i, &column) in columns.iter().enumerate() {
+        if let Some(first) = position.insert(column, i) {
+            return Err(header_error(format!(
+                "header: column {column:?} appears twice (columns {} and {})",
+                first + 1,
+                i + 1
+            )));
+        }
+    }
+    let incomplete = incomplete_joint(&columns, &position);
     let frame_column = ["frame", "fnum"]
         .iter()
         .find_map(|name| position.get(name).copied())
@@ -58,11 +74,20 @@ pub fn read_pose3d_csv(path: &Path) -> Result<Pose3d, FormatError> {
             extra_columns.push([column("_error"), column("_ncams"), column("_score")]);
         }
     }
-    if joint_names.is_empty() {
-        return Err(FormatError::invalid(
-            path,
-            "no joint columns (`<name>_x`, `<name>_y`, `<name>_z`)",
-        ));
+    match incomplete {
+        Some(problem) if joint_names.is_empty() => {
+            return Err(header_error(format!(
+                "no joint columns (`<name>_x`, `<name>_y`, `<name>_z`): {problem}"
+            )))
+        }
+        Some(problem) => return Err(header_error(format!("header: {problem}"))),
+        None if joint_names.is_empty() => {
+            return Err(FormatError::invalid(
+                path,
+                "no joint columns (`<name>_x`, `<name>_y`, `<name>_z`)",
+            ))
+        }
+        None => {}
     }
     let (mut frames, mut positions, mut error, mut ncams, mut score) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -193,6 +218,29 @@ pub fn write_pose3d_csv(path: &Path, table: &Pose3d) -> Result<(), FormatError> 
     })
 }
 
+/// The first joint stem with a `_x`, `_y` or `_z` column but not all three, said as a
+/// problem: a joint with a coordinate column missing is an error naming it, never a joint
+/// silently dropped.
+fn incomplete_joint(columns: &[&str], position: &HashMap<&str, usize>) -> Option<String> {
+    columns.iter().find_map(|column| {
+        let stem = ["_x", "_y", "_z"]
+            .iter()
+            .find_map(|suffix| column.strip_suffix(suffix))?;
+        let missing: Vec<String> = ["_x", "_y", "_z"]
+            .iter()
+            .map(|suffix| format!("{stem}{suffix}"))
+            .filter(|name| !position.contains_key(name.as_str()))
+            .collect();
+        (!missing.is_empty()).then(|| {
+            format!(
+                "joint {stem:?} has column {column:?} but no {} (every joint needs \
+                 `<joint>_x`, `<joint>_y` and `<joint>_z`)",
+                missing.join(" or ")
+            )
+        })
+    })
+}
+
 /// Joint names must be usable as CSV column stems.
 fn check_names(path: &Path, poses: &PoseSequence) -> Result<(), FormatError> {
     match poses
@@ -214,4 +262,40 @@ fn unquote(cell: &str) -> &str {
     cell.strip_prefix('"')
         .and_then(|c| c.strip_suffix('"'))
         .unwrap_or(cell)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn error_of(text: &str) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s1.csv");
+        std::fs::write(&path, text).unwrap();
+        read_pose_csv(&path).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn a_joint_missing_a_coordinate_column_is_an_error_naming_it() {
+        let error = error_of("frame,a_x,a_y,a_z,neck_x,neck_z\n0,1,2,3,4,5\n");
+        assert!(
+            error.contains("s1.csv: line 1")
+                && error.contains("joint \"neck\"")
+                && error.contains("neck_y"),
+            "{error}"
+        );
+        let error = error_of("frame,a_y,a_z,b_x,b_y,b_z\n0,1,2,3,4,5\n");
+        assert!(error.contains("a_x"), "{error}");
+    }
+
+    #[test]
+    fn a_repeated_column_is_an_error_naming_it() {
+        let error = error_of("frame,a_x,a_y,a_z,a_x\n0,1,2,3,4\n");
+        assert!(
+            error.contains("line 1") && error.contains("\"a_x\" appears twice"),
+            "{error}"
+        );
+        let error = error_of("frame,frame,a_x,a_y,a_z\n0,0,1,2,3\n");
+        assert!(error.contains("\"frame\" appears twice"), "{error}");
+    }
 }

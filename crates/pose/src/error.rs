@@ -61,3 +61,23 @@ pub(crate) fn write_atomically(
 ) -> Result<(), FormatError> {
     Ok(files::write_atomic_with(path, write)?)
 }
+
+/// A TOML parser's error as one line: `line L, column C: what` (the position of the error's
+/// span in `text`; the parser's own multi-line rendering is not kept).
+pub(crate) fn toml_problem(text: &str, error: &toml::de::Error) -> String {
+    let message = error.message().trim_end().replace('\n', " ");
+    match error.span() {
+        Some(span) => {
+            let mut offset = span.start.min(text.len());
+            while !text.is_char_boundary(offset) {
+                offset -= 1;
+            }
+            let before = &text[..offset];
+            let line = before.matches('\n').count() + 1;
+            let start = before.rfind('\n').map_or(0, |i| i + 1);
+            let column = before[start..].chars().count() + 1;
+            format!("line {line}, column {column}: {message}")
+        }
+        None => message,
+    }
+}

@@ -61,6 +61,10 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, FormatError> 
 /// `camera_matrices` `[C, 3, 3]`, `camera_distortions` `[C, 5]` (OpenCV order; a fisheye's 4
 /// coefficients padded with 0), `camera_fisheye` `[C]` bool, `camera_rotations` `[C, 3, 3]` and
 /// `camera_translations` `[C, 3]` (world -> camera, OpenCV).
+///
+/// [`write_scored_keypoint_archive`] adds `confidence` `[T, J]` f8, each keypoint's confidence
+/// (for `predict`: the peak voxel probability of its 3D heatmap); archives without it still
+/// load ([`read_scored_keypoint_archive`] then gives `None`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct KeypointArchive {
     /// Keypoints and frame numbers.
@@ -89,6 +93,56 @@ fn int(shape: Vec<usize>, values: Vec<i64>) -> NpyArray {
 
 /// Writes a [`KeypointArchive`] as `.npz`.
 pub fn write_keypoint_archive(path: &Path, archive: &KeypointArchive) -> Result<(), FormatError> {
+    write_npz(path, &archive_arrays(path, archive)?)
+}
+
+/// Name of the per-keypoint confidence array, `[T, J]` f8.
+pub const CONFIDENCE: &str = "confidence";
+
+/// Writes a [`KeypointArchive`] as `.npz` with each keypoint's `confidence` (`[T * J]`,
+/// row-major like the keypoints; NaN where unknown) as the array `confidence` `[T, J]`.
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("s1.npz");
+/// let archive = pose::KeypointArchive {
+///     keypoints: pose::PoseSequence::new(vec!["kp00".into()], vec![0, 1],
+///         vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]).unwrap(),
+///     edges: vec![],
+///     edge_weights: vec![],
+///     cameras: vec![],
+/// };
+/// pose::npz::write_scored_keypoint_archive(&path, &archive, &[0.5, 0.25]).unwrap();
+/// let (back, confidence) = pose::npz::read_scored_keypoint_archive(&path).unwrap();
+/// assert_eq!((back, confidence), (archive, Some(vec![0.5, 0.25])));
+/// ```
+pub fn write_scored_keypoint_archive(
+    path: &Path,
+    archive: &KeypointArchive,
+    confidence: &[f64],
+) -> Result<(), FormatError> {
+    let k = &archive.keypoints;
+    let (t, j) = (k.num_frames(), k.num_joints());
+    if confidence.len() != t * j {
+        return Err(FormatError::invalid(
+            path,
+            format!(
+                "{} confidences for {t} frames of {j} keypoints (T * J = {})",
+                confidence.len(),
+                t * j
+            ),
+        ));
+    }
+    let mut arrays = archive_arrays(path, archive)?;
+    arrays.insert(CONFIDENCE.into(), float(vec![t, j], confidence.to_vec()));
+    write_npz(path, &arrays)
+}
+
+/// The arrays of a [`KeypointArchive`] (without confidence).
+fn archive_arrays(
+    path: &Path,
+    archive: &KeypointArchive,
+) -> Result<BTreeMap<String, NpyArray>, FormatError> {
     let k = &archive.keypoints;
     if archive.edges.len() != archive.edge_weights.len() {
         return Err(FormatError::invalid(
@@ -193,13 +247,22 @@ pub fn write_keypoint_archive(path: &Path, archive: &KeypointArchive) -> Result<
                 .collect(),
         ),
     );
-    write_npz(path, &arrays)
+    Ok(arrays)
 }
 
 /// Reads a keypoint archive. Only `keypoints` `[T, J, 3]` is required, so that other tools'
 /// `.npz` files can be scored: `frames` defaults to `0..T`, `keypoint_names` to `kp00, ...`,
 /// the skeleton and the cameras to empty.
 pub fn read_keypoint_archive(path: &Path) -> Result<KeypointArchive, FormatError> {
+    Ok(read_scored_keypoint_archive(path)?.0)
+}
+
+/// Reads a keypoint archive (as [`read_keypoint_archive`]) and its per-keypoint confidence
+/// `[T * J]` (row-major like the keypoints), `None` when the archive has no `confidence`
+/// array (archives written before it was stored, other tools' files).
+pub fn read_scored_keypoint_archive(
+    path: &Path,
+) -> Result<(KeypointArchive, Option<Vec<f64>>), FormatError> {
     let arrays = read_npz(path)?;
     let bad = |problem: String| FormatError::invalid(path, problem);
     let floats = |name: &str, shape: &[Option<usize>]| -> Result<Option<Vec<f64>>, FormatError> {
@@ -272,12 +335,16 @@ pub fn read_keypoint_archive(path: &Path) -> Result<KeypointArchive, FormatError
     let edge_weights = floats("edge_weights", &[Some(edges.len())])?
         .unwrap_or_else(|| vec![f64::NAN; edges.len()]);
     let cameras = read_cameras(&arrays, path)?;
-    Ok(KeypointArchive {
-        keypoints,
-        edges,
-        edge_weights,
-        cameras,
-    })
+    let confidence = floats(CONFIDENCE, &[Some(t), Some(j)])?;
+    Ok((
+        KeypointArchive {
+            keypoints,
+            edges,
+            edge_weights,
+            cameras,
+        },
+        confidence,
+    ))
 }
 
 /// A float holding a non-negative integer, as an index.
@@ -346,4 +413,62 @@ fn read_cameras(
             })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn archive() -> KeypointArchive {
+        KeypointArchive {
+            keypoints: PoseSequence::new(
+                vec!["a".into(), "b".into()],
+                vec![3, 4, 5],
+                (0..6).map(|i| [i as f64, 0.5, -1.0]).collect(),
+            )
+            .unwrap(),
+            edges: vec![[0, 1]],
+            edge_weights: vec![0.75],
+            cameras: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn confidence_is_stored_beside_the_keypoints_and_optional_on_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let scored = dir.path().join("scored.npz");
+        let confidence = [0.9, 0.1, f64::NAN, 0.5, 0.25, 1.0];
+        write_scored_keypoint_archive(&scored, &archive(), &confidence).unwrap();
+        let arrays = read_npz(&scored).unwrap();
+        assert_eq!(arrays[CONFIDENCE].shape, [3, 2]);
+        let (back, read) = read_scored_keypoint_archive(&scored).unwrap();
+        assert_eq!(back, archive());
+        let read = read.unwrap();
+        assert_eq!(read.len(), 6);
+        assert!(read[2].is_nan());
+        assert_eq!([read[0], read[5]], [0.9, 1.0]);
+        assert_eq!(read_keypoint_archive(&scored).unwrap(), archive());
+
+        let plain = dir.path().join("plain.npz");
+        write_keypoint_archive(&plain, &archive()).unwrap();
+        assert_eq!(
+            read_scored_keypoint_archive(&plain).unwrap(),
+            (archive(), None),
+            "an archive without confidence still loads"
+        );
+    }
+
+    #[test]
+    fn confidence_of_the_wrong_size_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.npz");
+        let error = write_scored_keypoint_archive(&path, &archive(), &[0.5; 5]).unwrap_err();
+        assert!(error.to_string().contains("5 confidences"), "{error}");
+        assert!(!path.exists(), "nothing written");
+        let mut arrays = archive_arrays(&path, &archive()).unwrap();
+        arrays.insert(CONFIDENCE.into(), float(vec![2, 3], vec![0.5; 6]));
+        write_npz(&path, &arrays).unwrap();
+        let error = read_scored_keypoint_archive(&path).unwrap_err();
+        assert!(error.to_string().contains("\"confidence\""), "{error}");
+    }
 }

@@ -1,7 +1,7 @@
 //! `skeleton.toml`: the discovered (learned) skeleton: the active edges with their learned
 //! weights and mean 3D lengths.
 
-use crate::error::{write_atomically, FormatError};
+use crate::error::{toml_problem, write_atomically, FormatError};
 use crate::sequence::PoseSequence;
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -105,7 +105,7 @@ pub fn write_skeleton(path: &Path, skeleton: &LearnedSkeleton) -> Result<(), For
 pub fn read_skeleton(path: &Path) -> Result<LearnedSkeleton, FormatError> {
     let text = fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
     let skeleton: LearnedSkeleton =
-        toml::from_str(&text).map_err(|e| FormatError::invalid(path, e.to_string()))?;
+        toml::from_str(&text).map_err(|e| FormatError::invalid(path, toml_problem(&text, &e)))?;
     if skeleton.edge_indices().is_none() {
         return Err(FormatError::invalid(
             path,

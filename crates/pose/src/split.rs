@@ -1,6 +1,6 @@
 //! `split.toml`: which sessions train the model and fit the regressor, and which are scored.
 
-use crate::error::{write_atomically, FormatError};
+use crate::error::{toml_problem, write_atomically, FormatError};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -30,15 +30,42 @@ impl Split {
     }
 }
 
-/// Reads `split.toml`.
+/// Reads `split.toml`: syntax errors give the line and column; an empty or repeated session
+/// name, or a session in both lists, is an error.
 pub fn read_split(path: &Path) -> Result<Split, FormatError> {
     let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
-    toml::from_str(&text).map_err(|e| {
+    let split: Split = toml::from_str(&text).map_err(|e| {
         FormatError::invalid(
             path,
-            format!("not a split (train = [...], test = [...]): {e}"),
+            format!(
+                "not a split (train = [...], test = [...]): {}",
+                toml_problem(&text, &e)
+            ),
         )
-    })
+    })?;
+    for (list, names) in [("train", &split.train), ("test", &split.test)] {
+        for (i, name) in names.iter().enumerate() {
+            if name.trim().is_empty() {
+                return Err(FormatError::invalid(
+                    path,
+                    format!("{list}[{i}] is an empty session name"),
+                ));
+            }
+            if names[..i].contains(name) {
+                return Err(FormatError::invalid(
+                    path,
+                    format!("session {name:?} is listed twice in {list}"),
+                ));
+            }
+        }
+    }
+    if let Some(both) = split.train.iter().find(|name| split.test.contains(name)) {
+        return Err(FormatError::invalid(
+            path,
+            format!("session {both:?} is in both train and test"),
+        ));
+    }
+    Ok(split)
 }
 
 #[derive(Serialize)]
@@ -93,5 +120,24 @@ mod tests {
             error.contains("split.toml") && error.contains("not a split"),
             "{error}"
         );
+    }
+
+    #[test]
+    fn repeated_empty_or_shared_sessions_and_syntax_errors_are_reported() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("split.toml");
+        for (text, expected) in [
+            ("train = [\"a\", \"a\"]\n", "listed twice in train"),
+            ("train = [\"a\"]\ntest = [\"\"]\n", "test[0] is an empty"),
+            ("train = [\"a\"]\ntest = [\"a\"]\n", "both train and test"),
+            ("train = [\"a\"]\ntest = [\"b\"\n", "line 2, column"),
+        ] {
+            std::fs::write(&path, text).unwrap();
+            let error = read_split(&path).unwrap_err().to_string();
+            assert!(
+                error.contains("split.toml") && error.contains(expected),
+                "{text}: {error}"
+            );
+        }
     }
 }

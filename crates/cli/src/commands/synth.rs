@@ -1,10 +1,16 @@
 //! `bkind3d synth`: generate a synthetic multi-view behavioural dataset with exact 3D truth.
+//! The settings are checked first, and what they need (disk, memory) estimated and refused
+//! when it cannot fit; Ctrl-C or SIGTERM stops at the next batch of frames, writes nothing and
+//! exits with status 130.
 
 use crate::args::parse_size;
-use anyhow::Context;
+use crate::interrupt::{stop_flag, Interrupted};
+use anyhow::{bail, Context};
+use data::synth::human_bytes;
 use data::SynthConfig;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 /// Which frame outputs to write.
@@ -25,28 +31,28 @@ pub struct Args {
     #[arg(long, visible_alias = "preset", default_value = "rodent")]
     skeleton: String,
     /// Sessions to generate, one subject each.
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 6, value_parser = count, allow_hyphen_values = true)]
     sessions: usize,
     /// Sessions in the test split (default: a third, at least one).
-    #[arg(long)]
+    #[arg(long, value_parser = count, allow_hyphen_values = true)]
     test_sessions: Option<usize>,
     /// Frames per session (default: the skeleton's, 900 for rodent).
-    #[arg(long)]
+    #[arg(long, value_parser = count, allow_hyphen_values = true)]
     frames: Option<usize>,
     /// Number of cameras (>= 2).
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 4, value_parser = count, allow_hyphen_values = true)]
     cameras: usize,
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = "128x128", allow_hyphen_values = true)]
     size: String,
     /// Random seed; the same seed and version give byte-identical files.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = seed, allow_hyphen_values = true)]
     seed: u64,
     /// Add lens distortion to the cameras.
     #[arg(long)]
     distortion: bool,
     /// Arena side in world units (default: the skeleton's, 1000 mm for rodent, 7500 mm for human).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     arena: Option<f64>,
     /// Frame outputs.
     #[arg(long, value_enum, default_value = "png")]
@@ -57,6 +63,42 @@ pub struct Args {
     /// Output folder (default: `synth-<skeleton>`).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+/// A count given on the command line: a whole number, with a message for what is not.
+fn count(text: &str) -> Result<usize, String> {
+    let trimmed = text.trim();
+    if let Ok(n) = trimmed.parse::<usize>() {
+        return Ok(n);
+    }
+    Err(match trimmed.parse::<f64>() {
+        Ok(v) if v < 0.0 => format!("`{text}` is negative: give a whole number"),
+        Ok(v) if v.fract() != 0.0 => format!("`{text}` is not a whole number"),
+        Ok(_) => format!("`{text}` is too large"),
+        Err(_) => format!("`{text}` is not a whole number"),
+    })
+}
+
+/// A seed: a whole number from 0 to 2^64 - 1.
+fn seed(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .map_err(|_| format!("`{text}` is not a seed (a whole number from 0 to 2^64 - 1)"))
+}
+
+/// Bytes free for an unprivileged writer on the file system of `path` (its nearest existing
+/// ancestor); `None` when that is not known.
+fn free_disk_bytes(path: &Path) -> Option<u128> {
+    use std::os::unix::ffi::OsStrExt;
+    let absolute = std::path::absolute(path).ok()?;
+    let existing = absolute.ancestors().find(|p| p.exists())?;
+    let name = std::ffi::CString::new(existing.as_os_str().as_bytes()).ok()?;
+    // SAFETY: statvfs writes only into the struct it is given; the name is NUL-terminated.
+    let mut stat: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(name.as_ptr(), &mut stat) } != 0 {
+        return None;
+    }
+    Some(u128::from(stat.f_bavail) * u128::from(stat.f_frsize))
 }
 
 /// The generator settings of these arguments.
@@ -85,8 +127,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map_or("custom".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from(format!("synth-{stem}"))
     });
+    let estimate = data::synth::estimate(&config)?;
+    if let Some(free) = free_disk_bytes(&out) {
+        // An existing folder replaced with --force frees its space only at the end.
+        if estimate.disk_bytes > free {
+            bail!(
+                "{}: {} frame sets of {} images need about {} of disk ({}), the file system \
+                 there has {} free: use fewer --sessions, --frames or --cameras, or a smaller --size",
+                out.display(),
+                estimate.frame_sets,
+                config.cameras,
+                human_bytes(estimate.disk_bytes),
+                match (config.png, config.video) {
+                    (true, true) => "PNG frames and videos",
+                    (true, false) => "PNG frames",
+                    _ => "videos",
+                },
+                human_bytes(free)
+            );
+        }
+    }
+    eprintln!("generating {}: {}", out.display(), estimate.describe());
     let started = Instant::now();
     let generator = data::synth::Generator::new(&config)?;
+    let stop = stop_flag();
     let bar = ProgressBar::new((config.sessions * generator.frames) as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -96,9 +160,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     bar.set_message(format!("rendering {} views", generator.rig.len()));
-    let summary = generator
-        .write(&out, args.force, &|done, _| bar.set_position(done))
-        .with_context(|| format!("generating {}", out.display()))?;
+    let written = generator.write_until(&out, args.force, &|done, _| bar.set_position(done), stop);
+    if stop.load(Ordering::SeqCst) {
+        bar.abandon();
+        eprintln!(
+            "interrupted: {} was not written (nothing half-written is left)",
+            out.display()
+        );
+        return Err(Interrupted.into());
+    }
+    let summary = written.with_context(|| format!("generating {}", out.display()))?;
     bar.finish_and_clear();
     println!(
         "wrote {}: {} ({} joints), {} train + {} test sessions of {} frames, {} cameras at {}x{}, in {:.1} s",

@@ -13,10 +13,10 @@ use pose::{write_pose_csv, PoseSequence};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 /// Frames rendered in parallel before they are handed to the video encoders.
-const CHUNK: usize = 64;
+pub(super) const CHUNK: usize = 64;
 
 impl Generator {
     /// Writes the dataset to `out` (which must not exist unless `overwrite`); `progress` gets
@@ -27,14 +27,37 @@ impl Generator {
         overwrite: bool,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<SynthSummary, DataError> {
+        self.write_until(out, overwrite, progress, &AtomicBool::new(false))
+    }
+
+    /// [`Generator::write`] that gives up when `stop` is set (checked between batches of
+    /// frames): the staging folder is removed and `out` is left as it was; the error is an
+    /// I/O error of kind `Interrupted` naming `out`.
+    pub fn write_until(
+        &self,
+        out: &Path,
+        overwrite: bool,
+        progress: &(dyn Fn(u64, u64) + Sync),
+        stop: &AtomicBool,
+    ) -> Result<SynthSummary, DataError> {
         if out.exists() && !overwrite {
             return Err(DataError::Config(format!(
                 "{} already exists (choose another folder, or allow overwriting: `--force`)",
                 out.display()
             )));
         }
+        if out.exists() && !out.is_dir() {
+            return Err(DataError::Config(format!(
+                "{} is a file, not a dataset folder: choose another --out",
+                out.display()
+            )));
+        }
         let staging = files::StagedDir::new(out)?;
-        let summary = self.write_into(staging.path(), progress)?;
+        let written = self.write_into(staging.path(), progress, stop);
+        if stop.load(Ordering::SeqCst) {
+            return Err(interrupted(out));
+        }
+        let summary = written?;
         staging.commit()?;
         Ok(SynthSummary {
             root: out.to_path_buf(),
@@ -46,6 +69,7 @@ impl Generator {
         &self,
         root: &Path,
         progress: &(dyn Fn(u64, u64) + Sync),
+        stop: &AtomicBool,
     ) -> Result<SynthSummary, DataError> {
         let mkdir = |p: &Path| std::fs::create_dir_all(p).map_err(|e| DataError::io(p, e));
         mkdir(&root.join("calibration"))?;
@@ -67,7 +91,13 @@ impl Generator {
                 &project::ground_truth_path(root, &name),
                 &self.ground_truth(&motion),
             )?;
-            self.write_session_frames(root, &name, &subject, &motion, &done, total, progress)?;
+            let frames = SessionFrames {
+                root,
+                session: &name,
+                subject: &subject,
+                motion: &motion,
+            };
+            self.write_session_frames(&frames, &done, total, progress, stop)?;
             if index == 0 {
                 for t in sheet_frames(self.frames) {
                     sheet_rows.push(self.render_frame(&subject, &motion, t));
@@ -154,17 +184,20 @@ impl Generator {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn write_session_frames(
         &self,
-        root: &Path,
-        session: &str,
-        subject: &Subject,
-        motion: &Motion,
+        frames: &SessionFrames,
         done: &AtomicU64,
         total: u64,
         progress: &(dyn Fn(u64, u64) + Sync),
+        stop: &AtomicBool,
     ) -> Result<(), DataError> {
+        let SessionFrames {
+            root,
+            session,
+            subject,
+            motion,
+        } = *frames;
         let names = self.rig.names();
         let dirs: Vec<PathBuf> = names
             .iter()
@@ -188,6 +221,9 @@ impl Generator {
             }
         }
         for start in (0..self.frames).step_by(CHUNK) {
+            if stop.load(Ordering::SeqCst) {
+                return Err(interrupted(root));
+            }
             let end = (start + CHUNK).min(self.frames);
             let sets = (start..end)
                 .into_par_iter()
@@ -216,4 +252,24 @@ impl Generator {
             .into_iter()
             .try_for_each(|video| video.finish().map(drop))
     }
+}
+
+/// One session's frames to write.
+#[derive(Clone, Copy)]
+struct SessionFrames<'a> {
+    root: &'a Path,
+    session: &'a str,
+    subject: &'a Subject,
+    motion: &'a Motion,
+}
+
+/// The error of a generation stopped by its caller.
+fn interrupted(out: &Path) -> DataError {
+    DataError::io(
+        out,
+        std::io::Error::new(
+            std::io::ErrorKind::Interrupted,
+            "stopped before the dataset was complete; nothing was written",
+        ),
+    )
 }

@@ -78,11 +78,33 @@ pub(crate) fn parse_table(text: &str, path: &Path) -> Result<Table, CalibError> 
             path: path.to_path_buf(),
         });
     }
-    text.parse::<Table>().map_err(|e| CalibError::Syntax {
-        path: path.to_path_buf(),
-        problem: format!("not valid TOML: {}", e.message()),
-        source: Some(Box::new(e)),
+    text.parse::<Table>().map_err(|e| {
+        let place = e
+            .span()
+            .map(|span| {
+                let (line, column) = line_and_column(text, span.start);
+                format!("line {line}, column {column}: ")
+            })
+            .unwrap_or_default();
+        CalibError::Syntax {
+            path: path.to_path_buf(),
+            problem: format!("not valid TOML: {place}{}", e.message().trim_end()),
+            source: Some(Box::new(e)),
+        }
     })
+}
+
+/// The 1-based line and column (in characters) of byte `offset` of `text` (clamped to the
+/// text, and to the character boundary at or before it).
+pub(crate) fn line_and_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, before[line_start..].chars().count() + 1)
 }
 
 /// The camera sections of a parsed calibration: every table except `[metadata]`.
@@ -207,6 +229,21 @@ error = 0.41
             b.distortion,
             Distortion::Fisheye([0.05, -0.01, 0.002, 0.0003])
         );
+    }
+
+    #[test]
+    fn syntax_errors_give_the_line_and_column() {
+        let text = "[cam_0]\nname = \"A\"\nsize = [1, 2\nmatrix = 3\n";
+        let error = from_toml_str(text, Path::new("calibration.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.starts_with("calibration.toml: not valid TOML: line 3, column")
+                || error.starts_with("calibration.toml: not valid TOML: line 4, column"),
+            "{error}"
+        );
+        assert_eq!(line_and_column("ab\ncdé\nx", 7), (2, 4));
+        assert_eq!(line_and_column("ab", 99), (1, 3));
     }
 
     #[test]
