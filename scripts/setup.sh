@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what bkind3d needs on a fresh Debian machine (idempotent, quick when done already):
 # libtorch 2.11 from the PyPI torch wheel into .venv, Debian's ffmpeg and libhdf5-dev (the h36m
-# layout's HDF5 reader), then builds the binary.
+# layout's HDF5 reader) and chromium (the report test), then builds the binary.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -11,16 +11,17 @@ if ! grep -q "^__version__ = '$TORCH_VERSION" "$TORCH_VERSION_FILE" 2>/dev/null;
     echo "setup: installing libtorch $TORCH_VERSION (PyPI torch wheel, ~1.2 GB) into .venv"
     python3 -m venv .venv
     # --no-deps: the CPU build needs only the wheel's libraries plus the CUDA runtime stubs they link.
-    .venv/bin/pip install --quiet --no-deps "torch==$TORCH_VERSION" nvidia-cuda-runtime nvidia-cuda-cupti
+    .venv/bin/pip install --quiet --no-cache-dir --no-deps "torch==$TORCH_VERSION" nvidia-cuda-runtime nvidia-cuda-cupti
 fi
 
-if ! command -v ffmpeg >/dev/null 2>&1 || ! dpkg -s libhdf5-dev >/dev/null 2>&1; then
-    echo "setup: installing ffmpeg and libhdf5-dev (Debian)"
-    if [ "$(id -u)" = 0 ]; then
-        apt-get update -qq && apt-get install -y -qq ffmpeg libhdf5-dev >/dev/null
-    else
-        sudo apt-get update -qq && sudo apt-get install -y -qq ffmpeg libhdf5-dev >/dev/null
-    fi
+# chromium: the report-page test renders the page in a real browser (skipped without it).
+if ! command -v ffmpeg >/dev/null 2>&1 || ! dpkg -s libhdf5-dev >/dev/null 2>&1 \
+    || ! command -v chromium >/dev/null 2>&1; then
+    echo "setup: installing ffmpeg, libhdf5-dev and chromium (Debian)"
+    SUDO=""
+    [ "$(id -u)" = 0 ] || SUDO=sudo
+    $SUDO apt-get update -qq
+    $SUDO apt-get install -y -qq --no-install-recommends ffmpeg libhdf5-dev chromium >/dev/null
 fi
 
 source scripts/env.sh

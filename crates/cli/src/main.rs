@@ -35,6 +35,8 @@ enum Command {
     Evaluate(commands::evaluate::Args),
     /// Write an HTML report with plots and overlays for a run.
     Report(commands::report::Args),
+    /// Write videos with the predicted keypoints and skeleton drawn (and the 3D skeleton turning).
+    Label(commands::label::Args),
     /// Measure training and inference speed, memory and GFLOP/s of presets.
     Bench(commands::bench::Args),
     /// Inspect, check and convert camera calibrations.
@@ -46,6 +48,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    model::bench::process::use_passive_openmp_wait();
     model::bench::process::return_freed_memory_to_os();
     let cli = Cli::parse();
     let result = match cli.command {
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Command::Predict(args) => commands::predict::run(args),
         Command::Evaluate(args) => commands::evaluate::run(args),
         Command::Report(args) => commands::report::run(args),
+        Command::Label(args) => commands::label::run(args),
         Command::Bench(args) => commands::bench::run(args),
         Command::Calib(command) => commands::calib::run(command),
         Command::Data(command) => commands::data_info::run(command),

@@ -16,10 +16,12 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod label;
 pub mod page;
 pub mod run_report;
 pub mod score;
 
 pub use error::ReportError;
+pub use label::{label_run, write_labelled_videos, LabelError, LabelOptions, LabelRun, LabelStyle};
 pub use run_report::{write_run_report, RunReportOptions, RunReportSummary};
 pub use score::score_dataset;

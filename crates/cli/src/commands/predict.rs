@@ -1,11 +1,14 @@
 //! `bkind3d predict`: 3D keypoints for every frame of every session of a dataset with a
-//! trained run, from all or some of the cameras (`model::predict_run`): per session an anipose
-//! pose-3d CSV and an `.npz`, the discovered `skeleton.toml` and a `manifest.toml`.
+//! trained run, from all or some of the cameras (`model::predictions::predict_run_as`): per
+//! session the `--format`s asked for (by default an anipose pose-3d CSV and an `.npz`; also an
+//! NWB file with ndx-pose, a DeepLabCut-3D CSV), the discovered `skeleton.toml` and a
+//! `manifest.toml`.
 
 use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::Result;
-use model::{predict_run, PredictRun, RunConfig};
+use model::predictions::{predict_run_as, Format, Outputs};
+use model::{PredictRun, RunConfig};
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d predict`.
@@ -23,11 +26,20 @@ pub struct Args {
     /// Output folder (default: RUN/predictions).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Files to write per session, comma-separated: anipose (<session>.csv, the pose-3d CSV
+    /// keypoint-MoSeq reads), npz (<session>.npz, what evaluate and report read), nwb
+    /// (<session>.nwb, NWB with ndx-pose), dlc3d (dlc3d/<session>.csv, DeepLabCut-3D).
+    #[arg(long, value_delimiter = ',', default_value = "anipose,npz", value_parser = parse_format)]
+    format: Vec<Format>,
     /// Where to run the network.
     #[arg(long, value_enum, default_value_t)]
     device: Device,
     #[command(flatten)]
     data_args: DataArgs,
+}
+
+fn parse_format(text: &str) -> Result<Format, String> {
+    text.parse()
 }
 
 /// Runs `bkind3d predict`.
@@ -41,16 +53,26 @@ pub fn run(args: Args) -> Result<()> {
         out: args.out.clone(),
         batch_size: model::predictions::BATCH,
     };
-    let predicted = predict_run(
+    let outputs = Outputs {
+        formats: args.format.clone(),
+    };
+    let predicted = predict_run_as(
         &request,
+        &outputs,
         args.device.resolve()?,
         &mut progress::announce_prediction,
         &mut progress::callback("predicting", "frame sets"),
     )?;
+    let formats: Vec<&str> = Format::ALL
+        .iter()
+        .filter(|f| args.format.contains(f))
+        .map(|f| f.name())
+        .collect();
     eprintln!(
-        "wrote keypoints of {} session(s) to {}",
+        "wrote keypoints of {} session(s) to {} ({})",
         predicted.sessions.len(),
-        predicted.out.display()
+        predicted.out.display(),
+        formats.join(", ")
     );
     Ok(())
 }
