@@ -4,10 +4,11 @@
 
 use model::bench::process;
 use model::bench::ring_rig;
+use model::loss::config::VggInput;
 use model::loss::perceptual::Vgg16;
 use model::network::decoder::Decoder;
 use model::network::encoder::Encoder;
-use model::network::head::GeometryHead;
+use model::network::head::{GeometryHead, HeadOptions};
 use model::network::v2v::V2v;
 use model::preset::Preset;
 use model::volume::cameras::CameraTensors;
@@ -35,6 +36,7 @@ fn time_stage<F: Fn() -> Tensor>(name: &str, f: F) {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    process::use_passive_openmp_wait();
     process::return_freed_memory_to_os();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().map_or("paper", String::as_str);
@@ -44,22 +46,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let vs = nn::VarStore::new(d);
     let s = m.input_size as i64;
     let views = 4;
-    let encoder = Encoder::new(&(vs.root() / "enc"), &m.encoder);
+    let encoder = Encoder::new(&(vs.root() / "enc"), &m.encoder)?;
     let widths = encoder.widths();
+    let init = nn::init::DEFAULT_KAIMING_UNIFORM;
     let head = GeometryHead::new(
         &(vs.root() / "head"),
         widths,
         m.head_width,
         m.heatmap_channels,
+        HeadOptions {
+            kind: m.head,
+            init,
+            stride4_centre: encoder.stride4_centre(),
+        },
     );
     let v2v = V2v::new(
         &(vs.root() / "v2v"),
         &m.v2v,
         m.heatmap_channels,
         m.keypoints,
+        m.conv_init,
     );
-    let decoder = Decoder::new(&(vs.root() / "dec"), widths[3], 2, &m.decoder_widths);
-    let vgg = Vgg16::load(d)?;
+    let decoder = Decoder::new(
+        &(vs.root() / "dec"),
+        widths[3],
+        2,
+        &m.decoder_widths,
+        &m.decoder,
+        init,
+    );
+    let vgg = Vgg16::load_with(d, preset.loss.vgg_input == VggInput::Imagenet)?;
     let images = Tensor::rand([2 * views, 3, s, s], (Kind::Float, d));
     time_stage("encoder", || {
         encoder
@@ -121,11 +137,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .set_requires_grad(true);
     let pairs = keypoint_pairs(m.keypoints);
     let weights = Tensor::ones([pairs.len() as i64], (Kind::Float, d)).set_requires_grad(true);
+    let visible = Tensor::ones([2, views, m.keypoints as i64], (Kind::Bool, d));
     time_stage("edges", || {
         (0..5)
             .map(|i| {
                 let g = s / (32 >> i);
-                edge_maps(&kp, &pairs, &weights, (g, g), m.edge_variances[i]).mean(Kind::Float)
+                edge_maps(&kp, &visible, &pairs, &weights, (g, g), m.edge_variances[i])
+                    .mean(Kind::Float)
             })
             .sum::<Tensor>()
     });

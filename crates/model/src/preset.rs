@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 /// The embedded presets: (name, TOML text).
 const PRESETS: &[(&str, &str)] = &[
     ("paper", include_str!("presets/paper.toml")),
+    ("fast", include_str!("presets/fast.toml")),
     ("cpu-small", include_str!("presets/cpu-small.toml")),
+    ("cpu-small-vgg", include_str!("presets/cpu-small-vgg.toml")),
     ("smoke", include_str!("presets/smoke.toml")),
 ];
 
@@ -120,6 +122,12 @@ pub struct OptimizerConfig {
     pub eps: f64,
 }
 
+/// `train.clip_edges` of a configuration that does not name it: what every run did before
+/// the option existed.
+fn clip_edges_before() -> bool {
+    true
+}
+
 /// Hyper-parameters of the training loop.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -137,6 +145,11 @@ pub struct TrainConfig {
     pub constraints_after_epochs: f64,
     /// Largest total gradient L2 norm; larger gradients are scaled down to it.
     pub grad_clip: f64,
+    /// Whether the edge weights' gradients count in the clipped norm (and are scaled with
+    /// it). The authors clip the network alone (`false`); runs from before this option
+    /// clipped both.
+    #[serde(default = "clip_edges_before")]
+    pub clip_edges: bool,
     /// A checkpoint every this many steps (and always at the end).
     pub checkpoint_every: u64,
     /// Optimizer of the network weights.

@@ -141,14 +141,29 @@ fn edge_renderer_draws_at_the_projection() {
     let world = Tensor::from_slice(&[p.x, p.y, p.z]).view([1, 1, 3]);
     // A zero-length segment (both ends at the projected point) and a blob, at full and
     // quarter resolution: their centroids are the point's pixel in that grid.
-    let projected = project_points(&world, &cams).normalized;
+    let projection = project_points(&world, &cams);
+    let projected = projection.normalized;
+    let seen = projection.visible;
+    assert_eq!(
+        seen.all().int64_value(&[]),
+        1,
+        "every camera sees the point"
+    );
     let ends = projected.repeat([1, 1, 2, 1]);
+    let both_seen = seen.repeat([1, 1, 2]);
     let weights = Tensor::from_slice(&[1.0f64]);
     for extent in [INPUT as i64, INPUT as i64 / 4] {
         // sigma of 1.5 pixels: the sampled Gaussian's centroid is exact to ~1e-9.
         let variance = (3.0 / extent as f64).powi(2);
-        let edges = edge_maps(&ends, &[(0, 1)], &weights, (extent, extent), variance);
-        let blobs = point_maps(&projected, (extent, extent), variance);
+        let edges = edge_maps(
+            &ends,
+            &both_seen,
+            &[(0, 1)],
+            &weights,
+            (extent, extent),
+            variance,
+        );
+        let blobs = point_maps(&projected, &seen, (extent, extent), variance);
         for (v, e) in expected(&rig).iter().enumerate() {
             for map in [
                 edges.get(0).get(v as i64).get(0),
@@ -176,7 +191,8 @@ fn edge_map_equals_brute_force_point_to_segment_distance() {
     let pairs = [(0, 1), (0, 2), (1, 2)];
     let weights = Tensor::from_slice(&[0.9, 0.4, 1.7]);
     let (h, w, variance) = (9i64, 12i64, 0.05);
-    let map = edge_maps(&keypoints, &pairs, &weights, (h, w), variance);
+    let seen = Tensor::ones([1, 1, 3], (Kind::Bool, Device::Cpu));
+    let map = edge_maps(&keypoints, &seen, &pairs, &weights, (h, w), variance);
     let k = |j: usize, a: usize| keypoints.double_value(&[0, 0, j as i64, a as i64]);
     for y in 0..h {
         for x in 0..w {

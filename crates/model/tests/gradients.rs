@@ -107,15 +107,16 @@ fn edge_map_gradient_wrt_keypoints_and_weights() {
     let pixel_weights = random(&[1, 2, 1, 6, 7], 7);
     let keypoints = random(&[1, 2, 3, 2], 8) * 1.6 - 0.8;
     let edge_weights = random(&[3], 9) + 0.5;
+    let seen = Tensor::ones([1, 2, 3], (Kind::Bool, Device::Cpu));
     check("edges/keypoints", &keypoints, |k| {
-        (edge_maps(k, &pairs, &edge_weights, (6, 7), 0.1) * &pixel_weights).sum(Kind::Double)
+        (edge_maps(k, &seen, &pairs, &edge_weights, (6, 7), 0.1) * &pixel_weights).sum(Kind::Double)
     });
     check("edges/weights", &edge_weights, |w| {
-        (edge_maps(&keypoints, &pairs, w, (6, 7), 0.1) * &pixel_weights).sum(Kind::Double)
+        (edge_maps(&keypoints, &seen, &pairs, w, (6, 7), 0.1) * &pixel_weights).sum(Kind::Double)
     });
     let blob_weights = random(&[1, 2, 3, 6, 7], 10);
     check("points", &keypoints, |k| {
-        (point_maps(k, (6, 7), 0.05) * &blob_weights).sum(Kind::Double)
+        (point_maps(k, &seen, (6, 7), 0.05) * &blob_weights).sum(Kind::Double)
     });
 }
 

@@ -3,10 +3,13 @@
 //! the converted VGG16 against the numpy fixture; the edge renderer's memory.
 
 use model::bench::ring_rig;
-use model::loss::config::LossConfig;
+use model::loss::config::{LossConfig, VggInput};
 use model::loss::perceptual::{tap_index, Vgg16};
 use model::loss::{LengthAverages, Losses};
-use model::network::config::{Bottleneck, CubeMode, EncoderConfig, ModelConfig, V2vConfig};
+use model::network::config::{
+    Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig, HeadKind, ModelConfig,
+    V2vConfig,
+};
 use model::network::{Bkind3d, FramePair};
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::edge_maps;
@@ -20,6 +23,7 @@ fn config(bottleneck: Bottleneck) -> ModelConfig {
             widths: vec![8, 8, 16, 16],
             blocks: vec![1, 1, 1, 1],
         },
+        head: HeadKind::Fpn,
         head_width: 8,
         heatmap_channels: 4,
         volume_side: 8,
@@ -27,19 +31,26 @@ fn config(bottleneck: Bottleneck) -> ModelConfig {
         v2v: V2vConfig {
             front_kernel: 3,
             front_width: None,
+            front_blocks: 1,
             widths: vec![4, 8],
+            middle_blocks: 1,
+            back_layers: 1,
             recompute: false,
         },
         softargmax_multiplier: 1.0,
         bottleneck,
         edge_variances: vec![0.1, 0.1, 0.01, 0.01, 0.001],
         decoder_widths: vec![16, 16, 8, 8, 4],
+        decoder: DecoderLayout::default(),
+        edge_init: EdgeInit::Constant(1.0),
+        conv_init: ConvInit::Kaiming,
     }
 }
 
 fn loss_config() -> LossConfig {
     LossConfig {
         perceptual_layers: vec!["relu1_2".into(), "relu2_2".into()],
+        vgg_input: VggInput::Imagenet,
         perceptual_weights: vec![1.0, 0.5],
         pixel_weight: 1.0,
         w_sep: 1.0,
@@ -246,7 +257,9 @@ fn vgg16_matches_the_numpy_fixture() {
     let image = (phase.sin() * (&h * &w * (0.11 / side as f64)).cos()) * 0.5 + 0.5;
     let image = image.to_kind(Kind::Float).unsqueeze(0);
     let vgg = Vgg16::load(Device::Cpu).unwrap();
-    let names = ["relu1_2", "relu2_2", "relu3_2", "relu4_2"];
+    let names = [
+        "relu1_2", "relu2_2", "relu3_2", "relu3_3", "relu4_2", "relu4_3", "relu5_2", "relu5_3",
+    ];
     let taps: Vec<usize> = names.iter().map(|n| tap_index(n).unwrap()).collect();
     let features = vgg.features(&image, &taps);
     for (name, feature) in names.iter().zip(&features) {
@@ -304,7 +317,8 @@ fn edge_maps_memory_grows_as_pairs_h_w() {
     // (34 GB); the closed form needs a few pairs x H x W = 4.2e6-float tensors.
     let keypoints = Tensor::from_slice(&[-0.5f32, -0.5, 0.5, 0.25]).view([1, 1, 2, 2]);
     let weights = Tensor::from_slice(&[2.0f32]);
-    let map = edge_maps(&keypoints, &[(0, 1)], &weights, (2048, 2048), 0.001);
+    let seen = Tensor::ones([1, 1, 2], (Kind::Bool, Device::Cpu));
+    let map = edge_maps(&keypoints, &seen, &[(0, 1)], &weights, (2048, 2048), 0.001);
     assert_eq!(map.size(), [1, 1, 1, 2048, 2048]);
     // On the segment (its midpoint (0, -0.125) is pixel (1023.5, 895.5)) the map is ~w.
     let on_line = map.double_value(&[0, 0, 0, 895, 1023]);

@@ -136,8 +136,9 @@ pub fn run(
             cams_tk: &cams,
         };
         losses.backpropagate(&net, &pair, true, &mut lengths)?;
+        let edges = edge_optimizer.params().filter(|_| preset.train.clip_edges);
         clip_grad_norm(
-            network_optimizer.params().chain(edge_optimizer.params()),
+            network_optimizer.params().chain(edges),
             preset.train.grad_clip,
         );
         network_optimizer.step();

@@ -1,5 +1,54 @@
 //! Facts about this process for the benchmarks: resident memory (now and peak, with a
-//! reset) and CPU time, from Linux `/proc/self`; and giving freed tensor memory back.
+//! reset) and CPU time, from Linux `/proc/self`; giving freed tensor memory back; and the
+//! OpenMP wait policy that keeps a shared machine from slowing libtorch down 5x.
+
+/// Set in the environment of a process [`use_passive_openmp_wait`] re-executed.
+pub const PASSIVE_OPENMP_MARKER: &str = "BKIND3D_OPENMP_PASSIVE";
+
+/// The environment that [`use_passive_openmp_wait`] adds, or `None` when the process must
+/// run as it is: the user chose a policy (`OMP_WAIT_POLICY`, `GOMP_SPINCOUNT`), or this is
+/// already the re-executed process.
+pub fn passive_openmp_environment(
+    get: impl Fn(&str) -> Option<std::ffi::OsString>,
+) -> Option<[(&'static str, &'static str); 2]> {
+    let chosen = ["OMP_WAIT_POLICY", "GOMP_SPINCOUNT", PASSIVE_OPENMP_MARKER]
+        .iter()
+        .any(|key| get(key).is_some());
+    (!chosen).then_some([("OMP_WAIT_POLICY", "PASSIVE"), (PASSIVE_OPENMP_MARKER, "1")])
+}
+
+/// libtorch's OpenMP runtime (GNU libgomp, bundled with the PyPI wheel, also driving MKL
+/// and oneDNN) lets a thread that has finished its share of a parallel region spin for
+/// 300,000 iterations before sleeping. On a machine where another job runs, the spinning
+/// threads take the cores the other job's threads (and this process's own late thread, which
+/// the region waits for) need: measured on this 2-core machine with two other 2-thread
+/// trainings running, `bkind3d bench --preset cpu-small` took 6.7-8.9 s per step by default
+/// and 1.5-2.0 s with `OMP_WAIT_POLICY=PASSIVE` (threads sleep at once), inference 2-9
+/// against 42-89 frame sets per second. libgomp reads its environment when the library
+/// loads, before `main`, so the policy cannot be set from inside the process: this
+/// re-executes the current program with `OMP_WAIT_POLICY=PASSIVE` (and a marker) when
+/// neither it nor `GOMP_SPINCOUNT` is set, and returns when it did not re-execute (already
+/// done, the user chose a policy, or the re-execution failed: then it runs unchanged).
+/// Call it first in `main`, before anything reads the arguments.
+pub fn use_passive_openmp_wait() {
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        let Some(environment) = passive_openmp_environment(|key| std::env::var_os(key)) else {
+            return;
+        };
+        let Ok(program) = std::env::current_exe() else {
+            return;
+        };
+        let mut args = std::env::args_os();
+        let mut command = std::process::Command::new(program);
+        if let Some(name) = args.next() {
+            command.arg0(name);
+        }
+        // `exec` only returns on failure; the process then goes on as it is.
+        let _ = command.args(args).envs(environment).exec();
+    }
+}
 
 /// glibc serves blocks below its mmap threshold from heaps it seldom shrinks, and raises
 /// that threshold (up to 32 MiB) whenever a large block is freed, so one step's freed
@@ -53,6 +102,17 @@ fn status_mib(key: &str) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn passive_openmp_is_added_only_where_nobody_chose_a_policy() {
+        let none = |_: &str| None;
+        let added = passive_openmp_environment(none).unwrap();
+        assert!(added.contains(&("OMP_WAIT_POLICY", "PASSIVE")));
+        for key in ["OMP_WAIT_POLICY", "GOMP_SPINCOUNT", PASSIVE_OPENMP_MARKER] {
+            let set = |k: &str| (k == key).then(|| std::ffi::OsString::from("1"));
+            assert!(passive_openmp_environment(set).is_none(), "{key}");
+        }
+    }
 
     #[test]
     fn peak_follows_a_large_allocation_and_resets() {

@@ -4,12 +4,28 @@ use crate::network::config::positive;
 use crate::ModelError;
 use serde::{Deserialize, Serialize};
 
+/// How the structure maps enter the perceptual loss's VGG16.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VggInput {
+    /// ImageNet mean/std normalized, as the network was trained.
+    #[default]
+    Imagenet,
+    /// As they are (values in [0, 2]), as the authors feed their VGG19; their 1/scale
+    /// weights are for features of this input.
+    Raw,
+}
+
 /// Weights and shapes of the losses.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LossConfig {
-    /// VGG16 layers of the perceptual loss, among relu1_2, relu2_2, relu3_2, relu4_2.
+    /// VGG16 layers of the perceptual loss, among relu1_2, relu2_2, relu3_2, relu3_3,
+    /// relu4_2, relu4_3, relu5_2, relu5_3.
     pub perceptual_layers: Vec<String>,
+    /// What the loss's VGG16 sees (absent: `imagenet`).
+    #[serde(default)]
+    pub vgg_input: VggInput,
     /// Weight of each layer's feature MSE (the authors' 1 / fixed scale), same order.
     pub perceptual_weights: Vec<f64>,
     /// Weight of the pixel MSE between target and reconstruction.

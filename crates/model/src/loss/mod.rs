@@ -6,7 +6,7 @@ pub mod config;
 pub mod perceptual;
 pub mod ssim;
 
-use crate::loss::config::LossConfig;
+use crate::loss::config::{LossConfig, VggInput};
 use crate::loss::perceptual::{tap_index, Vgg16};
 use crate::loss::ssim::frame_pair_target;
 use crate::network::{Bkind3d, FramePair, TrainOutput};
@@ -89,7 +89,7 @@ impl Losses {
             .collect();
         taps.sort_unstable();
         Ok(Losses {
-            vgg: Vgg16::load(device)?,
+            vgg: Vgg16::load_with(device, config.vgg_input == VggInput::Imagenet)?,
             taps,
             config: config.clone(),
         })

@@ -3,13 +3,24 @@
 use crate::ModelError;
 use serde::{Deserialize, Serialize};
 
-/// Appearance encoder Phi. Both produce a feature pyramid at strides 4, 8, 16, 32.
+/// Appearance encoder Phi. All produce a feature pyramid at strides 4, 8, 16, 32.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum EncoderConfig {
     /// ResNet-50 (bottleneck blocks 3, 4, 6, 3; pyramid widths 256, 512, 1024, 2048),
     /// randomly initialized (no ImageNet ResNet weights ship offline).
     Resnet50 {},
+    /// The 13 ImageNet VGG16 convolutions the perceptual loss embeds, as trainable variables
+    /// started from those weights; the pyramid is relu3_3 (256 channels, stride 4), relu4_3
+    /// (512, stride 8), relu5_3 (512, stride 16) and its 2x2 max pool (512, stride 32).
+    /// Inputs are ImageNet-normalized inside, like the loss's.
+    Vgg16 {
+        /// VGG blocks (of 5: conv1_x .. conv5_x) kept frozen at their ImageNet values,
+        /// finest first: 0 fine-tunes every convolution (the default), 5 freezes the encoder.
+        /// Frozen blocks below the first trained one also cost no backward pass.
+        #[serde(default)]
+        frozen_blocks: usize,
+    },
     /// A small residual CNN: a stride-2 stem then one stride-2 stage per entry of `widths`
     /// (4 entries: the pyramid widths), `blocks` basic residual blocks per stage.
     Small {
@@ -40,13 +51,112 @@ pub struct V2vConfig {
     /// `widths[0]` (V2V-PoseNet: 16); absent: `widths[0]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub front_width: Option<usize>,
+    /// Residual blocks after that convolution at the finest level (the first one widens
+    /// to `widths[0]`; V2V-PoseNet and the authors: 3; absent: 1).
+    #[serde(default = "one")]
+    pub front_blocks: usize,
     /// Channel widths per resolution level, finest first; one max-pool between levels.
     pub widths: Vec<usize>,
+    /// Residual blocks at the deepest level (the authors: 2, their `mid_res` and
+    /// `decoder_res5`; absent: 1).
+    #[serde(default = "one")]
+    pub middle_blocks: usize,
+    /// 1x1x1 convolution + batch norm + ReLU layers before the output convolution (the
+    /// authors: 2; absent: 1).
+    #[serde(default = "one")]
+    pub back_layers: usize,
     /// Training keeps no activations of the unprojection, view aggregation and V2V: they
     /// are recomputed stage by stage in the backward pass (one more forward of those
     /// stages per step, for about 1.5 GB less at the paper's 64^3 cube).
     #[serde(default)]
     pub recompute: bool,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// The geometry head Psi (a feature pyramid over the encoder's four levels).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HeadKind {
+    /// A plain feature pyramid (the `fast` and CPU presets): 1x1 conv + batch norm laterals,
+    /// top-down bilinear upsampling and sums, then a 3x3 conv + batch norm + ReLU and a 3x3
+    /// conv to C.
+    #[default]
+    Fpn,
+    /// The authors' GlobalNet (from CPN): 1x1 conv + batch norm + ReLU laterals; the top-down
+    /// path upsampled 2x then a 1x1 conv + batch norm; at the finest level a 1x1 conv + batch
+    /// norm + ReLU and a 1x1 conv to C (without the authors' padding of that 1x1 convolution,
+    /// which rings the maps with zeros, and with pixel-centre upsampling, see docs/fidelity.md).
+    Globalnet,
+}
+
+/// Order of the operations in a reconstruction-decoder block.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DecoderOrder {
+    /// Concatenate the drawings, convolve at the block's input size, then upsample 2x (ours,
+    /// the `fast` decoder: 4x fewer convolution positions).
+    #[default]
+    ConvThenUpsample,
+    /// Concatenate the drawings, upsample 2x, then convolve at the new size (the paper's
+    /// table and the authors' code).
+    UpsampleThenConv,
+}
+
+/// Layout of the reconstruction decoder's blocks and output layer (its widths are
+/// `decoder_widths`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DecoderLayout {
+    /// Where the upsampling sits in a block.
+    pub order: DecoderOrder,
+    /// 3x3 conv + batch norm + ReLU layers per block (the paper's table: 1, the authors: 2).
+    pub convs: usize,
+    /// Kernel side of the output convolution to the one-channel prediction (the authors: 1).
+    pub output_kernel: usize,
+}
+
+impl Default for DecoderLayout {
+    fn default() -> Self {
+        DecoderLayout {
+            order: DecoderOrder::ConvThenUpsample,
+            convs: 1,
+            output_kernel: 3,
+        }
+    }
+}
+
+/// How the learned per-pair edge weights start (raw values; the drawn weight is their
+/// softplus, a pair is active while its raw weight is > 0).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum EdgeInit {
+    /// Every raw weight the same value (1.0: softplus 1.31, every pair active).
+    Constant(f64),
+    /// Drawn from N(0, 1), as the authors' `torch.randn`: about half the pairs start inactive.
+    Normal,
+}
+
+impl Default for EdgeInit {
+    fn default() -> Self {
+        EdgeInit::Constant(1.0)
+    }
+}
+
+/// How the convolutions of the head, the V2V and the decoder start (batch-norm scales
+/// always start at 1 and shifts at 0, as in PyTorch).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConvInit {
+    /// tch's default: Kaiming-uniform over the fan-in (ReLU gain), biases 0.
+    #[default]
+    Kaiming,
+    /// The authors': head and decoder 2D convolutions N(0, 0.01); V2V 3D convolutions and
+    /// transposed convolutions Xavier-normal; biases 0. (The encoder keeps Kaiming: the
+    /// authors' is ImageNet-pretrained.)
+    Authors,
 }
 
 /// Where the reconstruction cube is.
@@ -69,6 +179,9 @@ pub struct ModelConfig {
     pub input_size: u32,
     /// The appearance encoder.
     pub encoder: EncoderConfig,
+    /// The geometry head's layout (absent: `fpn`).
+    #[serde(default)]
+    pub head: HeadKind,
     /// Width of the feature-pyramid (GlobalNet) geometry head.
     pub head_width: usize,
     /// Heatmap channels C at 1/4 of the input resolution.
@@ -91,6 +204,15 @@ pub struct ModelConfig {
     pub edge_variances: Vec<f64>,
     /// Output channels of the 5 reconstruction-decoder blocks, coarsest first.
     pub decoder_widths: Vec<usize>,
+    /// Layout of the decoder blocks (absent: one conv before each upsampling, a 3x3 output).
+    #[serde(default)]
+    pub decoder: DecoderLayout,
+    /// Starting raw edge weights (absent: constant 1).
+    #[serde(default)]
+    pub edge_init: EdgeInit,
+    /// Starting convolution weights (absent: tch's Kaiming-uniform).
+    #[serde(default)]
+    pub conv_init: ConvInit,
 }
 
 /// Number of decoder blocks: the encoder's deepest features are at 1/32 of the input.
@@ -111,6 +233,13 @@ impl ModelConfig {
                 return bad("encoder.small needs 4 non-zero widths and 4 block counts".into());
             }
         }
+        if let EncoderConfig::Vgg16 { frozen_blocks } = &self.encoder {
+            if *frozen_blocks > 5 {
+                return bad(format!(
+                    "encoder.vgg16.frozen_blocks is {frozen_blocks}; VGG16 has 5 blocks"
+                ));
+            }
+        }
         if self.keypoints < 2 && self.bottleneck == Bottleneck::Edge {
             return bad("the edge bottleneck needs at least 2 keypoints".into());
         }
@@ -129,6 +258,15 @@ impl ModelConfig {
         }
         if self.v2v.front_kernel.is_multiple_of(2) {
             return bad("v2v.front_kernel must be odd".into());
+        }
+        if self.v2v.front_blocks == 0 || self.v2v.middle_blocks == 0 {
+            return bad("v2v.front_blocks and v2v.middle_blocks must be > 0".into());
+        }
+        if self.decoder.convs == 0 || self.decoder.output_kernel.is_multiple_of(2) {
+            return bad("decoder.convs must be > 0 and decoder.output_kernel odd".into());
+        }
+        if self.decoder_widths.contains(&0) {
+            return bad("decoder_widths must be > 0".into());
         }
         if self.edge_variances.len() != DECODER_BLOCKS
             || self.decoder_widths.len() != DECODER_BLOCKS

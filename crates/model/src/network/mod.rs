@@ -9,10 +9,10 @@ pub mod head;
 pub mod memory;
 pub mod v2v;
 
-use crate::network::config::{Bottleneck, ModelConfig};
+use crate::network::config::{Bottleneck, ConvInit, EdgeInit, ModelConfig};
 use crate::network::decoder::Decoder;
 use crate::network::encoder::Encoder;
-use crate::network::head::GeometryHead;
+use crate::network::head::{GeometryHead, HeadOptions};
 use crate::network::v2v::V2v;
 use crate::volume::cameras::CameraTensors;
 use crate::volume::edges::{edge_maps, keypoint_pairs, point_maps};
@@ -21,9 +21,6 @@ use crate::volume::softargmax::soft_argmax;
 use crate::volume::unproject::{aggregate_views, unproject, VoxelGrid};
 use crate::ModelError;
 use tch::{nn, Tensor};
-
-/// Raw edge weight at initialization: softplus(1) = 1.31, every pair active.
-const INITIAL_RAW_EDGE_WEIGHT: f64 = 1.0;
 
 /// A training batch: frames at t and t+k, `[N, V, 3, H, W]` floats in [0, 1], and the
 /// cameras that saw them (each S = 1 or S = N samples; the same object for both when the
@@ -49,6 +46,10 @@ pub struct KeypointOutput {
     pub normalized: Tensor,
     /// `[N, V, J, 2]` projections, normalized image coordinates.
     pub keypoints_2d: Tensor,
+    /// `[N, V, J]` bool: the view sees the keypoint (in front of the camera, inside the
+    /// valid distortion radius and inside the image); the others draw no edge and get no
+    /// gradient through that view.
+    pub visible: Tensor,
     /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached).
     pub confidence: Tensor,
 }
@@ -133,42 +134,70 @@ pub struct Bkind3d {
 impl Bkind3d {
     /// Builds the network under `vs`; the edge weights live under `vs / "edges"` (their
     /// own optimizer). The configuration must have passed `ModelConfig::validate`.
+    ///
+    /// # Panics
+    ///
+    /// When the embedded VGG16 weights of a `vgg16` encoder fail their SHA-256 check (a
+    /// corrupt build; [`Bkind3d::try_new`] returns that as an error).
     pub fn new(vs: &nn::Path, config: &ModelConfig) -> Self {
-        let encoder = Encoder::new(&(vs / "encoder"), &config.encoder);
+        Self::try_new(vs, config).expect("the embedded VGG16 weights are intact")
+    }
+
+    /// [`Bkind3d::new`], with the embedded weights' check as an error.
+    pub fn try_new(vs: &nn::Path, config: &ModelConfig) -> Result<Self, ModelError> {
+        let encoder = Encoder::new(&(vs / "encoder"), &config.encoder)?;
         let widths = encoder.widths();
+        let init_2d = match config.conv_init {
+            ConvInit::Kaiming => nn::init::DEFAULT_KAIMING_UNIFORM,
+            ConvInit::Authors => nn::Init::Randn {
+                mean: 0.0,
+                stdev: 0.01,
+            },
+        };
+        let edge_init = match config.edge_init {
+            EdgeInit::Constant(value) => nn::Init::Const(value),
+            EdgeInit::Normal => nn::Init::Randn {
+                mean: 0.0,
+                stdev: 1.0,
+            },
+        };
         let drawing = match config.bottleneck {
             Bottleneck::Edge => 2,
             Bottleneck::Point => 2 * config.keypoints,
         };
         let pairs = keypoint_pairs(config.keypoints);
-        Bkind3d {
+        Ok(Bkind3d {
             head: GeometryHead::new(
                 &(vs / "head"),
                 widths,
                 config.head_width,
                 config.heatmap_channels,
+                HeadOptions {
+                    kind: config.head,
+                    init: init_2d,
+                    stride4_centre: encoder.stride4_centre(),
+                },
             ),
             v2v: V2v::new(
                 &(vs / "v2v"),
                 &config.v2v,
                 config.heatmap_channels,
                 config.keypoints,
+                config.conv_init,
             ),
             decoder: Decoder::new(
                 &(vs / "decoder"),
                 widths[3],
                 drawing,
                 &config.decoder_widths,
+                &config.decoder,
+                init_2d,
             ),
-            raw_edges: (vs / "edges").var(
-                "raw",
-                &[pairs.len() as i64],
-                nn::Init::Const(INITIAL_RAW_EDGE_WEIGHT),
-            ),
+            raw_edges: (vs / "edges").var("raw", &[pairs.len() as i64], edge_init),
             pairs,
             encoder,
             config: config.clone(),
-        }
+        })
     }
 
     /// The configuration the network was built from.
@@ -260,10 +289,17 @@ impl Bkind3d {
                 let scale = 32 >> i;
                 let grid = (h / scale, w / scale);
                 let maps = match self.config.bottleneck {
-                    Bottleneck::Edge => {
-                        edge_maps(&both.keypoints_2d, &self.pairs, &weights, grid, variance)
+                    Bottleneck::Edge => edge_maps(
+                        &both.keypoints_2d,
+                        &both.visible,
+                        &self.pairs,
+                        &weights,
+                        grid,
+                        variance,
+                    ),
+                    Bottleneck::Point => {
+                        point_maps(&both.keypoints_2d, &both.visible, grid, variance)
                     }
-                    Bottleneck::Point => point_maps(&both.keypoints_2d, grid, variance),
                 };
                 // [2N, V, E, h, w] -> [N V, 2 E, h, w]: t and t+k side by side per view.
                 let e = maps.size()[2];
@@ -282,6 +318,7 @@ impl Bkind3d {
         let (k_t, k_tk) = split(&both.keypoints);
         let (u_t, u_tk) = split(&both.normalized);
         let (p_t, p_tk) = split(&both.keypoints_2d);
+        let (s_t, s_tk) = split(&both.visible);
         let (c_t, c_tk) = split(&both.confidence);
         Ok(TrainOutput {
             reconstruction,
@@ -289,12 +326,14 @@ impl Bkind3d {
                 keypoints: k_t,
                 normalized: u_t,
                 keypoints_2d: p_t,
+                visible: s_t,
                 confidence: c_t,
             },
             tk: KeypointOutput {
                 keypoints: k_tk,
                 normalized: u_tk,
                 keypoints_2d: p_tk,
+                visible: s_tk,
                 confidence: c_tk,
             },
             raw_edge_weights: self.raw_edge_weights(),
@@ -379,6 +418,7 @@ impl Bkind3d {
             normalized: cams.to_cube_units(&located.points),
             keypoints: located.points,
             keypoints_2d: projection.normalized,
+            visible: projection.visible,
             confidence: located.peak,
         };
         Encoded {

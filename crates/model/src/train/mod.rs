@@ -3,6 +3,7 @@
 //! interrupted run resumes exactly (same batches, same optimizer state, same weights).
 
 pub mod curriculum;
+pub mod inputs;
 pub mod metrics;
 pub mod optim;
 pub mod run_dir;
@@ -281,11 +282,11 @@ impl Trainer {
         self.network_optimizer.zero_grad();
         self.edge_optimizer.zero_grad();
         let (terms, data_seconds) = self.setup.forward_backward(&batch, constraints)?;
+        let train = &self.setup.preset.train;
+        let edges = self.edge_optimizer.params().filter(|_| train.clip_edges);
         let grad_norm = clip_grad_norm(
-            self.network_optimizer
-                .params()
-                .chain(self.edge_optimizer.params()),
-            self.setup.preset.train.grad_clip,
+            self.network_optimizer.params().chain(edges),
+            train.grad_clip,
         );
         let total = terms.total.double_value(&[]);
         if !total.is_finite() || !grad_norm.is_finite() {
