@@ -99,6 +99,10 @@ pub struct DataArgs {
     /// tracks' and the cameras' estimate).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
     pub cube_centre: Option<[f64; 3]>,
+    /// Side of the subject-centred cube, world units (model.cube = "subject"; default: the
+    /// subject tracks' suggestion).
+    #[arg(long, value_name = "SIDE", value_parser = parse_positive)]
+    pub subject_side: Option<f64>,
     /// Folder of the subject tracks `bkind3d locate` wrote (default: DATA/bkind3d-locate).
     #[arg(long, value_name = "DIR")]
     pub tracks: Option<PathBuf>,
@@ -148,6 +152,9 @@ impl DataArgs {
         }
         if let Some(centre) = self.cube_centre {
             options.cube_centre = Some(centre);
+        }
+        if let Some(side) = self.subject_side {
+            options.subject_side = Some(side);
         }
         if let Some(tracks) = &self.tracks {
             options.tracks = Some(tracks.clone());

@@ -28,6 +28,11 @@ pub struct Scene {
     pub cube_side: f64,
     /// Suggested gap between the two frames of a training pair, seconds of the recording.
     pub frame_gap_s: f64,
+    /// Side of a cube centred on the subject that holds its whole body, world units (the
+    /// user's `--subject-side`, else the median of the localiser tracks' suggested sides);
+    /// `None` without tracks. Subject-centred volumes use it.
+    #[serde(default)]
+    pub subject_side: Option<f64>,
 }
 
 impl Scene {
@@ -50,6 +55,9 @@ pub struct Session {
     /// This session's cameras, sized like the frames [`Session::load_frame`] returns (layouts
     /// with one calibration per recording day, such as Rat7M, differ between sessions).
     pub rig: Rig,
+    /// The subject's centre per frame found by the label-free localiser (`bkind3d locate`),
+    /// when the dataset has a track of this session.
+    pub track: Option<crate::locate::SubjectTrack>,
     /// The calibration file [`Session::rig`] was read from.
     pub(crate) calibration: PathBuf,
     pub(crate) source: FrameSource,

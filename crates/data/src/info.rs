@@ -52,9 +52,13 @@ pub struct DataInfo {
     pub split: Option<Split>,
     /// The sessions read.
     pub sessions: Vec<SessionInfo>,
-    /// Every problem found: the error that stopped reading, or the warnings of a read that
-    /// went through. Empty when all is well.
+    /// Every problem found: the error that stopped reading, or the problems of a read that
+    /// went through, errors first. Empty when all is well.
     pub problems: Vec<String>,
+    /// How many of the first `problems` are errors: what `bkind3d train` would refuse (a
+    /// session that cannot be read, a damaged or wrongly sized frame, a split naming a
+    /// session the dataset does not have); the others are warnings.
+    pub errors: usize,
 }
 
 impl DataInfo {
@@ -62,18 +66,40 @@ impl DataInfo {
     pub fn is_clean(&self) -> bool {
         self.layout.is_some() && self.problems.is_empty()
     }
+
+    /// The problems that are errors (what training would refuse).
+    pub fn errors(&self) -> &[String] {
+        &self.problems[..self.errors.min(self.problems.len())]
+    }
+
+    /// The problems that are only warnings.
+    pub fn warnings(&self) -> &[String] {
+        &self.problems[self.errors.min(self.problems.len())..]
+    }
 }
 
 /// Reads `root` as `options` say, leaving out sessions that cannot be read, and reports on
 /// it; never fails: problems (sessions left out, warnings, or the error that stopped
-/// reading) are listed in the report.
+/// reading) are listed in the report. Beyond what opening checks, every image frame's
+/// header (its size, the same for all frames) and structure (a PNG's chunks and their
+/// checksums up to `IEND`, a JPEG's start and end markers) are checked, and the split is
+/// checked against the sessions found.
 pub fn inspect(root: &Path, options: &OpenOptions) -> DataInfo {
     let options = OpenOptions {
         skip_bad_sessions: true,
         ..options.clone()
     };
     match Dataset::open_with(root, &options) {
-        Ok(dataset) => describe(&dataset),
+        Ok(dataset) => {
+            let mut info = describe(&dataset);
+            let mut errors = frame_problems(&dataset);
+            errors.extend(split_problems(&dataset, &mut info.problems));
+            let (left_out, warnings): (Vec<String>, Vec<String>) =
+                info.problems.drain(..).partition(|p| stops_training(p));
+            info.errors = errors.len() + left_out.len();
+            info.problems = left_out.into_iter().chain(errors).chain(warnings).collect();
+            info
+        }
         Err(error) => DataInfo {
             root: root.to_path_buf(),
             layout: None,
@@ -81,8 +107,215 @@ pub fn inspect(root: &Path, options: &OpenOptions) -> DataInfo {
             split: None,
             sessions: Vec::new(),
             problems: vec![error.to_string()],
+            errors: 1,
         },
     }
+}
+
+/// True for a problem of a lenient read that a strict read (training's) fails on: a
+/// session left out, or a split entry dropped with it.
+fn stops_training(problem: &str) -> bool {
+    (problem.starts_with("session ") && problem.contains(" left out: "))
+        || problem.ends_with(" left out of the split")
+}
+
+/// Replaces the warnings of split entries naming a session the dataset does not have at all
+/// (not one left out because it could not be read) by errors saying so; returns them.
+fn split_problems(dataset: &Dataset, problems: &mut Vec<String>) -> Vec<String> {
+    let path = dataset.root.join(crate::project::SPLIT);
+    let Ok(Some(split)) = crate::project::read_split(&dataset.root) else {
+        return Vec::new();
+    };
+    let known: Vec<&str> = dataset.sessions.iter().map(|s| s.name.as_str()).collect();
+    let mut errors = Vec::new();
+    for (list, names) in [("train", &split.train), ("test", &split.test)] {
+        for name in names {
+            let left_out = problems
+                .iter()
+                .any(|p| p.starts_with(&format!("session {name} left out: ")));
+            if known.contains(&name.as_str()) || left_out {
+                continue;
+            }
+            let dropped = format!("{}: session {name} left out of the split", path.display());
+            problems.retain(|p| p != &dropped);
+            errors.push(format!(
+                "{}: {list} names session {name}, which is not in the dataset (it has {})",
+                path.display(),
+                known.join(", ")
+            ));
+        }
+    }
+    errors
+}
+
+/// At most this many damaged frames are listed one by one; the rest are counted.
+const LISTED_FRAMES: usize = 5;
+
+/// The damaged, unreadable or wrongly sized image frames of every session read (each
+/// file's header and structure; [`check_image_file`]).
+fn frame_problems(dataset: &Dataset) -> Vec<String> {
+    use rayon::prelude::*;
+    let mut bad: Vec<String> = Vec::new();
+    let mut expected: Option<([u32; 2], PathBuf)> = None;
+    for session in &dataset.sessions {
+        let FrameSource::ImageFolders { files, .. } = &session.source else {
+            continue;
+        };
+        for view in files {
+            let Some(first) = view.first() else { continue };
+            let checked: Vec<(usize, Result<[u32; 2], String>)> = view
+                .par_iter()
+                .enumerate()
+                .map(|(i, path)| (i, check_image_file(path)))
+                .collect();
+            for (i, result) in checked {
+                let path = &view[i];
+                match result {
+                    Err(problem) => bad.push(format!("{}: {problem}", path.display())),
+                    Ok(size) => match &expected {
+                        None => expected = Some((size, first.clone())),
+                        Some((want, reference)) if *want != size => bad.push(format!(
+                            "{}: is {}x{}, but {} is {}x{} (every frame must have one size)",
+                            path.display(),
+                            size[0],
+                            size[1],
+                            reference.display(),
+                            want[0],
+                            want[1]
+                        )),
+                        Some(_) => {}
+                    },
+                }
+            }
+        }
+    }
+    if bad.len() > LISTED_FRAMES {
+        let more = bad.len() - LISTED_FRAMES;
+        bad.truncate(LISTED_FRAMES);
+        bad.push(format!(
+            "... and {more} more damaged or wrongly sized frames"
+        ));
+    }
+    bad
+}
+
+/// The size `[width, height]` of an image file from its header, once its structure is
+/// checked without decoding the pixels: a PNG's signature, `IHDR`, every chunk's length and
+/// CRC-32 up to `IEND` (a cut or empty file fails); a JPEG's start and end markers; other
+/// formats by their header only.
+pub fn check_image_file(path: &Path) -> Result<[u32; 2], String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {e}"))?;
+    if bytes.is_empty() {
+        return Err("empty file (0 bytes)".into());
+    }
+    let extension = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match extension.as_deref() {
+        Some("png") => png_size(&bytes),
+        Some("jpg" | "jpeg") => {
+            if !bytes.starts_with(&[0xff, 0xd8]) {
+                return Err("not a JPEG (no start-of-image marker)".into());
+            }
+            let end = bytes.iter().rposition(|&b| b != 0).unwrap_or(0);
+            if end < 1 || bytes[end - 1..=end] != [0xff, 0xd9] {
+                return Err("truncated JPEG (no end-of-image marker)".into());
+            }
+            header_size(&bytes)
+        }
+        _ => header_size(&bytes),
+    }
+}
+
+fn header_size(bytes: &[u8]) -> Result<[u32; 2], String> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?;
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| format!("not a readable image: {e}"))?;
+    Ok([w, h])
+}
+
+/// A PNG's size after walking its chunks (see [`check_image_file`]).
+fn png_size(bytes: &[u8]) -> Result<[u32; 2], String> {
+    const SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+    if !bytes.starts_with(&SIGNATURE) {
+        return Err("not a PNG (no PNG signature)".into());
+    }
+    let mut pos = SIGNATURE.len();
+    let mut size = None;
+    let mut image_data = false;
+    loop {
+        let Some(header) = bytes.get(pos..pos + 8) else {
+            return Err(format!(
+                "truncated PNG: cut at byte {}, before its IEND chunk",
+                bytes.len()
+            ));
+        };
+        let length = u32::from_be_bytes([header[0], header[1], header[2], header[3]]) as usize;
+        let kind = [header[4], header[5], header[6], header[7]];
+        let end = pos + 8 + length + 4;
+        let Some(chunk) = bytes.get(pos + 4..end) else {
+            return Err(format!(
+                "truncated PNG: cut at byte {}, inside its {} chunk (bytes {pos} to {end})",
+                bytes.len(),
+                String::from_utf8_lossy(&kind)
+            ));
+        };
+        let (body, crc) = chunk.split_at(4 + length);
+        if crc32(body) != u32::from_be_bytes([crc[0], crc[1], crc[2], crc[3]]) {
+            return Err(format!(
+                "damaged PNG: the {} chunk at byte {pos} fails its CRC check",
+                String::from_utf8_lossy(&kind)
+            ));
+        }
+        match &kind {
+            b"IHDR" if length >= 8 && size.is_none() => {
+                let w = u32::from_be_bytes([body[4], body[5], body[6], body[7]]);
+                let h = u32::from_be_bytes([body[8], body[9], body[10], body[11]]);
+                if w == 0 || h == 0 {
+                    return Err(format!("PNG of size {w}x{h}"));
+                }
+                size = Some([w, h]);
+            }
+            b"IDAT" => image_data = true,
+            b"IEND" => break,
+            _ => {}
+        }
+        if size.is_none() {
+            return Err("damaged PNG: the first chunk is not IHDR".into());
+        }
+        pos = end;
+    }
+    match size {
+        Some(size) if image_data => Ok(size),
+        Some(_) => Err("damaged PNG: no image data (IDAT chunk)".into()),
+        None => Err("damaged PNG: no IHDR chunk".into()),
+    }
+}
+
+/// CRC-32 (ISO-HDLC, PNG's) of `bytes`.
+fn crc32(bytes: &[u8]) -> u32 {
+    static TABLE: std::sync::OnceLock<[u32; 256]> = std::sync::OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        let mut table = [0u32; 256];
+        for (n, entry) in table.iter_mut().enumerate() {
+            let mut c = n as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+            *entry = c;
+        }
+        table
+    });
+    !bytes.iter().fold(!0u32, |c, &b| {
+        table[((c ^ u32::from(b)) & 0xff) as usize] ^ (c >> 8)
+    })
 }
 
 /// The report of an opened dataset.
@@ -145,8 +378,10 @@ pub fn describe(dataset: &Dataset) -> DataInfo {
             }
         })
         .collect();
-    let mut problems = dataset.warnings.clone();
+    let mut problems: Vec<String> = dataset.warnings.iter().map(|w| plain_warning(w)).collect();
     problems.extend(crate::cube::outside_warning(dataset, &dataset.scene));
+    let errors = problems.iter().filter(|p| stops_training(p)).count();
+    problems.sort_by_key(|p| !stops_training(p));
     DataInfo {
         root: dataset.root.clone(),
         layout: Some(dataset.layout),
@@ -154,6 +389,18 @@ pub fn describe(dataset: &Dataset) -> DataInfo {
         split: dataset.split.clone(),
         sessions,
         problems,
+        errors,
+    }
+}
+
+/// A warning of the readers said for the user (the dataset-wide rig note names an API).
+fn plain_warning(warning: &str) -> String {
+    match warning.strip_prefix("sessions have different calibrations; Dataset::rig is session ") {
+        Some(rest) => format!(
+            "sessions do not share one calibration (their cameras differ once fitted to the frame sizes; see the warnings above): each session uses its own, the dataset's is session {}",
+            rest.split("'s").next().unwrap_or(rest)
+        ),
+        None => warning.to_string(),
     }
 }
 
@@ -218,9 +465,54 @@ impl fmt::Display for DataInfo {
             writeln!(f, "problems: none")
         } else {
             writeln!(f, "problems ({}):", self.problems.len())?;
-            self.problems
-                .iter()
-                .try_for_each(|p| writeln!(f, "  - {p}"))
+            let kinds = self.errors().iter().map(|p| ("error", p));
+            kinds
+                .chain(self.warnings().iter().map(|p| ("warning", p)))
+                .try_for_each(|(kind, p)| writeln!(f, "  - {kind}: {p}"))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn png(dir: &Path, name: &str, w: u32, h: u32) -> PathBuf {
+        let path = dir.join(name);
+        crate::project::write_png(&image::RgbImage::new(w, h), &path).unwrap();
+        path
+    }
+
+    #[test]
+    fn crc32_is_pngs() {
+        assert_eq!(crc32(b"IEND"), 0xae42_6082);
+        assert_eq!(crc32(b"123456789"), 0xcbf4_3926);
+    }
+
+    #[test]
+    fn whole_frames_give_their_size_and_damaged_ones_say_how() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = png(dir.path(), "a.png", 40, 30);
+        assert_eq!(check_image_file(&good), Ok([40, 30]));
+        let bytes = std::fs::read(&good).unwrap();
+        let cut = dir.path().join("cut.png");
+        for length in [0, 7, 20, 40, bytes.len() - 1] {
+            std::fs::write(&cut, &bytes[..length]).unwrap();
+            let problem = check_image_file(&cut).unwrap_err();
+            assert!(
+                problem.contains("truncated")
+                    || problem.contains("empty")
+                    || problem.contains("not a PNG"),
+                "{length}: {problem}"
+            );
+        }
+        let mut flipped = bytes.clone();
+        let middle = flipped.len() / 2;
+        flipped[middle] ^= 0x40;
+        std::fs::write(&cut, &flipped).unwrap();
+        assert!(check_image_file(&cut).unwrap_err().contains("CRC"));
+        let text = dir.path().join("text.png");
+        std::fs::write(&text, "not an image").unwrap();
+        assert!(check_image_file(&text).unwrap_err().contains("not a PNG"));
     }
 }

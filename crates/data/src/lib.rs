@@ -60,6 +60,7 @@ pub mod skeleton;
 pub mod subject;
 pub mod synth;
 pub mod video;
+pub mod window;
 
 pub use dataset::{Dataset, Scene, Session};
 pub use error::DataError;

@@ -74,6 +74,8 @@ pub struct OpenOptions {
     pub cube_side: Option<f64>,
     /// Centre of the reconstruction cube (world units), over what the project or layout says.
     pub cube_centre: Option<[f64; 3]>,
+    /// Side of the subject-centred cube (world units), over the localiser tracks' suggestion.
+    pub subject_side: Option<f64>,
     /// Folder of the localiser's subject tracks (`<session>.csv`, `bkind3d locate`); `None`:
     /// `bkind3d-locate/` in the dataset folder, when it exists.
     pub tracks: Option<std::path::PathBuf>,
@@ -99,6 +101,7 @@ impl Default for OpenOptions {
             cache_bytes: 512 << 20,
             cube_side: None,
             cube_centre: None,
+            subject_side: None,
             tracks: None,
             test_subjects: None,
             rat7m_frame_step: 1,

@@ -29,6 +29,10 @@ pub struct Evaluation {
     pub test: SplitSummary,
     /// One row per method: [`MODEL_ROW`], [`CENTROID_ROW`], [`TRUTH_ROW`].
     pub rows: Vec<MethodResult>,
+    /// The share of discovered keypoints on the true skeleton's body (test split), when the
+    /// skeleton's bones are known.
+    #[serde(default)]
+    pub on_body: Option<crate::on_body::OnBody>,
 }
 
 /// The body length and where it came from.
@@ -145,6 +149,23 @@ impl fmt::Display for Evaluation {
         let body = self.body_length.value;
         for row in &self.rows {
             write_row(f, &row.name, &row.errors.mean, body)?;
+        }
+        if let Some(on_body) = &self.on_body {
+            writeln!(
+                f,
+                "\nkeypoints on the body: {:.1} % (within {:.1} world units = {:.0} % of the body \
+                 length of a true bone, {} test frames); per keypoint: {}",
+                100.0 * on_body.share,
+                on_body.tolerance,
+                100.0 * crate::on_body::ON_BODY_FRACTION,
+                on_body.frames,
+                on_body
+                    .per_keypoint
+                    .iter()
+                    .map(|s| format!("{:.0}%", 100.0 * s))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            )?;
         }
         if let Some(model) = self.row(MODEL_ROW) {
             writeln!(

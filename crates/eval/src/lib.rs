@@ -32,12 +32,14 @@ pub mod error;
 pub mod evaluation;
 pub mod input;
 pub mod metrics;
+pub mod on_body;
 pub mod protocol;
 pub mod regress;
 
 pub use error::EvalError;
 pub use evaluation::Evaluation;
 pub use metrics::{ErrorTable, Metrics};
+pub use on_body::{on_body, OnBody};
 pub use pose::PoseSequence;
 pub use protocol::{evaluate, EvaluationOptions, SessionPoses};
 pub use regress::{MlpOptions, Regressor};

@@ -8,6 +8,7 @@ use crate::evaluation::{
     BodyLength, Evaluation, MethodResult, SplitSummary, CENTROID_ROW, MODEL_ROW, TRUTH_ROW,
 };
 use crate::metrics::score;
+use crate::on_body::{on_body, ON_BODY_FRACTION};
 use crate::regress::Regressor;
 use nalgebra::DMatrix;
 use pose::{PoseSequence, ShapeError};
@@ -31,6 +32,9 @@ pub struct EvaluationOptions {
     pub regressor: Regressor,
     /// Body length in world units; `None` measures it from the train ground truth.
     pub body_length: Option<f64>,
+    /// Bones of the true skeleton (pairs of true-joint indices), when known: the share of
+    /// keypoints on the body is then reported ([`crate::on_body`]).
+    pub bones: Option<Vec<(usize, usize)>>,
 }
 
 /// The complete frames of one split, matched and flattened.
@@ -97,7 +101,12 @@ pub fn evaluate(
         row(CENTROID_ROW, &centroid),
         row(TRUTH_ROW, &from_matrix(&sanity)),
     ];
+    let on_body = options
+        .bones
+        .as_ref()
+        .and_then(|bones| on_body(test, bones, ON_BODY_FRACTION * body.value));
     Ok(Evaluation {
+        on_body,
         regressor: options.regressor.describe(),
         joint_names: reference.truth.joint_names.clone(),
         prediction_joints: pred_joints,

@@ -135,6 +135,7 @@ fn other_regressors_and_a_given_body_length() {
     let options = EvaluationOptions {
         regressor: Regressor::Ridge { alpha: 1e-6 },
         body_length: Some(2.0),
+        bones: None,
     };
     let report = evaluate(&train, &test, &options).unwrap();
     assert!(report.row(MODEL_ROW).unwrap().errors.mean.mpjpe < 1e-3);

@@ -11,6 +11,50 @@ use serde::{Deserialize, Serialize};
 /// the one tolerance of [`Camera::validate`], so of every camera the project reads or uses.
 pub const ROTATION_TOLERANCE: f64 = 1e-5;
 
+/// Largest accepted magnitude of a radial distortion coefficient (pinhole k1, k2, k3 and
+/// fisheye k1..k4). Real lenses stay well inside (|k1| is usually below 1); a value beyond
+/// this is a misplaced field or a corrupt file, and would send projections to infinity.
+pub const MAX_RADIAL_COEFFICIENT: f64 = 100.0;
+
+/// Largest accepted magnitude of a tangential (decentering) coefficient p1, p2: real lenses
+/// have |p| below 0.01.
+pub const MAX_TANGENTIAL_COEFFICIENT: f64 = 1.0;
+
+/// Largest accepted focal length, in multiples of the image's longest side.
+pub const MAX_FOCAL_PER_PIXEL: f64 = 1e4;
+
+/// Why a distortion's coefficients cannot come from a real lens, naming the coefficient.
+fn implausible_distortion(distortion: &Distortion) -> Option<String> {
+    let (names, limits): (&[&str], &[f64]) = match distortion {
+        Distortion::Pinhole(_) => (
+            &["k1", "k2", "p1", "p2", "k3"],
+            &[
+                MAX_RADIAL_COEFFICIENT,
+                MAX_RADIAL_COEFFICIENT,
+                MAX_TANGENTIAL_COEFFICIENT,
+                MAX_TANGENTIAL_COEFFICIENT,
+                MAX_RADIAL_COEFFICIENT,
+            ],
+        ),
+        Distortion::Fisheye(_) => (&["k1", "k2", "k3", "k4"], &[MAX_RADIAL_COEFFICIENT; 4]),
+    };
+    let model = match distortion {
+        Distortion::Pinhole(_) => "pinhole",
+        Distortion::Fisheye(_) => "fisheye",
+    };
+    distortion
+        .coefficients()
+        .iter()
+        .zip(names.iter().zip(limits))
+        .find(|(value, (_, limit))| value.abs() > **limit)
+        .map(|(value, (name, limit))| {
+            format!(
+                "{name} = {value:e} is implausible for a real lens ({model} coefficient {name} \
+                 must be within +-{limit}); check the field order and the file"
+            )
+        })
+}
+
 /// A calibrated, static camera.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Camera {
@@ -31,7 +75,9 @@ pub struct Camera {
 impl Camera {
     /// Checks that the camera is usable: positive size, finite numbers (K, distortion, R, t),
     /// K upper triangular with last row `[0, 0, 1]` and positive focal lengths, R orthonormal
-    /// with det +1 (within [`ROTATION_TOLERANCE`]). The project's one camera check: every
+    /// with det +1 (within [`ROTATION_TOLERANCE`]), distortion coefficients a real lens can have
+    /// ([`MAX_RADIAL_COEFFICIENT`], [`MAX_TANGENTIAL_COEFFICIENT`]) and a focal length under
+    /// [`MAX_FOCAL_PER_PIXEL`] times the longest side. The project's one camera check: every
     /// calibration reader runs it on the cameras it reads, and so should any code that takes
     /// cameras from elsewhere. The error names the camera and the field.
     pub fn validate(&self) -> Result<(), GeometryError> {
@@ -69,6 +115,22 @@ impl Camera {
         }
         if !self.distortion.coefficients().iter().all(|v| v.is_finite()) {
             return Err(invalid("distortion", "holds a non-finite number".into()));
+        }
+        if let Some(problem) = implausible_distortion(&self.distortion) {
+            return Err(invalid("distortion", problem));
+        }
+        let longest_side = f64::from(self.size[0].max(self.size[1]));
+        if self.k[(0, 0)].max(self.k[(1, 1)]) > MAX_FOCAL_PER_PIXEL * longest_side {
+            return Err(invalid(
+                "k",
+                format!(
+                    "focal length {:e} px is implausible for a {}x{} image (over {MAX_FOCAL_PER_PIXEL:e} \
+                     times its longest side, a field of view under 0.01 degree)",
+                    self.k[(0, 0)].max(self.k[(1, 1)]),
+                    self.size[0],
+                    self.size[1]
+                ),
+            ));
         }
         if !self.r.iter().all(|v| v.is_finite()) {
             return Err(invalid("r", "holds a non-finite number".into()));
@@ -193,8 +255,10 @@ impl Camera {
         }
     }
 
-    /// The same camera for the sub-image whose top-left pixel is (`x0`, `y0`) of this image.
-    pub fn cropped(&self, x0: u32, y0: u32, width: u32, height: u32) -> Camera {
+    /// The same camera for the `width` x `height` window whose top-left pixel is (`x0`, `y0`)
+    /// of this image; the window may extend past the image (negative or large offsets: the
+    /// pixels there are outside what was recorded).
+    pub fn cropped(&self, x0: i64, y0: i64, width: u32, height: u32) -> Camera {
         let mut k = self.k;
         k[(0, 2)] -= x0 as f64;
         k[(1, 2)] -= y0 as f64;
@@ -293,6 +357,33 @@ mod tests {
         c = test_camera();
         c.distortion = Distortion::Fisheye([0.0, f64::NAN, 0.0, 0.0]);
         assert_eq!(field_of(c), "distortion");
+    }
+
+    #[test]
+    fn implausible_distortion_and_focal_lengths_are_refused_naming_the_coefficient() {
+        let mut c = test_camera();
+        c.distortion = Distortion::Pinhole([1e30, 0.0, 0.0, 0.0, 0.0]);
+        let error = c.validate().unwrap_err().to_string();
+        assert!(
+            error.contains("distortion")
+                && error.contains("k1 = 1e30")
+                && error.contains("implausible"),
+            "{error}"
+        );
+        c.distortion = Distortion::Pinhole([0.1, 0.0, 0.0, 2.0, 0.0]);
+        assert!(c.validate().unwrap_err().to_string().contains("p2 = 2e0"));
+        c.distortion = Distortion::Fisheye([0.0, 0.0, 0.0, -500.0]);
+        assert!(c.validate().unwrap_err().to_string().contains("k4"));
+        // Strong but real lenses pass.
+        c.distortion = Distortion::Pinhole([-0.45, 0.25, 0.002, -0.001, -0.08]);
+        assert_eq!(c.validate(), Ok(()));
+        c.distortion = Distortion::Pinhole([0.0; 5]);
+        c.k[(0, 0)] = 1e12;
+        let error = c.validate().unwrap_err().to_string();
+        assert!(
+            error.contains("focal length") && error.contains("640x480"),
+            "{error}"
+        );
     }
 
     #[test]

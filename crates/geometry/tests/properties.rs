@@ -91,10 +91,11 @@ proptest! {
         let resized = camera.resized(width, height).project(&truth).unwrap();
         prop_assert!((resized.x - rescale_pixel(p.x, 1280, width)).abs() < 1e-9);
         prop_assert!((resized.y - rescale_pixel(p.y, 1024, height)).abs() < 1e-9);
-        let cropped = camera.cropped(x0, y0, cw, ch);
+        let cropped = camera.cropped(i64::from(x0) - 300, i64::from(y0) - 250, cw, ch);
         prop_assert_eq!(cropped.size, [cw, ch]);
         let q = cropped.project(&truth).unwrap();
-        prop_assert!((q.x - (p.x - x0 as f64)).abs() < 1e-9 && (q.y - (p.y - y0 as f64)).abs() < 1e-9);
+        let (ox, oy) = (x0 as f64 - 300.0, y0 as f64 - 250.0);
+        prop_assert!((q.x - (p.x - ox)).abs() < 1e-9 && (q.y - (p.y - oy)).abs() < 1e-9);
         let undistorted = camera.resized(width, height).project_undistorted(&truth).unwrap();
         let ideal = camera.project_undistorted(&truth).unwrap();
         prop_assert!((undistorted.x - rescale_pixel(ideal.x, 1280, width)).abs() < 1e-9);

@@ -4,8 +4,10 @@
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::frames::{frame_set_tensor, BatchError};
+use crate::network::config::CubeMode;
 use crate::network::Bkind3d;
 use crate::preset::{Preset, PresetError};
+use crate::subject::SubjectCube;
 use crate::train::run_dir::{RunConfig, RunPaths};
 use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
@@ -204,21 +206,54 @@ impl Predictor {
                 PredictError::Input(format!("no camera '{name}' in the dataset"))
             })?;
         let scene = &dataset.scene;
-        let cameras =
-            CameraTensors::from_rig(&rig, size, scene.cube_centre, scene.cube_side, self.device)?;
+        let room = match self.preset.model.cube {
+            CubeMode::Room => Some(CameraTensors::from_rig(
+                &rig,
+                size,
+                scene.cube_centre,
+                scene.cube_side,
+                self.device,
+            )?),
+            CubeMode::Subject => None,
+        };
+        let subject = match self.preset.model.cube {
+            CubeMode::Subject => Some(SubjectPlacement::of(&dataset.sessions[session], scene)?),
+            CubeMode::Room => None,
+        };
         let count = dataset.sessions[session].frame_count;
         let mut positions = Vec::with_capacity(count * self.keypoint_count());
         let mut confidence = Vec::with_capacity(count * self.keypoint_count());
         for start in (0..count).step_by(batch_size.max(1)) {
             let end = (start + batch_size.max(1)).min(count);
+            let cubes = match &subject {
+                Some(placement) => (start..end)
+                    .map(|t| placement.cube(&rig, t))
+                    .collect::<Result<Vec<_>, _>>()?,
+                None => Vec::new(),
+            };
             let sets = (start..end)
-                .map(|t| frame_set_tensor(dataset, session, (t, 0), views, size))
+                .map(|t| {
+                    let windows = cubes.get(t - start).map(|c| c.windows.as_slice());
+                    frame_set_tensor(dataset, session, (t, 0), views, windows, size)
+                })
                 .collect::<Result<Vec<_>, _>>()?;
             let frames = Tensor::stack(&sets, 0)
                 .to_device(self.device)
                 .to_kind(Kind::Float)
                 / 255.0;
-            let output = tch::no_grad(|| self.net.keypoints(&frames, &cameras, false));
+            let joined;
+            let cameras = match &room {
+                Some(cameras) => cameras,
+                None => {
+                    let samples = cubes
+                        .iter()
+                        .map(|c| c.cameras(size, self.device))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    joined = CameraTensors::cat(&samples.iter().collect::<Vec<_>>())?;
+                    &joined
+                }
+            };
+            let output = tch::no_grad(|| self.net.keypoints(&frames, cameras, false));
             let flat = to_vec(&output.keypoints)?;
             positions.extend(flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
             confidence.extend(to_vec(&output.confidence)?);
@@ -246,6 +281,46 @@ impl Predictor {
                 weight: *weight,
             })
             .collect()
+    }
+}
+
+/// Where a session's subject-centred cubes go: its track and the cube side.
+struct SubjectPlacement<'a> {
+    name: &'a str,
+    track: &'a data::locate::SubjectTrack,
+    side: f64,
+}
+
+impl<'a> SubjectPlacement<'a> {
+    /// The placement of `session`'s cubes; an error when it has no track or the scene no
+    /// subject side.
+    fn of(session: &'a data::Session, scene: &data::Scene) -> Result<Self, PredictError> {
+        let track = session.track.as_ref().ok_or_else(|| {
+            PredictError::Input(format!(
+                "session {} has no subject track: run `bkind3d locate --data DIR` first (the run \
+                 centres its cube on the subject)",
+                session.name
+            ))
+        })?;
+        let side = scene.subject_side.ok_or_else(|| {
+            PredictError::Input(
+                "the run's scene has no subject side (a subject-centred run needs one)".into(),
+            )
+        })?;
+        Ok(SubjectPlacement {
+            name: &session.name,
+            track,
+            side,
+        })
+    }
+
+    /// The cube at frame `t` seen by `rig`.
+    fn cube(&self, rig: &geometry::Rig, t: usize) -> Result<SubjectCube, PredictError> {
+        let centre = self.track.centre_at(t).ok_or_else(|| {
+            PredictError::Input(format!("session {}: the track has no frame {t}", self.name))
+        })?;
+        let what = format!("session {} frame {t}", self.name);
+        Ok(SubjectCube::new(rig, centre, self.side, &what)?)
     }
 }
 

@@ -1,6 +1,7 @@
 //! The paper's protocol on a dataset's own split and ground truth: the regressor is fitted on
 //! the train sessions and every number is computed on the test sessions. Ground truth is read
-//! here, after training and prediction, and nowhere before.
+//! here, after training and prediction, and nowhere before; where the dataset has its
+//! skeleton (`skeleton.toml`), the share of keypoints on the body is reported too.
 
 use crate::error::ReportError;
 use data::Dataset;
@@ -45,10 +46,15 @@ pub fn score_dataset(
             })
             .collect()
     };
-    evaluate(&sessions(&split.train)?, &sessions(&split.test)?, options).map_err(|source| {
-        ReportError::Eval {
-            dataset: root.clone(),
-            source: Box::new(source),
-        }
+    let test = sessions(&split.test)?;
+    let mut options = options.clone();
+    if options.bones.is_none() {
+        options.bones = test
+            .first()
+            .and_then(|s| data::project::read_bones(&dataset.root, &s.truth.joint_names));
+    }
+    evaluate(&sessions(&split.train)?, &test, &options).map_err(|source| ReportError::Eval {
+        dataset: root.clone(),
+        source: Box::new(source),
     })
 }

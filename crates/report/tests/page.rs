@@ -186,6 +186,7 @@ fn input() -> ReportInput {
             },
             train: SplitSummary::default(),
             test: SplitSummary::default(),
+            on_body: None,
             rows: vec![row(MODEL_ROW, 1.0), row(CENTROID_ROW, 3.0)],
         }),
         video: None,

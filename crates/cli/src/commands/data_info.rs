@@ -19,7 +19,8 @@ pub enum Command {
         dir: PathBuf,
         #[command(flatten)]
         data_args: DataArgs,
-        /// Fail (exit status 1) when any problem is found, warnings included.
+        /// Fail (exit status 1) on warnings too (errors, what training would refuse, always
+        /// fail).
         #[arg(long)]
         strict: bool,
         /// Also draw the reconstruction cube (its edges and centre) and the true joints over a
@@ -49,7 +50,14 @@ pub fn run(command: Command) -> Result<()> {
     let report = inspect(&dir, &options);
     print!("{report}");
     if report.layout.is_none() {
-        bail!("{} could not be read as a dataset", dir.display());
+        bail!("{}: could not be read as a dataset", dir.display());
+    }
+    if report.errors > 0 {
+        bail!(
+            "{}: {} problem(s) that training would refuse (listed above as errors)",
+            dir.display(),
+            report.errors
+        );
     }
     if let Some(path) = picture {
         let dataset = Dataset::open_with(&dir, &options)?;
@@ -77,7 +85,11 @@ pub fn run(command: Command) -> Result<()> {
         );
     }
     if strict && !report.problems.is_empty() {
-        bail!("{} problems found", report.problems.len());
+        bail!(
+            "{}: {} warning(s) found (--strict)",
+            dir.display(),
+            report.problems.len()
+        );
     }
     Ok(())
 }

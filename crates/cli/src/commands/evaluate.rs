@@ -90,6 +90,7 @@ impl Args {
         EvaluationOptions {
             regressor,
             body_length: self.body_length,
+            bones: None,
         }
     }
 

@@ -66,6 +66,9 @@ pub fn run(args: Args) -> Result<()> {
             let preset = Preset::resolve(&args.preset, args.config.as_deref(), &overrides)
                 .with_context(|| format!("presets: {}", preset_names().join(", ")))?;
             let options = args.data_args.apply(&OpenOptions::default());
+            if preset.model.cube == model::network::config::CubeMode::Subject {
+                progress::locate_missing(data, &options)?;
+            }
             Trainer::start(data, &options, preset, device, out, &frames, &mut loading)?
         }
         _ => bail!("give --data and --out, or --resume RUN"),

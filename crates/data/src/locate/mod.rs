@@ -218,3 +218,30 @@ pub fn locate_dataset(
         })
         .collect()
 }
+
+/// Runs the localiser on every session of the dataset at `root` (opened with `options`) that
+/// has no track yet and writes the tracks to `options.tracks`, else `root/bkind3d-locate/`
+/// (where datasets look for them); returns the sessions located. `progress(session, done,
+/// total)` reports each session's frame sets.
+pub fn locate_missing(
+    root: &std::path::Path,
+    options: &crate::OpenOptions,
+    locate: &LocateOptions,
+    progress: &mut dyn FnMut(&str, usize, usize),
+) -> Result<Vec<String>, DataError> {
+    let dataset = Dataset::open_with(root, options)?;
+    let dir = options
+        .tracks
+        .clone()
+        .unwrap_or_else(|| root.join(crate::project::TRACKS));
+    let mut located = Vec::new();
+    for session in dataset.sessions.iter().filter(|s| s.track.is_none()) {
+        let track = locate_session(session, locate, &mut |done, total| {
+            progress(&session.name, done, total)
+        })?;
+        std::fs::create_dir_all(&dir).map_err(|e| DataError::io(&dir, e))?;
+        track.write_csv(&track_path(&dir, &session.name))?;
+        located.push(session.name.clone());
+    }
+    Ok(located)
+}

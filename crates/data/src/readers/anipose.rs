@@ -35,13 +35,7 @@ pub(crate) fn open(
     let mut folders = Vec::new();
     video_folders(root, &config, 0, false, &mut folders)?;
     if folders.is_empty() {
-        return Err(DataError::layout(
-            root,
-            format!(
-                "no `{}` folder with videos under the project",
-                config.videos_raw
-            ),
-        ));
+        return Err(no_videos(root, &config));
     }
     let cache = FrameCache::new(options.cache_bytes);
     let mut rigs: HashMap<PathBuf, Rig> = HashMap::new();
@@ -90,6 +84,42 @@ pub(crate) fn open(
             frame_gap_s: None,
         },
     })
+}
+
+/// The error of a project without any video: what is missing, said for the layout the
+/// folder looks like (a synthetic dataset's frames or calibration, or an anipose project's
+/// videos).
+fn no_videos(root: &Path, config: &AniposeConfig) -> DataError {
+    let frames = root.join(project::FRAMES);
+    let calibration = root.join(project::CALIBRATION);
+    if frames.is_dir() && !calibration.is_file() {
+        return DataError::layout(
+            &calibration,
+            format!(
+                "missing: the frames in {} need the calibration of their cameras here",
+                frames.display()
+            ),
+        );
+    }
+    if calibration.is_file() && !frames.is_dir() {
+        return DataError::layout(
+            &frames,
+            format!(
+                "missing, and there is no `{}` folder with videos under {} either: \
+                 expected frames/<session>/<camera>/*.png or videos-raw/<session>/<camera>.mp4",
+                config.videos_raw,
+                root.display()
+            ),
+        );
+    }
+    DataError::layout(
+        root,
+        format!(
+            "no `{}` folder with videos under the project, no frames/ folder and no \
+             calibration/calibration.toml: nothing to read",
+            config.videos_raw
+        ),
+    )
 }
 
 /// Folders under `dir` that hold videos and lie inside a `videos-raw` folder, natural order.
@@ -209,7 +239,7 @@ fn read_rig(path: &Path, config: &AniposeConfig) -> Result<Rig, DataError> {
         .cameras()
         .iter()
         .map(|c| match config.offsets.get(&c.name) {
-            Some(&[x, y, w, h]) => c.cropped(x, y, w, h),
+            Some(&[x, y, w, h]) => c.cropped(i64::from(x), i64::from(y), w, h),
             None => c.clone(),
         })
         .collect();
@@ -244,6 +274,21 @@ fn open_session(
     let (frame_count, longest) = common_length(&name, calibration.rig, &streams, warnings);
     let sizes: Vec<[u32; 2]> = streams.iter().map(VideoStream::size).collect();
     let rig = fit_rig(calibration.rig, &sizes, options.size, calibration.path)?;
+    for ((camera, size), path) in calibration.rig.cameras().iter().zip(&sizes).zip(&paths) {
+        if camera.size != *size {
+            warnings.push(format!(
+                "{}: the video is {}x{}, but {} calibrates camera {} at {}x{}: its intrinsics \
+                 are scaled to the video (right only if the video was resized, not cropped)",
+                path.display(),
+                size[0],
+                size[1],
+                calibration.path.display(),
+                camera.name,
+                camera.size[0],
+                camera.size[1]
+            ));
+        }
+    }
     let ground_truth = session_truth(root, &name, frame_count, longest, warnings)?;
     Ok(Session {
         name,
@@ -251,6 +296,7 @@ fn open_session(
         ground_truth,
         rig,
         calibration: calibration.path.to_path_buf(),
+        track: None,
         source: FrameSource::Video(VideoFrames {
             views: streams
                 .into_iter()

@@ -94,7 +94,9 @@ pub(crate) fn finish(read: Read) -> Result<Dataset, DataError> {
         } => Some(split_by_subject(&sessions, test_subjects, subject_of)),
     };
     let rig = dataset_rig(&sessions, &mut warnings);
-    let motion = motion_box(root, options, &sessions, &mut warnings)?;
+    let mut sessions = sessions;
+    load_tracks(root, options, &mut sessions, &mut warnings)?;
+    let motion = motion_box(&sessions);
     let (scene, unit_origin) = match scene {
         SceneFrom::Section(section) => {
             let stated = Scene {
@@ -103,6 +105,7 @@ pub(crate) fn finish(read: Read) -> Result<Dataset, DataError> {
                 cube_centre: section.cube_centre,
                 cube_side: section.cube_side,
                 frame_gap_s: section.frame_gap_frames as f64 / section.fps.max(f64::MIN_POSITIVE),
+                subject_side: None,
             };
             let overrides = SceneOverrides {
                 cube_centre: Some(stated.cube_centre),
@@ -120,6 +123,7 @@ pub(crate) fn finish(read: Read) -> Result<Dataset, DataError> {
                 fps: stated.fps,
                 units: stated.units,
                 frame_gap_s: None,
+                subject_side: options.subject_side,
             });
             (scene, config_units(root))
         }
@@ -149,6 +153,7 @@ pub(crate) fn finish(read: Read) -> Result<Dataset, DataError> {
                 fps: fps.unwrap_or_else(|| video_fps(&sessions[0])),
                 units,
                 frame_gap_s,
+                subject_side: options.subject_side,
             });
             (scene, origin)
         }
@@ -166,14 +171,15 @@ pub(crate) fn finish(read: Read) -> Result<Dataset, DataError> {
     })
 }
 
-/// The box the subject's centre moved in, from the localiser's tracks of the sessions (in
-/// `options.tracks`, else `bkind3d-locate/` in the dataset folder), when there are tracks.
-fn motion_box(
+/// Gives each session its localiser track (in `options.tracks`, else `bkind3d-locate/` in
+/// the dataset folder, when that exists); a session without one gets a warning. A track that
+/// does not fit its session (another frame count) is an error naming it.
+fn load_tracks(
     root: &Path,
     options: &OpenOptions,
-    sessions: &[Session],
+    sessions: &mut [Session],
     warnings: &mut Vec<String>,
-) -> Result<Option<MotionBox>, DataError> {
+) -> Result<(), DataError> {
     let dir = options
         .tracks
         .clone()
@@ -182,28 +188,44 @@ fn motion_box(
         if options.tracks.is_some() {
             return Err(DataError::layout(&dir, "is not a folder of subject tracks"));
         }
-        return Ok(None);
+        return Ok(());
     }
-    let mut tracks = Vec::new();
     for session in sessions {
         let path = crate::locate::track_path(&dir, &session.name);
-        if path.is_file() {
-            tracks.push(crate::locate::SubjectTrack::read_csv(&path)?);
-        } else {
+        if !path.is_file() {
             warnings.push(format!(
                 "{}: no subject track of session {}; run `bkind3d locate`",
                 dir.display(),
                 session.name
             ));
+            continue;
         }
+        let track = crate::locate::SubjectTrack::read_csv(&path)?;
+        if track.len() != session.frame_count {
+            return Err(DataError::layout(
+                &path,
+                format!(
+                    "tracks {} frames, session {} has {}: run `bkind3d locate` again",
+                    track.len(),
+                    session.name,
+                    session.frame_count
+                ),
+            ));
+        }
+        session.track = Some(track);
     }
-    Ok(
-        crate::locate::motion_extent(&tracks).map(|(min, max, body_side)| MotionBox {
-            min,
-            max,
-            body_side,
-        }),
-    )
+    Ok(())
+}
+
+/// The box the subject's centre moved in over the sessions' tracks, when there are tracks.
+fn motion_box(sessions: &[Session]) -> Option<MotionBox> {
+    let tracks: Vec<crate::locate::SubjectTrack> =
+        sessions.iter().filter_map(|s| s.track.clone()).collect();
+    crate::locate::motion_extent(&tracks).map(|(min, max, body_side)| MotionBox {
+        min,
+        max,
+        body_side,
+    })
 }
 
 /// Rejects a cube option or section that is not a finite cube.

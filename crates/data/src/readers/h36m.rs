@@ -170,6 +170,7 @@ fn open_session(
         ground_truth: Some(truth),
         rig,
         calibration,
+        track: None,
         source: FrameSource::ImageFolders {
             files,
             numbers: Some(recorded.iter().map(|&f| f as usize).collect()),

@@ -29,8 +29,17 @@ impl Dataset {
     /// Opens and validates the dataset at `root` as `options` say (its layout detected first
     /// when `Auto`).
     pub fn open_with(root: &Path, options: &OpenOptions) -> Result<Dataset, DataError> {
+        if !root.exists() {
+            return Err(DataError::layout(
+                root,
+                "does not exist (give the dataset folder: the one holding config.toml, a mocap-*.mat or S*/ subjects)",
+            ));
+        }
         if !root.is_dir() {
-            return Err(DataError::layout(root, "is not a dataset folder"));
+            return Err(DataError::layout(
+                root,
+                "is a file, not a dataset folder (give the folder that holds it)",
+            ));
         }
         let layout = match options.layout {
             Layout::Auto => detect(root)?,

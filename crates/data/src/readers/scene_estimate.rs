@@ -49,6 +49,8 @@ pub(crate) struct SceneInputs<'a> {
     pub units: Option<LengthUnit>,
     /// The layout's frame gap, seconds, if it has one.
     pub frame_gap_s: Option<f64>,
+    /// `--subject-side`, stronger than the motion's body side.
+    pub subject_side: Option<f64>,
 }
 
 /// The scene of a recording (see the module notes for the order of sources).
@@ -83,6 +85,9 @@ pub(crate) fn derive(inputs: &SceneInputs) -> Scene {
             .or(fixed.frame_gap_frames.and_then(gap_of_frames))
             .or(inputs.frame_gap_s)
             .unwrap_or(DEFAULT_FRAME_GAP_S),
+        subject_side: inputs
+            .subject_side
+            .or(inputs.motion.map(|m| m.body_side).filter(|s| *s > 0.0)),
     }
 }
 
@@ -158,6 +163,7 @@ mod tests {
             fps: 30.0,
             units: Some(LengthUnit::Millimetre),
             frame_gap_s: None,
+            subject_side: None,
         }
     }
 
@@ -191,6 +197,7 @@ mod tests {
         let scene = derive(&moving);
         assert_eq!(scene.cube_centre, [5.0, 2.0, 1.0]);
         assert!((scene.cube_side - 13.0).abs() < 1e-12);
+        assert_eq!(scene.subject_side, Some(3.0));
         let overrides = SceneOverrides {
             cube_side: Some(7.0),
             cube_centre: Some([1.0, 1.0, 1.0]),

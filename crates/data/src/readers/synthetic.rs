@@ -28,6 +28,15 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
     }
     let section = project::read_scene_section(root)?;
     let calibration = root.join(project::CALIBRATION);
+    if !calibration.is_file() {
+        return Err(DataError::layout(
+            &calibration,
+            format!(
+                "missing: the frames in {} need the calibration of their cameras here",
+                frames_root.display()
+            ),
+        ));
+    }
     let rig = geometry::calib::anipose::read(&calibration)
         .map_err(|e| DataError::calibration(&calibration, e))?;
     if rig.len() < 2 {
@@ -62,6 +71,7 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
             ground_truth,
             rig: rig.clone(),
             calibration: calibration.clone(),
+            track: None,
             source: FrameSource::ImageFolders {
                 files: views,
                 numbers: None,

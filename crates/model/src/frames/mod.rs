@@ -6,6 +6,7 @@ pub mod store;
 
 pub use store::{FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
 
+use data::window::Window;
 use data::Dataset;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -56,25 +57,44 @@ pub enum BatchError {
         #[source]
         source: std::io::Error,
     },
+    /// A subject cube's windows could not be placed for a frame set.
+    #[error("session '{session}', frame {frame}: {source}")]
+    Window {
+        /// The session.
+        session: String,
+        /// The frame.
+        frame: usize,
+        /// Why.
+        #[source]
+        source: Box<crate::ModelError>,
+    },
     /// The frame store's file could not be written atomically.
     #[error(transparent)]
     Write(#[from] files::WriteError),
 }
 
 /// The frame `offset` frames of the recording's clock after frame `t` of session `session`
-/// (offset 0: frame `t`), seen by cameras `views` (rig indices), resized:
-/// `[views, 3, size, size]` u8. Each image must have its camera's size.
+/// (offset 0: frame `t`), seen by cameras `views` (rig indices), each image cut to its view's
+/// window when `windows` are given (one per entry of `views`: a subject-centred volume), then
+/// resized: `[views, 3, size, size]` u8. Each image must have its camera's size.
 pub fn frame_set_tensor(
     dataset: &Dataset,
     session: usize,
     (t, offset): (usize, usize),
     views: &[usize],
+    windows: Option<&[Window]>,
     size: u32,
 ) -> Result<Tensor, BatchError> {
-    Ok(resize_set(
-        &decode_frame_set(dataset, session, (t, offset), views)?,
-        size,
-    ))
+    let images = decode_frame_set(dataset, session, (t, offset), views)?;
+    let images = match windows {
+        Some(windows) => images
+            .iter()
+            .zip(windows)
+            .map(|(image, window)| window.cut(image))
+            .collect(),
+        None => images,
+    };
+    Ok(resize_set(&images, size))
 }
 
 /// The images of cameras `views` `offset` clock frames after frame `t`, each checked against

@@ -12,9 +12,10 @@ pub struct Pair {
     pub first: i64,
     /// Frame-store row of the frame set at t + k.
     pub second: i64,
-    /// Index of the session among the run's training sessions (into
-    /// `Setup::session_cameras`).
+    /// Index of the session among the run's training sessions.
     pub session: usize,
+    /// The session frame t that starts the pair.
+    pub frame: usize,
 }
 
 /// Deterministic epoch-wise sampler of training pairs.
@@ -96,6 +97,7 @@ mod tests {
                 first: (s * 100 + t) as i64,
                 second: (s * 100 + t + 3) as i64,
                 session: s,
+                frame: t,
             })
             .collect();
         PairSampler::new(pairs, seed, batch)

@@ -3,15 +3,19 @@
 //! calibrations), the training frames, the network with its var-store, the losses and the
 //! running edge-length averages.
 
+use super::inputs::{
+    keep_run_scene, open_checked, open_frames, plan_pairs, session_cameras, Volumes,
+};
 use super::sampling::{Pair, PairSampler};
 use super::TrainError;
 use crate::checkpoint::{Checkpoint, CheckpointError};
-use crate::frames::{frame_set_tensor, FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
+use crate::frames::{FrameStore, StoreStatus};
 use crate::loss::{LengthAverages, LossTerms, Losses};
+use crate::network::config::CubeMode;
 use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
-use crate::volume::cameras::CameraTensors;
-use data::{Dataset, OpenOptions, Scene};
+use crate::subject::SubjectVolumes;
+use data::{OpenOptions, Scene};
 use std::path::Path;
 use tch::{nn, Device, Tensor};
 
@@ -47,10 +51,8 @@ pub struct Setup {
     pub losses: Losses,
     /// Running average of each keypoint pair's 3D length (checkpointed).
     pub lengths: LengthAverages,
-    /// Distinct camera sets of the training sessions (sessions calibrated alike share one).
-    pub cameras: Vec<CameraTensors>,
-    /// Index into `cameras` of each stored session.
-    pub session_cameras: Vec<usize>,
+    /// Where each batch's cubes and cameras come from.
+    pub volumes: Volumes,
     /// The training frames on disk.
     pub frames: FrameStore,
     /// Whether the frame store was reused or (why it was) built.
@@ -64,208 +66,6 @@ pub struct Setup {
     /// What opening the data noted: the dataset's own warnings, and a scene that differs
     /// from the run's.
     pub warnings: Vec<String>,
-}
-
-/// Puts the run's scene in place of the one `dataset` derived (a run keeps its cube), unless
-/// `options` set the cube explicitly; returns a warning naming both when they differ.
-pub fn keep_run_scene(dataset: &mut Dataset, run: &Scene, options: &OpenOptions) -> Option<String> {
-    if dataset.scene == *run {
-        return None;
-    }
-    let explicit = options.cube_side.is_some() || options.cube_centre.is_some();
-    let describe = |s: &Scene| {
-        format!(
-            "cube centre {:?}, side {}, {} fps, gap {} s",
-            s.cube_centre, s.cube_side, s.fps, s.frame_gap_s
-        )
-    };
-    let warning = if explicit {
-        format!(
-            "{}: the cube options given ({}) replace the run's scene ({})",
-            dataset.root.display(),
-            describe(&dataset.scene),
-            describe(run)
-        )
-    } else {
-        let message = format!(
-            "{}: the dataset's scene ({}) differs from the run's ({}); using the run's \
-             (give --cube-centre / --cube-side to choose another)",
-            dataset.root.display(),
-            describe(&dataset.scene),
-            describe(run)
-        );
-        dataset.scene = run.clone();
-        message
-    };
-    Some(warning)
-}
-
-/// Per training session, the frames `t` that start a pair: those whose partner, `gap` frames
-/// of the recording's own clock later, was recorded in every view (the recording may hold
-/// frames the session's subsampling did not keep; the partner is read from those).
-pub fn plan_pairs(dataset: &Dataset, sessions: &[usize], gap: usize) -> Vec<Vec<usize>> {
-    sessions
-        .iter()
-        .map(|&s| {
-            let session = &dataset.sessions[s];
-            (0..session.frame_count)
-                .filter(|&t| session.has_frame_after(t, gap))
-                .collect()
-        })
-        .collect()
-}
-
-/// Opens (or builds) the store of every frame the pairs use, under `dir`.
-fn open_frames(
-    dataset: &Dataset,
-    sessions: &[usize],
-    planned: &[Vec<usize>],
-    gap: usize,
-    size: u32,
-    dir: &Path,
-    progress: &mut dyn FnMut(usize, usize),
-) -> Result<(FrameStore, StoreStatus), TrainError> {
-    let views: Vec<usize> = (0..dataset.sessions[sessions[0]].rig.len()).collect();
-    let requests: Vec<FrameRequest> = sessions
-        .iter()
-        .zip(planned)
-        .map(|(&s, pairs)| FrameRequest {
-            session: dataset.sessions[s].name.clone(),
-            frames: pairs.iter().flat_map(|&t| [(t, 0), (t, gap)]).collect(),
-        })
-        .collect();
-    let spec = StoreSpec {
-        dir: dir.to_path_buf(),
-        identity: format!(
-            "{} | {size} px | views {}",
-            dataset
-                .root
-                .canonicalize()
-                .unwrap_or_else(|_| dataset.root.clone())
-                .display(),
-            dataset.sessions[sessions[0]].rig.names().join(",")
-        ),
-        fingerprint: source_fingerprint(dataset, sessions)?,
-        views: views.len(),
-        size,
-    };
-    let load = |r: usize, key: FrameKey| frame_set_tensor(dataset, sessions[r], key, &views, size);
-    Ok(FrameStore::open_or_build(
-        &spec, &requests, &load, progress,
-    )?)
-}
-
-/// What the stored frames were decoded from: every source file of the sessions with its size
-/// and modification time, the sessions' frame sizes, and the resize rule's version.
-fn source_fingerprint(dataset: &Dataset, sessions: &[usize]) -> Result<String, TrainError> {
-    let mut text = format!("resize rule {RESIZE_RULE}\n");
-    for &s in sessions {
-        let session = &dataset.sessions[s];
-        let sizes: Vec<String> = session
-            .rig
-            .cameras()
-            .iter()
-            .map(|c| format!("{}x{}", c.size[0], c.size[1]))
-            .collect();
-        text.push_str(&format!("session {} {}\n", session.name, sizes.join(",")));
-        for path in session.source_files() {
-            let meta = std::fs::metadata(&path).map_err(|source| TrainError::Io {
-                path: path.clone(),
-                source,
-            })?;
-            let modified = meta
-                .modified()
-                .ok()
-                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-                .map_or(0, |d| d.as_nanos());
-            text.push_str(&format!("{} {} {modified}\n", path.display(), meta.len()));
-        }
-    }
-    Ok(crate::frames::store::short_hash(&text))
-}
-
-/// Version of the decode-and-resize rule of the stored frames (a change rebuilds stores).
-const RESIZE_RULE: u32 = 1;
-
-/// Cameras a dataset needs for 3D keypoint discovery.
-pub const MIN_VIEWS: usize = 2;
-
-/// Opens the dataset at `data` and checks that its training sessions
-/// ([`Dataset::train_indices`]: the split's, or all) can train together: at least
-/// [`MIN_VIEWS`] cameras, the same number in every session, and a training session. Returns
-/// the dataset and the indices of its training sessions.
-pub fn open_checked(
-    data: &Path,
-    options: &OpenOptions,
-) -> Result<(Dataset, Vec<usize>), TrainError> {
-    let input = |e: String| TrainError::Input(format!("dataset {}: {e}", data.display()));
-    let dataset = Dataset::open_with(data, options).map_err(|source| TrainError::Data {
-        dataset: data.to_path_buf(),
-        source: Box::new(source),
-    })?;
-    let sessions = dataset.train_indices();
-    let Some(&first) = sessions.first() else {
-        return Err(input(
-            "the split names no training session that exists".into(),
-        ));
-    };
-    let views = dataset.sessions[first].rig.len();
-    if views < MIN_VIEWS {
-        return Err(input(format!(
-            "{views} camera(s); 3D keypoint discovery needs at least {MIN_VIEWS}"
-        )));
-    }
-    if let Some(&other) = sessions
-        .iter()
-        .find(|&&s| dataset.sessions[s].rig.len() != views)
-    {
-        return Err(input(format!(
-            "session {} has {} cameras, session {} has {views}: the sessions of one training run \
-             need the same number of cameras (choose them with the layout's options)",
-            dataset.sessions[other].name,
-            dataset.sessions[other].rig.len(),
-            dataset.sessions[first].name
-        )));
-    }
-    Ok((dataset, sessions))
-}
-
-/// The camera tensors of `sessions` at `input_size` with the dataset's cube (each rig
-/// checked, and that some camera sees the cube): the distinct sets, and each session's index
-/// into them.
-pub fn session_cameras(
-    dataset: &Dataset,
-    sessions: &[usize],
-    input_size: u32,
-    device: Device,
-) -> Result<(Vec<CameraTensors>, Vec<usize>), TrainError> {
-    let scene = &dataset.scene;
-    let mut rigs: Vec<&geometry::Rig> = Vec::new();
-    let mut cameras = Vec::new();
-    let mut index = Vec::with_capacity(sessions.len());
-    for &s in sessions {
-        let session = &dataset.sessions[s];
-        if let Some(known) = rigs.iter().position(|r| **r == session.rig) {
-            index.push(known);
-            continue;
-        }
-        let tensors = CameraTensors::from_rig(
-            &session.rig,
-            input_size,
-            scene.cube_centre,
-            scene.cube_side,
-            device,
-        )
-        .map_err(|source| TrainError::Cameras {
-            dataset: dataset.root.clone(),
-            session: session.name.clone(),
-            source,
-        })?;
-        index.push(cameras.len());
-        rigs.push(&session.rig);
-        cameras.push(tensors);
-    }
-    Ok((cameras, index))
 }
 
 impl Setup {
@@ -288,14 +88,30 @@ impl Setup {
         }
         let views = dataset.sessions[sessions[0]].rig.len();
         crate::network::memory::check_fits(&preset.model, 2 * preset.train.batch_size, views)?;
-        let (cameras, session_cameras) = session_cameras(&dataset, &sessions, size, device)?;
+        let volumes = match preset.model.cube {
+            CubeMode::Room => {
+                let (cameras, session_cameras) =
+                    session_cameras(&dataset, &sessions, size, device)?;
+                Volumes::Room {
+                    cameras,
+                    session_cameras,
+                }
+            }
+            CubeMode::Subject => {
+                Volumes::Subject(SubjectVolumes::new(&dataset, &sessions, &dataset.scene)?)
+            }
+        };
         let gap = preset
             .train
             .frame_gap
             .frames(dataset.scene.fps, dataset.scene.frame_gap_frames());
         let planned = plan_pairs(&dataset, &sessions, gap);
+        let subject = match &volumes {
+            Volumes::Subject(v) => Some(v),
+            Volumes::Room { .. } => None,
+        };
         let (frames, status) = open_frames(
-            &dataset, &sessions, &planned, gap, size, frames_dir, progress,
+            &dataset, &sessions, &planned, gap, size, subject, frames_dir, progress,
         )?;
         let pairs = planned
             .iter()
@@ -308,6 +124,7 @@ impl Setup {
                         first: frames.row(name, (t, 0))?,
                         second: frames.row(name, (t, gap))?,
                         session: stored,
+                        frame: t,
                     })
                 })
             })
@@ -324,8 +141,7 @@ impl Setup {
             net,
             losses,
             lengths,
-            cameras,
-            session_cameras,
+            volumes,
             frames,
             frames_status: status,
             pairs,
@@ -362,23 +178,14 @@ impl Setup {
         let frames_t = self.frames.gather(&first, self.device)?;
         let frames_tk = self.frames.gather(&second, self.device)?;
         let data_seconds = reading.elapsed().as_secs_f64();
-        let sets: Vec<usize> = batch
-            .iter()
-            .map(|p| self.session_cameras[p.session])
-            .collect();
-        let joined;
-        let cams = if sets.iter().all(|&c| c == sets[0]) {
-            &self.cameras[sets[0]]
-        } else {
-            let parts: Vec<&CameraTensors> = sets.iter().map(|&c| &self.cameras[c]).collect();
-            joined = CameraTensors::cat(&parts)?;
-            &joined
-        };
+        let cams = self
+            .volumes
+            .cameras(batch, self.preset.model.input_size, self.device)?;
         let pair = FramePair {
             t: &frames_t,
             tk: &frames_tk,
-            cams_t: cams,
-            cams_tk: cams,
+            cams_t: &cams,
+            cams_tk: &cams,
         };
         let terms = self
             .losses

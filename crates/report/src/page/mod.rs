@@ -231,6 +231,32 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
                 videos: Vec::new(),
             });
         }
+        if let Some(on_body) = &report.on_body {
+            let bars = Bars {
+                categories: pose::PoseSequence::keypoint_names(on_body.per_keypoint.len()),
+                series: vec![(
+                    "on the body".into(),
+                    on_body.per_keypoint.iter().map(|s| 100.0 * s).collect(),
+                )],
+                axis: "% of test frames".into(),
+            };
+            let file = save(dir, "keypoints-on-body.png", &plots::bars(&bars)?)?;
+            sections.push(Section {
+                title: "Keypoints on the body".into(),
+                text: format!(
+                    "{:.1} % of the discovered keypoints lie within {:.1} world units ({:.0} % of \
+                     the body length) of a bone of the true skeleton, over {} test frames; per \
+                     keypoint, the share of frames it does. Keypoints far from the body are \
+                     ones the reconstruction does not use.",
+                    100.0 * on_body.share,
+                    on_body.tolerance,
+                    100.0 * eval::on_body::ON_BODY_FRACTION,
+                    on_body.frames
+                ),
+                figures: vec![figure(file, "keypoints on the body, per keypoint")],
+                videos: Vec::new(),
+            });
+        }
     }
     if let Some(video) = &input.video {
         let file = "overlay.mp4".to_string();

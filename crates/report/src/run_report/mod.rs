@@ -88,7 +88,7 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
     match Dataset::open_with(&data_root, &data_options) {
         Ok(mut dataset) => {
             if let Some(scene) = &config.scene {
-                input.notes.extend(model::train::setup::keep_run_scene(
+                input.notes.extend(model::train::inputs::keep_run_scene(
                     &mut dataset,
                     scene,
                     &data_options,

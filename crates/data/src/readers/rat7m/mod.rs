@@ -202,6 +202,7 @@ fn open_session(
         ground_truth: Some(ground_truth),
         rig,
         calibration: mat_path.to_path_buf(),
+        track: None,
         source: FrameSource::Video(VideoFrames {
             views,
             size: options.size,
