@@ -1,5 +1,6 @@
 //! Arguments several commands share: the device, the dataset-opening flags laid over the
-//! options a run was trained with, and `WIDTHxHEIGHT` sizes.
+//! options a run was trained with, `WIDTHxHEIGHT` sizes, and counts and seeds with messages
+//! that say what is wrong with them.
 
 use anyhow::{bail, Context, Result};
 use data::{Layout, OpenOptions};
@@ -161,6 +162,27 @@ impl DataArgs {
         }
         options
     }
+}
+
+/// A count given on the command line: a whole number, with a message for what is not.
+pub fn parse_count(text: &str) -> Result<usize, String> {
+    let trimmed = text.trim();
+    if let Ok(n) = trimmed.parse::<usize>() {
+        return Ok(n);
+    }
+    Err(match trimmed.parse::<f64>() {
+        Ok(v) if v < 0.0 => format!("`{text}` is negative: give a whole number"),
+        Ok(v) if v.fract() != 0.0 => format!("`{text}` is not a whole number"),
+        Ok(_) => format!("`{text}` is too large"),
+        Err(_) => format!("`{text}` is not a whole number"),
+    })
+}
+
+/// A seed: a whole number from 0 to 2^64 - 1.
+pub fn parse_seed(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .map_err(|_| format!("`{text}` is not a seed (a whole number from 0 to 2^64 - 1)"))
 }
 
 #[cfg(test)]

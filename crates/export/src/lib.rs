@@ -14,6 +14,22 @@
 //!
 //! Every file is written to a temporary beside its final path and renamed into place: a
 //! failed write leaves nothing under the final name.
+//!
+//! ```
+//! use pose::PoseSequence;
+//! let poses = PoseSequence::new(
+//!     PoseSequence::keypoint_names(2),
+//!     vec![0, 1],
+//!     vec![[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [1.0, 2.0, 3.0], [11.0, 2.0, 3.0]],
+//! )
+//! .unwrap();
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("s01.csv");
+//! export::write_dlc3d_csv(&path, &poses, "bkind3d").unwrap();
+//! let text = std::fs::read_to_string(&path).unwrap();
+//! assert!(text.starts_with("scorer,bkind3d,bkind3d"));
+//! assert_eq!(text.lines().count(), 3 + 2);
+//! ```
 
 #![warn(missing_docs)]
 

@@ -16,9 +16,13 @@
 //! assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 //! ```
 
+#![warn(missing_docs)]
+
+mod space;
 mod staged;
 mod stale;
 
+pub use space::free_disk_bytes;
 pub use staged::StagedDir;
 pub use stale::remove_stale;
 

@@ -3,13 +3,13 @@
 //! when it cannot fit; Ctrl-C or SIGTERM stops at the next batch of frames, writes nothing and
 //! exits with status 130.
 
-use crate::args::parse_size;
+use crate::args::{parse_count, parse_seed, parse_size};
 use crate::interrupt::{stop_flag, Interrupted};
 use anyhow::{bail, Context};
 use data::synth::human_bytes;
 use data::SynthConfig;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
@@ -31,22 +31,22 @@ pub struct Args {
     #[arg(long, visible_alias = "preset", default_value = "rodent")]
     skeleton: String,
     /// Sessions to generate, one subject each.
-    #[arg(long, default_value_t = 6, value_parser = count, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 6, value_parser = parse_count, allow_hyphen_values = true)]
     sessions: usize,
     /// Sessions in the test split (default: a third, at least one).
-    #[arg(long, value_parser = count, allow_hyphen_values = true)]
+    #[arg(long, value_parser = parse_count, allow_hyphen_values = true)]
     test_sessions: Option<usize>,
     /// Frames per session (default: the skeleton's, 900 for rodent).
-    #[arg(long, value_parser = count, allow_hyphen_values = true)]
+    #[arg(long, value_parser = parse_count, allow_hyphen_values = true)]
     frames: Option<usize>,
     /// Number of cameras (>= 2).
-    #[arg(long, default_value_t = 4, value_parser = count, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 4, value_parser = parse_count, allow_hyphen_values = true)]
     cameras: usize,
     /// Image size WIDTHxHEIGHT.
     #[arg(long, default_value = "128x128", allow_hyphen_values = true)]
     size: String,
     /// Random seed; the same seed and version give byte-identical files.
-    #[arg(long, default_value_t = 0, value_parser = seed, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = 0, value_parser = parse_seed, allow_hyphen_values = true)]
     seed: u64,
     /// Add lens distortion to the cameras.
     #[arg(long)]
@@ -63,42 +63,6 @@ pub struct Args {
     /// Output folder (default: `synth-<skeleton>`).
     #[arg(long)]
     out: Option<PathBuf>,
-}
-
-/// A count given on the command line: a whole number, with a message for what is not.
-fn count(text: &str) -> Result<usize, String> {
-    let trimmed = text.trim();
-    if let Ok(n) = trimmed.parse::<usize>() {
-        return Ok(n);
-    }
-    Err(match trimmed.parse::<f64>() {
-        Ok(v) if v < 0.0 => format!("`{text}` is negative: give a whole number"),
-        Ok(v) if v.fract() != 0.0 => format!("`{text}` is not a whole number"),
-        Ok(_) => format!("`{text}` is too large"),
-        Err(_) => format!("`{text}` is not a whole number"),
-    })
-}
-
-/// A seed: a whole number from 0 to 2^64 - 1.
-fn seed(text: &str) -> Result<u64, String> {
-    text.trim()
-        .parse::<u64>()
-        .map_err(|_| format!("`{text}` is not a seed (a whole number from 0 to 2^64 - 1)"))
-}
-
-/// Bytes free for an unprivileged writer on the file system of `path` (its nearest existing
-/// ancestor); `None` when that is not known.
-fn free_disk_bytes(path: &Path) -> Option<u128> {
-    use std::os::unix::ffi::OsStrExt;
-    let absolute = std::path::absolute(path).ok()?;
-    let existing = absolute.ancestors().find(|p| p.exists())?;
-    let name = std::ffi::CString::new(existing.as_os_str().as_bytes()).ok()?;
-    // SAFETY: statvfs writes only into the struct it is given; the name is NUL-terminated.
-    let mut stat: libc::statvfs = unsafe { std::mem::zeroed() };
-    if unsafe { libc::statvfs(name.as_ptr(), &mut stat) } != 0 {
-        return None;
-    }
-    Some(u128::from(stat.f_bavail) * u128::from(stat.f_frsize))
 }
 
 /// The generator settings of these arguments.
@@ -128,7 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         PathBuf::from(format!("synth-{stem}"))
     });
     let estimate = data::synth::estimate(&config)?;
-    if let Some(free) = free_disk_bytes(&out) {
+    if let Some(free) = files::free_disk_bytes(&out) {
         // An existing folder replaced with --force frees its space only at the end.
         if estimate.disk_bytes > free {
             bail!(
