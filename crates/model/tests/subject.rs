@@ -5,14 +5,12 @@
 
 mod common;
 
-use common::{frames_dir, quiet, tiny_overrides};
+use common::train_and_predict_subject;
 use data::locate::{locate_session, track_path, LocateOptions};
-use data::{Dataset, OpenOptions};
+use data::Dataset;
 use model::subject::SubjectVolumes;
-use model::{predict_run, PredictRun, Preset, Trainer};
+
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
-use tch::Device;
 
 /// A synthetic rodent recording long enough for the localiser's background (2 sessions of
 /// 120 frames, 3 cameras, 64 px), with its tracks written where datasets look for them.
@@ -75,31 +73,7 @@ fn the_subject_cube_holds_the_subject_in_every_view_and_a_run_trains_and_predict
         );
     }
 
-    let mut overrides = tiny_overrides(4, 2);
-    overrides.push("model.cube=\"subject\"".into());
-    let preset = Preset::resolve("cpu-small", None, &overrides).unwrap();
-    let run = dir.path().join("run");
-    let mut trainer = Trainer::start(
-        &root,
-        &OpenOptions::default(),
-        preset,
-        Device::Cpu,
-        &run,
-        &frames_dir(&run),
-        &mut quiet,
-    )
-    .unwrap();
-    trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
-    drop(trainer);
-    let request = PredictRun {
-        run: run.clone(),
-        data: None,
-        data_options: None,
-        cameras: None,
-        out: None,
-        batch_size: 8,
-    };
-    let predicted = predict_run(&request, Device::Cpu, &mut |_, _, _| {}, &mut quiet).unwrap();
+    let predicted = train_and_predict_subject(&root, &dir.path().join("run"), 4, 2);
     // World keypoints lie in their frame's cube: within half a side of the track's centre.
     for (session, prediction) in dataset.sessions.iter().zip(&predicted.sessions) {
         let track = session.track.as_ref().unwrap();

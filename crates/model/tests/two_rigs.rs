@@ -6,13 +6,11 @@
 
 mod common;
 
-use common::{frames_dir, quiet, tiny_overrides};
+use common::train_and_predict_subject;
 use data::locate::{locate_session, track_path, LocateOptions};
-use data::{Dataset, OpenOptions};
-use model::{predict_run, PredictRun, Preset, Trainer};
+use data::Dataset;
+
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
-use tch::Device;
 
 /// One synthetic day: the first session of 120 frames of 3 cameras at `size` pixels, from `seed`
 /// (the generator places the cameras differently per seed), as anipose lays it out under
@@ -82,31 +80,7 @@ fn two_rigs_train_together_and_the_cube_follows_the_subject_on_each() {
             .unwrap();
     }
 
-    let mut overrides = tiny_overrides(4, 4);
-    overrides.push("model.cube=\"subject\"".into());
-    let preset = Preset::resolve("cpu-small", None, &overrides).unwrap();
-    let run = dir.path().join("run");
-    let mut trainer = Trainer::start(
-        &project,
-        &OpenOptions::default(),
-        preset,
-        Device::Cpu,
-        &run,
-        &frames_dir(&run),
-        &mut quiet,
-    )
-    .unwrap();
-    trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
-    drop(trainer);
-    let request = PredictRun {
-        run,
-        data: None,
-        data_options: None,
-        cameras: None,
-        out: None,
-        batch_size: 8,
-    };
-    let predicted = predict_run(&request, Device::Cpu, &mut |_, _, _| {}, &mut quiet).unwrap();
+    let predicted = train_and_predict_subject(&project, &dir.path().join("run"), 4, 4);
     let dataset = &predicted.dataset;
     let side = dataset.scene.subject_side.unwrap();
     for (session, prediction) in dataset.sessions.iter().zip(&predicted.sessions) {

@@ -3,8 +3,12 @@
 
 #![allow(dead_code)]
 
+use data::OpenOptions;
 use model::preset::Preset;
+use model::{predict_run, PredictRun, Predicted, Trainer};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use tch::Device;
 
 /// Generates a tiny rodent dataset (2 sessions of 12 frames, 3 cameras, 32x32 PNG) in
 /// `dir/data` and returns its path.
@@ -66,4 +70,38 @@ pub fn quiet(_: usize, _: usize) {}
 /// The frame-store folder of a test whose run is `run` (beside it, so each test has its own).
 pub fn frames_dir(run: &Path) -> PathBuf {
     run.with_extension("frames")
+}
+
+/// Trains the tiny `cpu-small` network with `model.cube = "subject"` on `data` for `steps`
+/// steps into `run`, then predicts every session with it.
+pub fn train_and_predict_subject(
+    data: &Path,
+    run: &Path,
+    steps: u64,
+    checkpoint_every: u64,
+) -> Predicted {
+    let mut overrides = tiny_overrides(steps, checkpoint_every);
+    overrides.push("model.cube=\"subject\"".into());
+    let preset = Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let mut trainer = Trainer::start(
+        data,
+        &OpenOptions::default(),
+        preset,
+        Device::Cpu,
+        run,
+        &frames_dir(run),
+        &mut quiet,
+    )
+    .unwrap();
+    trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
+    drop(trainer);
+    let request = PredictRun {
+        run: run.to_path_buf(),
+        data: None,
+        data_options: None,
+        cameras: None,
+        out: None,
+        batch_size: 8,
+    };
+    predict_run(&request, Device::Cpu, &mut |_, _, _| {}, &mut quiet).unwrap()
 }
