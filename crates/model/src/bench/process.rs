@@ -134,12 +134,18 @@ mod tests {
         let Some(start) = cpu_seconds() else {
             return;
         };
+        // Work until the process has used 0.05 s of CPU: on a busy machine that takes more
+        // wall time, never forever (the clock only bounds a broken counter).
         let mut x = 0u64;
         let began = std::time::Instant::now();
-        while began.elapsed().as_secs_f64() < 0.3 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        let mut used = 0.0;
+        while used < 0.05 && began.elapsed().as_secs() < 60 {
+            for _ in 0..100_000 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
+            used = cpu_seconds().unwrap() - start;
         }
         std::hint::black_box(x);
-        assert!(cpu_seconds().unwrap() - start >= 0.2);
+        assert!(used >= 0.05, "{used} s of CPU after a minute of work");
     }
 }
