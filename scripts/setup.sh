@@ -14,14 +14,18 @@ if ! grep -q "^__version__ = '$TORCH_VERSION" "$TORCH_VERSION_FILE" 2>/dev/null;
     .venv/bin/pip install --quiet --no-cache-dir --no-deps "torch==$TORCH_VERSION" nvidia-cuda-runtime nvidia-cuda-cupti
 fi
 
-# chromium: the report-page test renders the page in a real browser (skipped without it).
-if ! command -v ffmpeg >/dev/null 2>&1 || ! dpkg -s libhdf5-dev >/dev/null 2>&1 \
-    || ! command -v chromium >/dev/null 2>&1; then
-    echo "setup: installing ffmpeg, libhdf5-dev and chromium (Debian)"
-    SUDO=""
-    [ "$(id -u)" = 0 ] || SUDO=sudo
+SUDO=""
+[ "$(id -u)" = 0 ] || SUDO=sudo
+if ! command -v ffmpeg >/dev/null 2>&1 || ! dpkg -s libhdf5-dev >/dev/null 2>&1; then
+    echo "setup: installing ffmpeg and libhdf5-dev (Debian)"
     $SUDO apt-get update -qq
-    $SUDO apt-get install -y -qq --no-install-recommends ffmpeg libhdf5-dev chromium >/dev/null
+    $SUDO apt-get install -y -qq ffmpeg libhdf5-dev >/dev/null
+fi
+# chromium renders the report page in its test; without it that test is skipped, saying so.
+if ! command -v chromium >/dev/null 2>&1; then
+    echo "setup: installing chromium (Debian), for the report's browser test"
+    { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq --no-install-recommends chromium >/dev/null; } \
+        || echo "setup: chromium could not be installed; the browser test will be skipped"
 fi
 
 source scripts/env.sh
