@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what bkind3d needs on a fresh Debian machine (idempotent, quick when done already):
 # libtorch 2.11 from the PyPI torch wheel into .venv, Debian's ffmpeg and libhdf5-dev (the h36m
-# layout's HDF5 reader) and chromium (the report test), then builds the binary.
+# layout's HDF5 reader) and chromium (the report test).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
