@@ -24,7 +24,7 @@ fi
 # chromium renders the report page in its test; without it that test is skipped, saying so.
 if ! command -v chromium >/dev/null 2>&1; then
     echo "setup: installing chromium (Debian), for the report's browser test"
-    { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq --no-install-recommends chromium >/dev/null; } \
+    { $SUDO apt-get update -qq && $SUDO apt-get install -y -qq chromium >/dev/null; } \
         || echo "setup: chromium could not be installed; the browser test will be skipped"
 fi
 
