@@ -3,24 +3,10 @@
 //! in `calibration/`, an anipose `config.toml` without bkind3d's own section, so the scene
 //! is derived), then `data info`, `train`, `predict` and `evaluate --run` through the binary.
 
+mod common;
+
+use common::{bkind3d, succeed};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bkind3d(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bkind3d"))
-        .args(args)
-        .current_dir(dir)
-        .env("BKIND3D_FRAME_STORE", dir.join("frame-store"))
-        .output()
-        .expect("run bkind3d")
-}
-
-fn succeed(args: &[&str], dir: &Path) -> String {
-    let output = bkind3d(args, dir);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "{args:?} failed:\n{stderr}");
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
 
 /// Moves the synthetic dataset's videos, calibration, ground truth and split into an
 /// Anipose project layout at `project`.

@@ -5,33 +5,11 @@
 //! the file itself is pinned against pynwb by the export crate's tests), and `label` writes
 //! the labelled videos, refusing bad input with errors that name it.
 
+mod common;
+
+use common::{fail, succeed};
 use data::video::probe;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bkind3d(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bkind3d"))
-        .args(args)
-        .current_dir(dir)
-        .env("BKIND3D_FRAME_STORE", dir.join("frame-store"))
-        .output()
-        .expect("run bkind3d")
-}
-
-fn succeed(args: &[&str], dir: &Path) -> String {
-    let output = bkind3d(args, dir);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(output.status.success(), "{args:?} failed:\n{stderr}");
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-/// The error message of a command that must fail.
-fn fail(args: &[&str], dir: &Path) -> String {
-    let output = bkind3d(args, dir);
-    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
-    assert!(!output.status.success(), "{args:?} should fail:\n{stderr}");
-    stderr
-}
 
 fn synth(dir: &Path, frames: &str, out: &str) {
     succeed(
