@@ -175,9 +175,14 @@ fn recomputing_v2v_in_backward_gives_the_same_gradients_and_statistics() {
     for ((name, value_a, grad_a), (_, value_b, grad_b)) in a.iter().zip(&b) {
         // Running statistics moved once, as without recomputation.
         assert!(value_a.allclose(value_b, 1e-6, 1e-7, false), "{name} value");
+        // Recomputation sums in another order: agreement to 1e-4 of the tensor's largest
+        // gradient (a single near-zero entry, such as a batch-norm bias, may differ more
+        // than 1e-4 of itself from float rounding alone).
+        let scale = grad_a.abs().max().double_value(&[]);
+        let difference = (grad_a - grad_b).abs().max().double_value(&[]);
         assert!(
-            grad_a.allclose(grad_b, 1e-4, 1e-7, false),
-            "{name} gradient"
+            difference <= 1e-4 * scale + 1e-9,
+            "{name} gradient differs by {difference:e} (largest {scale:e})"
         );
         if name.starts_with("v2v.") && grad_a.abs().sum(Kind::Float).double_value(&[]) > 0.0 {
             v2v_gradients += 1;
