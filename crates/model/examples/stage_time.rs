@@ -137,12 +137,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .set_requires_grad(true);
     let pairs = keypoint_pairs(m.keypoints);
     let weights = Tensor::ones([pairs.len() as i64], (Kind::Float, d)).set_requires_grad(true);
-    let visible = Tensor::ones([2, views, m.keypoints as i64], (Kind::Bool, d));
+    let drawn = Tensor::ones([2, views, m.keypoints as i64], (Kind::Bool, d));
     time_stage("edges", || {
         (0..5)
             .map(|i| {
                 let g = s / (32 >> i);
-                edge_maps(&kp, &visible, &pairs, &weights, (g, g), m.edge_variances[i])
+                edge_maps(&kp, &drawn, &pairs, &weights, (g, g), m.edge_variances[i])
                     .mean(Kind::Float)
             })
             .sum::<Tensor>()

@@ -1,7 +1,8 @@
-//! Keypoints a camera cannot see (behind it, as happens when a room-sized cube encloses the
-//! cameras, or outside its image) draw no edge in that view and pass no gradient through it:
-//! checked with a camera inside the cube, by autograd and by finite differences, and through
-//! a whole training step.
+//! Keypoints that have no image in a camera (behind it, as happens when a room-sized cube
+//! encloses the cameras, or beyond its distortion's valid radius) draw no edge in that view
+//! and pass no gradient through it: checked with a camera inside the cube, by autograd and by
+//! finite differences, and through a whole training step. A keypoint in front of the camera
+//! but just outside its image still draws, so that its edges can pull it back into view.
 
 use geometry::nalgebra::{Point3, Vector3};
 use geometry::{intrinsics, Camera, Distortion, Rig};
@@ -61,7 +62,7 @@ fn drawn(points: &Tensor, cams: &CameraTensors, weights: &Tensor) -> Tensor {
     let edge_weights = Tensor::from_slice(&[1.2, 0.7, 0.9]).to_kind(Kind::Double);
     let map = edge_maps(
         &projection.normalized,
-        &projection.visible,
+        &projection.drawn,
         &PAIRS,
         &edge_weights,
         (16, 16),
@@ -74,9 +75,9 @@ fn drawn(points: &Tensor, cams: &CameraTensors, weights: &Tensor) -> Tensor {
 fn a_point_behind_the_camera_draws_no_edge_and_gets_no_gradient() {
     let cams = cams(vec![inside_camera()]);
     let projection = project_points(&points(), &cams);
-    let visible: Vec<bool> = Vec::try_from(projection.visible.flatten(0, -1)).unwrap();
+    let draws: Vec<bool> = Vec::try_from(projection.drawn.flatten(0, -1)).unwrap();
     let valid: Vec<bool> = Vec::try_from(projection.valid.flatten(0, -1)).unwrap();
-    assert_eq!(visible, [true, true, false]);
+    assert_eq!(draws, [true, true, false]);
     assert_eq!(valid, [true, true, false], "C is behind the camera");
     let finite = projection.normalized.isfinite().all().int64_value(&[]);
     assert_eq!(finite, 1);
@@ -85,7 +86,7 @@ fn a_point_behind_the_camera_draws_no_edge_and_gets_no_gradient() {
     let edge_weights = Tensor::from_slice(&[1.2, 0.7, 0.9]).to_kind(Kind::Double);
     let all = edge_maps(
         &projection.normalized,
-        &projection.visible,
+        &projection.drawn,
         &PAIRS,
         &edge_weights,
         (16, 16),
@@ -93,7 +94,7 @@ fn a_point_behind_the_camera_draws_no_edge_and_gets_no_gradient() {
     );
     let alone = edge_maps(
         &projection.normalized.narrow(2, 0, 2),
-        &projection.visible.narrow(2, 0, 2),
+        &projection.drawn.narrow(2, 0, 2),
         &[(0, 1)],
         &edge_weights.narrow(0, 0, 1),
         (16, 16),
@@ -132,7 +133,7 @@ fn a_point_behind_the_camera_draws_no_edge_and_gets_no_gradient() {
 }
 
 #[test]
-fn points_on_the_camera_plane_or_outside_the_image_are_masked_with_finite_gradients() {
+fn points_on_the_camera_plane_or_beyond_the_distortion_radius_are_masked_with_finite_gradients() {
     let cams = cams(vec![inside_camera()]);
     // D on the camera's plane (depth 0), E just behind it, F in front but far outside the
     // image (beyond the monotonic distortion radius), G in front and inside.
@@ -143,20 +144,20 @@ fn points_on_the_camera_plane_or_outside_the_image_are_masked_with_finite_gradie
     .to_kind(Kind::Double)
     .set_requires_grad(true);
     let projection = project_points(&p, &cams);
-    let visible: Vec<bool> = Vec::try_from(projection.visible.flatten(0, -1)).unwrap();
-    assert_eq!(visible, [false, false, false, true]);
+    let drawn: Vec<bool> = Vec::try_from(projection.drawn.flatten(0, -1)).unwrap();
+    assert_eq!(drawn, [false, false, false, true]);
     let pairs = keypoint_pairs(4);
     let edge_weights = Tensor::ones([6], (Kind::Double, Device::Cpu));
     let edges = edge_maps(
         &projection.normalized,
-        &projection.visible,
+        &projection.drawn,
         &pairs,
         &edge_weights,
         (8, 8),
         0.1,
     );
     assert_eq!(edges.abs().max().double_value(&[]), 0.0, "only G is seen");
-    let blobs = point_maps(&projection.normalized, &projection.visible, (8, 8), 0.1);
+    let blobs = point_maps(&projection.normalized, &projection.drawn, (8, 8), 0.1);
     (projection.normalized.sum(Kind::Double) + blobs.sum(Kind::Double)).backward();
     let gradient = p.grad();
     assert_eq!(gradient.isfinite().all().int64_value(&[]), 1);
@@ -176,6 +177,47 @@ fn points_on_the_camera_plane_or_outside_the_image_are_masked_with_finite_gradie
         .sum(Kind::Double)
         .double_value(&[]);
     assert!(g > 0.0);
+}
+
+#[test]
+fn a_point_just_outside_the_image_still_draws_its_edge_and_gets_a_gradient() {
+    let cams = cams(vec![inside_camera()]);
+    // G in front and inside the image, H in front, a little beyond its right-hand edge.
+    let p = Tensor::from_slice(&[400.0, 10.0, 5.0, 300.0, 160.0, 0.0])
+        .view([1, 2, 3])
+        .to_kind(Kind::Double)
+        .set_requires_grad(true);
+    let projection = project_points(&p, &cams);
+    let h: Vec<f64> = Vec::try_from(projection.normalized.get(0).get(0).get(1)).unwrap();
+    let beyond = h.iter().map(|c| c.abs()).fold(0.0, f64::max);
+    assert!(
+        beyond > 1.0 && beyond < 2.0,
+        "H at {h:?} is just outside the image"
+    );
+    let drawn: Vec<bool> = Vec::try_from(projection.drawn.flatten(0, -1)).unwrap();
+    assert_eq!(drawn, [true, true]);
+    // The segment G-H is drawn exactly as with no mask at all.
+    let weights = Tensor::from_slice(&[1.0f64]);
+    let draw = |mask: &Tensor| {
+        edge_maps(
+            &projection.normalized,
+            mask,
+            &[(0, 1)],
+            &weights,
+            (16, 16),
+            0.01,
+        )
+    };
+    let edge = draw(&projection.drawn);
+    let unmasked = draw(&projection.drawn.ones_like());
+    assert!(edge.allclose(&unmasked, 0.0, 0.0, false));
+    assert!(
+        edge.max().double_value(&[]) > 0.9,
+        "the segment crosses the image"
+    );
+    edge.sum(Kind::Double).backward();
+    let gradient = p.grad().get(0).get(1).abs().sum(Kind::Double);
+    assert!(gradient.double_value(&[]) > 0.0, "H gets a gradient");
 }
 
 #[test]
@@ -205,7 +247,7 @@ fn a_training_step_with_a_camera_inside_the_cube_has_finite_gradients() {
     let out = net.forward_train(&pair).unwrap();
     let view = cams.names.iter().position(|n| n == "inside").unwrap() as i64;
     let inside_view: Vec<bool> =
-        Vec::try_from(out.t.visible.get(0).get(view).flatten(0, -1)).unwrap();
+        Vec::try_from(out.t.drawn.get(0).get(view).flatten(0, -1)).unwrap();
     assert!(
         inside_view.iter().all(|&v| !v),
         "the keypoints start behind the inside camera: {inside_view:?}"

@@ -143,7 +143,7 @@ fn edge_renderer_draws_at_the_projection() {
     // quarter resolution: their centroids are the point's pixel in that grid.
     let projection = project_points(&world, &cams);
     let projected = projection.normalized;
-    let seen = projection.visible;
+    let seen = projection.drawn;
     assert_eq!(
         seen.all().int64_value(&[]),
         1,

@@ -7,8 +7,8 @@ use model::loss::config::{LossConfig, VggInput};
 use model::loss::perceptual::{tap_index, Vgg16};
 use model::loss::{LengthAverages, Losses};
 use model::network::config::{
-    Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig, HeadKind, ModelConfig,
-    V2vConfig,
+    BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
+    HeadKind, ModelConfig, V2vConfig,
 };
 use model::network::{Bkind3d, FramePair};
 use model::volume::cameras::CameraTensors;
@@ -44,6 +44,7 @@ fn config(bottleneck: Bottleneck) -> ModelConfig {
         decoder: DecoderLayout::default(),
         edge_init: EdgeInit::Constant(1.0),
         conv_init: ConvInit::Kaiming,
+        batch_norm_scale: BatchNormScale::One,
     }
 }
 

@@ -145,8 +145,8 @@ impl Default for EdgeInit {
     }
 }
 
-/// How the convolutions of the head, the V2V and the decoder start (batch-norm scales
-/// always start at 1 and shifts at 0, as in PyTorch).
+/// How the convolutions of the head, the V2V and the decoder start (batch-norm scales:
+/// [`BatchNormScale`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ConvInit {
@@ -157,6 +157,18 @@ pub enum ConvInit {
     /// transposed convolutions Xavier-normal; biases 0. (The encoder keeps Kaiming: the
     /// authors' is ImageNet-pretrained.)
     Authors,
+}
+
+/// How batch-norm scales start (shifts always start at 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BatchNormScale {
+    /// 1, as in PyTorch: the authors' network.
+    #[default]
+    One,
+    /// Drawn from U(0, 1), tch's default, which the small CPU presets were tuned with before
+    /// they moved to 1 (README, "The demo's setting": going back did not restore discovery).
+    Uniform,
 }
 
 /// Where the reconstruction cube is.
@@ -213,6 +225,9 @@ pub struct ModelConfig {
     /// Starting convolution weights (absent: tch's Kaiming-uniform).
     #[serde(default)]
     pub conv_init: ConvInit,
+    /// Starting batch-norm scales (absent: 1).
+    #[serde(default)]
+    pub batch_norm_scale: BatchNormScale,
 }
 
 /// Number of decoder blocks: the encoder's deepest features are at 1/32 of the input.

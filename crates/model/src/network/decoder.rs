@@ -78,6 +78,15 @@ impl Decoder {
         }
     }
 
+    /// Every batch norm.
+    pub(crate) fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
+        self.blocks
+            .iter()
+            .flatten()
+            .map(|layer| &layer.bn)
+            .collect()
+    }
+
     /// `features` `[M, F, H/32, W/32]`, `drawings[i]` `[M, E, H/32 * 2^i, W/32 * 2^i]`
     /// -> `[M, 1, H, W]`.
     pub fn forward_t(&self, features: &Tensor, drawings: &[Tensor], train: bool) -> Tensor {

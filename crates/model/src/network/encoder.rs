@@ -12,7 +12,7 @@ use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
 
 /// Batch norm with PyTorch's starting values, scale 1 and shift 0 (tch's default draws the
-/// scale from U(0, 1), which starts every channel at a random fraction of its signal).
+/// scale from U(0, 1); `network::Bkind3d` redraws them so where a preset asks for it).
 pub fn batch_norm_config() -> nn::BatchNormConfig {
     nn::BatchNormConfig {
         ws_init: nn::Init::Const(1.0),
@@ -134,6 +134,15 @@ impl Residual {
             shortcut: (stride != 1 || in_c != out_c)
                 .then(|| ConvBn::new(&(vs / "down"), in_c, out_c, 1, stride, false)),
         }
+    }
+}
+
+impl Residual {
+    fn batch_norms(&self) -> impl Iterator<Item = &nn::BatchNorm> {
+        self.body
+            .iter()
+            .chain(&self.shortcut)
+            .map(|layer| &layer.bn)
     }
 }
 
@@ -333,6 +342,16 @@ impl Encoder {
     /// and the small encoder (the head shifts its maps by the difference).
     pub fn stride4_centre(&self) -> f64 {
         self.stride4_centre
+    }
+
+    /// Every batch norm (none in VGG16).
+    pub(crate) fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
+        match &self.body {
+            Body::Residual { stem, stages, .. } => std::iter::once(&stem.bn)
+                .chain(stages.iter().flatten().flat_map(Residual::batch_norms))
+                .collect(),
+            Body::Vgg(_) => Vec::new(),
+        }
     }
 
     /// Channel widths of the pyramid levels (strides 4, 8, 16, 32).

@@ -103,6 +103,16 @@ impl GeometryHead {
         }
     }
 
+    /// Every batch norm.
+    pub(crate) fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
+        self.laterals
+            .iter()
+            .chain(&self.upsamples)
+            .chain([&self.smooth])
+            .map(|layer| &layer.bn)
+            .collect()
+    }
+
     /// Pyramid (finest first, `[M, widths[i], H/s, W/s]`) -> heatmaps `[M, C, H/4, W/4]`.
     pub fn forward_t(&self, pyramid: &[Tensor], train: bool) -> Tensor {
         let mut top: Option<Tensor> = None;

@@ -9,7 +9,7 @@ pub mod head;
 pub mod memory;
 pub mod v2v;
 
-use crate::network::config::{Bottleneck, ConvInit, EdgeInit, ModelConfig};
+use crate::network::config::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, ModelConfig};
 use crate::network::decoder::Decoder;
 use crate::network::encoder::Encoder;
 use crate::network::head::{GeometryHead, HeadOptions};
@@ -46,10 +46,10 @@ pub struct KeypointOutput {
     pub normalized: Tensor,
     /// `[N, V, J, 2]` projections, normalized image coordinates.
     pub keypoints_2d: Tensor,
-    /// `[N, V, J]` bool: the view sees the keypoint (in front of the camera, inside the
-    /// valid distortion radius and inside the image); the others draw no edge and get no
-    /// gradient through that view.
-    pub visible: Tensor,
+    /// `[N, V, J]` bool: the keypoint draws in the view (in front of the camera, inside the
+    /// valid distortion radius, within `project::DRAW_EXTENT` of the image); the others draw
+    /// no edge and get no gradient through that view.
+    pub drawn: Tensor,
     /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached).
     pub confidence: Tensor,
 }
@@ -166,7 +166,7 @@ impl Bkind3d {
             Bottleneck::Point => 2 * config.keypoints,
         };
         let pairs = keypoint_pairs(config.keypoints);
-        Ok(Bkind3d {
+        let net = Bkind3d {
             head: GeometryHead::new(
                 &(vs / "head"),
                 widths,
@@ -197,7 +197,26 @@ impl Bkind3d {
             pairs,
             encoder,
             config: config.clone(),
-        })
+        };
+        if config.batch_norm_scale == BatchNormScale::Uniform {
+            tch::no_grad(|| {
+                for norm in net.batch_norms() {
+                    if let Some(scale) = &norm.ws {
+                        let _ = scale.shallow_clone().uniform_(0.0, 1.0);
+                    }
+                }
+            });
+        }
+        Ok(net)
+    }
+
+    /// Every batch norm of the network.
+    fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
+        let mut norms = self.encoder.batch_norms();
+        norms.extend(self.head.batch_norms());
+        norms.extend(self.v2v.batch_norms());
+        norms.extend(self.decoder.batch_norms());
+        norms
     }
 
     /// The configuration the network was built from.
@@ -291,14 +310,14 @@ impl Bkind3d {
                 let maps = match self.config.bottleneck {
                     Bottleneck::Edge => edge_maps(
                         &both.keypoints_2d,
-                        &both.visible,
+                        &both.drawn,
                         &self.pairs,
                         &weights,
                         grid,
                         variance,
                     ),
                     Bottleneck::Point => {
-                        point_maps(&both.keypoints_2d, &both.visible, grid, variance)
+                        point_maps(&both.keypoints_2d, &both.drawn, grid, variance)
                     }
                 };
                 // [2N, V, E, h, w] -> [N V, 2 E, h, w]: t and t+k side by side per view.
@@ -318,7 +337,7 @@ impl Bkind3d {
         let (k_t, k_tk) = split(&both.keypoints);
         let (u_t, u_tk) = split(&both.normalized);
         let (p_t, p_tk) = split(&both.keypoints_2d);
-        let (s_t, s_tk) = split(&both.visible);
+        let (s_t, s_tk) = split(&both.drawn);
         let (c_t, c_tk) = split(&both.confidence);
         Ok(TrainOutput {
             reconstruction,
@@ -326,14 +345,14 @@ impl Bkind3d {
                 keypoints: k_t,
                 normalized: u_t,
                 keypoints_2d: p_t,
-                visible: s_t,
+                drawn: s_t,
                 confidence: c_t,
             },
             tk: KeypointOutput {
                 keypoints: k_tk,
                 normalized: u_tk,
                 keypoints_2d: p_tk,
-                visible: s_tk,
+                drawn: s_tk,
                 confidence: c_tk,
             },
             raw_edge_weights: self.raw_edge_weights(),
@@ -418,7 +437,7 @@ impl Bkind3d {
             normalized: cams.to_cube_units(&located.points),
             keypoints: located.points,
             keypoints_2d: projection.normalized,
-            visible: projection.visible,
+            drawn: projection.drawn,
             confidence: located.peak,
         };
         Encoded {

@@ -251,7 +251,7 @@ impl V2v {
     }
 
     /// Every batch norm, whose running statistics a recomputed forward pass must not move.
-    fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
+    pub(crate) fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
         let mut norms = vec![&self.front.bn];
         norms.extend(self.back.iter().map(|layer| &layer.bn));
         norms.extend(self.front_res.iter().flat_map(Res3d::batch_norms));

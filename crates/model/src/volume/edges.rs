@@ -2,8 +2,8 @@
 //! maps (a Gaussian of the closed-form point-to-segment distance per keypoint pair, times
 //! the pair's learned weight, max over pairs) or, for the ablation, one Gaussian blob per
 //! keypoint. Memory is pairs x h x w per view: no pairs x h x w x h tensor is formed.
-//! Keypoints a view does not see (behind the camera, outside its image: see
-//! `project::Projection::visible`) draw nothing in it, and get no gradient from it.
+//! Keypoints that have no image in a view (behind the camera, or far beyond its edges: see
+//! `project::Projection::drawn`) draw nothing in it, and get no gradient from it.
 //!
 //! Distances are measured in normalized coordinates, which are isotropic only for square
 //! images (the model input is square); for a non-square grid a unit of x and of y differ.
@@ -26,13 +26,13 @@ pub fn pixel_centres(extent: i64, kind: Kind, device: Device) -> Tensor {
     Tensor::from_slice(&centres).to_kind(kind).to_device(device)
 }
 
-/// Edge map per view: `keypoints` `[N, V, J, 2]` (normalized), `visible` `[N, V, J]` bool,
+/// Edge map per view: `keypoints` `[N, V, J, 2]` (normalized), `drawn` `[N, V, J]` bool,
 /// `pairs` of length P, `weights` `[P]`, a `h` x `w` grid, Gaussian `variance` (normalized
 /// units squared) -> `[N, V, 1, h, w]` = max_p w_p v_p exp(-d_p^2 / (2 variance)), where v_p
-/// is 1 when the view sees both ends of pair p and 0 otherwise.
+/// is 1 when both ends of pair p draw in the view and 0 otherwise.
 pub fn edge_maps(
     keypoints: &Tensor,
-    visible: &Tensor,
+    drawn: &Tensor,
     pairs: &[(usize, usize)],
     weights: &Tensor,
     (h, w): (i64, i64),
@@ -49,10 +49,10 @@ pub fn edge_maps(
     let (first, second) = (index(|p| p.0), index(|p| p.1));
     let a = ends(&first);
     let b = ends(&second);
-    // `[N, V, P, 1, 1]`: the pair's weight where the view sees both ends, else 0.
-    let seen = visible
+    // `[N, V, P, 1, 1]`: the pair's weight where both ends draw in the view, else 0.
+    let seen = drawn
         .index_select(2, &first)
-        .logical_and(&visible.index_select(2, &second))
+        .logical_and(&drawn.index_select(2, &second))
         .to_kind(keypoints.kind());
     let pair_weights = (seen * weights.view([1, 1, -1]))
         .unsqueeze(-1)
@@ -76,19 +76,14 @@ pub fn edge_maps(
     gaussian.amax(2, true).view([n, v, 1, h, w])
 }
 
-/// Gaussian blob per keypoint (point bottleneck): `[N, V, J, 2]` and `visible` `[N, V, J]`
-/// -> `[N, V, J, h, w]` (zero for the keypoints the view does not see).
-pub fn point_maps(
-    keypoints: &Tensor,
-    visible: &Tensor,
-    (h, w): (i64, i64),
-    variance: f64,
-) -> Tensor {
+/// Gaussian blob per keypoint (point bottleneck): `[N, V, J, 2]` and `drawn` `[N, V, J]`
+/// -> `[N, V, J, h, w]` (zero for the keypoints that do not draw in the view).
+pub fn point_maps(keypoints: &Tensor, drawn: &Tensor, (h, w): (i64, i64), variance: f64) -> Tensor {
     let (kind, device) = (keypoints.kind(), keypoints.device());
     let xs = pixel_centres(w, kind, device).view([1, 1, 1, 1, w]);
     let ys = pixel_centres(h, kind, device).view([1, 1, 1, h, 1]);
     let dx = xs - keypoints.select(-1, 0).unsqueeze(-1).unsqueeze(-1);
     let dy = ys - keypoints.select(-1, 1).unsqueeze(-1).unsqueeze(-1);
-    let seen = visible.to_kind(kind).unsqueeze(-1).unsqueeze(-1);
+    let seen = drawn.to_kind(kind).unsqueeze(-1).unsqueeze(-1);
     ((&dx * &dx + &dy * &dy) * (-0.5 / variance)).exp() * seen
 }

@@ -7,6 +7,11 @@
 //! gradient, and every value on its way there stays finite (the division and the distortion
 //! polynomial run on placeholders), so that no NaN or huge gradient leaks through the
 //! masked branch.
+//!
+//! A valid point outside the image still draws: its Gaussian's tail and its segments to
+//! other keypoints cross the image, and that is what pulls a keypoint back into view. Only
+//! points beyond [`DRAW_EXTENT`] (near the camera's plane, where coordinates and gradients
+//! grow without bound) are left out.
 
 use crate::volume::cameras::CameraTensors;
 use tch::Tensor;
@@ -16,6 +21,10 @@ pub const MIN_DEPTH: f64 = 1e-6;
 
 /// The normalized coordinate (x and y) given to points that have no image.
 pub const OUTSIDE: f64 = 3.0;
+
+/// Normalized half-extent (x and y) within which a valid point draws: the image spans
+/// [-1, 1], so a point may lie an image width beyond either edge.
+pub const DRAW_EXTENT: f64 = 3.0;
 
 /// World points seen from every view.
 pub struct Projection {
@@ -27,8 +36,9 @@ pub struct Projection {
     /// `[N, V, P]` bool: in front of the camera and inside the radius where the radial
     /// distortion is monotonic (beyond it the polynomial folds back and lies).
     pub valid: Tensor,
-    /// `[N, V, P]` bool: `valid` and inside the image (|x|, |y| <= 1).
-    pub visible: Tensor,
+    /// `[N, V, P]` bool: `valid` and within [`DRAW_EXTENT`] (|x|, |y| <= 3): the points
+    /// that draw in the view.
+    pub drawn: Tensor,
 }
 
 /// Projects world points `[N, P, 3]` into every view of `cams` (S = 1 or S = N samples).
@@ -74,11 +84,14 @@ pub fn project_points(points: &Tensor, cams: &CameraTensors) -> Projection {
         ],
         -1,
     );
-    let visible = tch::no_grad(|| valid.logical_and(&normalized.abs().le(1.0).all_dim(-1, false)));
+    let drawn = tch::no_grad(|| {
+        let near = normalized.abs().le(DRAW_EXTENT).all_dim(-1, false);
+        valid.logical_and(&near)
+    });
     Projection {
         normalized,
         valid,
-        visible,
+        drawn,
         depth,
     }
 }
