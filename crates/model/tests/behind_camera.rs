@@ -144,8 +144,8 @@ fn points_on_the_camera_plane_or_beyond_the_distortion_radius_are_masked_with_fi
     .to_kind(Kind::Double)
     .set_requires_grad(true);
     let projection = project_points(&p, &cams);
-    let drawn: Vec<bool> = Vec::try_from(projection.drawn.flatten(0, -1)).unwrap();
-    assert_eq!(drawn, [false, false, false, true]);
+    let draws: Vec<bool> = Vec::try_from(projection.drawn.flatten(0, -1)).unwrap();
+    assert_eq!(draws, [false, false, false, true]);
     let pairs = keypoint_pairs(4);
     let edge_weights = Tensor::ones([6], (Kind::Double, Device::Cpu));
     let edges = edge_maps(
@@ -194,8 +194,8 @@ fn a_point_just_outside_the_image_still_draws_its_edge_and_gets_a_gradient() {
         beyond > 1.0 && beyond < 2.0,
         "H at {h:?} is just outside the image"
     );
-    let drawn: Vec<bool> = Vec::try_from(projection.drawn.flatten(0, -1)).unwrap();
-    assert_eq!(drawn, [true, true]);
+    let draws: Vec<bool> = Vec::try_from(projection.drawn.flatten(0, -1)).unwrap();
+    assert_eq!(draws, [true, true]);
     // The segment G-H is drawn exactly as with no mask at all.
     let weights = Tensor::from_slice(&[1.0f64]);
     let draw = |mask: &Tensor| {

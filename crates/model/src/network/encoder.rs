@@ -12,7 +12,8 @@ use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
 
 /// Batch norm with PyTorch's starting values, scale 1 and shift 0 (tch's default draws the
-/// scale from U(0, 1); `network::Bkind3d` redraws them so where a preset asks for it).
+/// scale from U(0, 1); `network::Bkind3d` redraws the scales so where
+/// `model.batch_norm_scale = "uniform"`).
 pub fn batch_norm_config() -> nn::BatchNormConfig {
     nn::BatchNormConfig {
         ws_init: nn::Init::Const(1.0),
@@ -135,9 +136,7 @@ impl Residual {
                 .then(|| ConvBn::new(&(vs / "down"), in_c, out_c, 1, stride, false)),
         }
     }
-}
 
-impl Residual {
     fn batch_norms(&self) -> impl Iterator<Item = &nn::BatchNorm> {
         self.body
             .iter()
