@@ -215,7 +215,7 @@ fn dataset_open_names_the_session_and_camera_that_is_wrong() {
         vec!["s02-d1".to_string()]
     );
     assert_eq!(dataset.scene.cube_side, 1000.0);
-    assert_eq!(dataset.scene.cube_centre, [0.0, 0.0, 500.0]);
+    assert_eq!(dataset.scene.cube_centre, [0.0, 0.0, 120.0]);
     assert_eq!(dataset.sessions[1].load_frame_set(4).unwrap().len(), 4);
     assert!(dataset.sessions[1].load_frame(0, 5).is_err());
     std::fs::remove_file(out.join("frames/s02-d1/cam_3/000004.png")).unwrap();

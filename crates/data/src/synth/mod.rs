@@ -417,12 +417,15 @@ impl Generator {
         (subject, motion)
     }
 
-    /// The `[bkind3d]` section for this dataset.
+    /// The `[bkind3d]` section for this dataset. The cube (side: the arena's) is centred on
+    /// the volume the cameras are framed on, the arena floor up to the agent's height: the
+    /// subject then starts at the cube's middle height, where the keypoints start (a cube at
+    /// half the arena's side above the floor left a rodent in its bottom tenth, see README).
     pub fn scene_section(&self) -> SceneSection {
         SceneSection {
             units: self.skeleton.units,
             fps: self.fps,
-            cube_centre: [0.0, 0.0, self.arena.side / 2.0],
+            cube_centre: [0.0, 0.0, self.skeleton.scene.agent_height / 2.0],
             cube_side: self.arena.side,
             size: self.config.size,
             frame_gap_frames: self.skeleton.scene.frame_gap,
