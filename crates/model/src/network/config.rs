@@ -167,7 +167,7 @@ pub enum BatchNormScale {
     #[default]
     One,
     /// Drawn from U(0, 1), tch's default, which the small CPU presets were tuned with before
-    /// they moved to 1 (README, "The demo's setting": going back did not restore discovery).
+    /// they moved to 1 (README, the 500 mm arena: what each start does there is not settled).
     Uniform,
 }
 

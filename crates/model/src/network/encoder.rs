@@ -12,7 +12,7 @@ use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
 
 /// Batch norm with PyTorch's starting values, scale 1 and shift 0 (tch's default draws the
-/// scale from U(0, 1); `network::Bkind3d` redraws the scales so where
+/// scale from U(0, 1); `network::Bkind3d` redraws the scales from it where
 /// `model.batch_norm_scale = "uniform"`).
 pub fn batch_norm_config() -> nn::BatchNormConfig {
     nn::BatchNormConfig {
