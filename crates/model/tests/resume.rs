@@ -1,6 +1,7 @@
 //! Exact resume: N steps straight and N/2 + resume + N/2 end with bitwise identical weights
 //! and optimizer state on CPU with a fixed seed; a run killed with SIGKILL after its first
-//! checkpoint resumes from its last checkpoint and completes.
+//! checkpoint resumes from its last checkpoint and completes; a run started with a relative
+//! dataset path reuses its frame store when resumed.
 //!
 //! libtorch runs some CPU kernels with several threads and may then sum in a different order
 //! from run to run; these tests set `tch::set_num_threads(1)` so that the comparison is
@@ -11,9 +12,10 @@ mod common;
 use common::{frames_dir, quiet, tiny_dataset, tiny_preset};
 use data::OpenOptions;
 use model::checkpoint;
+use model::frames::StoreStatus;
 use model::train::metrics;
 use model::train::{RunEnd, Trainer};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -207,4 +209,44 @@ fn killed_run_resumes_from_its_last_checkpoint() {
         (1..=total).collect::<Vec<_>>(),
         "the log holds each step once"
     );
+}
+
+/// `path` (absolute) spelled relative to the current directory, through `..` up to `/`.
+fn relative_to_current_dir(path: &Path) -> PathBuf {
+    let current = std::env::current_dir().unwrap();
+    let mut relative: PathBuf = current.components().skip(1).map(|_| "..").collect();
+    relative.push(path.strip_prefix("/").unwrap());
+    relative
+}
+
+#[test]
+fn a_run_started_with_a_relative_data_path_reuses_its_frames_when_resumed() {
+    tch::set_num_threads(1);
+    let dir = tempfile::tempdir().unwrap();
+    let data = relative_to_current_dir(&tiny_dataset(dir.path()));
+    assert!(data.is_relative() && data.join("config.toml").exists());
+    let run = dir.path().join("run");
+    let stop = AtomicBool::new(false);
+    let mut first = Trainer::start(
+        &data,
+        &OpenOptions::default(),
+        tiny_preset(STEPS, 2),
+        Device::Cpu,
+        &run,
+        &frames_dir(&run),
+        &mut quiet,
+    )
+    .unwrap();
+    assert!(matches!(first.frames().1, StoreStatus::Built(_)));
+    let end = first
+        .run(&stop, &mut |m| {
+            if m.step == STEPS / 2 {
+                stop.store(true, Ordering::SeqCst)
+            }
+        })
+        .unwrap();
+    assert_eq!(end, RunEnd::Interrupted);
+    drop(first);
+    let second = Trainer::resume(&run, Device::Cpu, None, &frames_dir(&run), &mut quiet).unwrap();
+    assert_eq!(second.frames().1, &StoreStatus::Reused);
 }

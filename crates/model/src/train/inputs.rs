@@ -9,7 +9,7 @@ use crate::frames::{frame_set_tensor, FrameKey, FrameRequest, FrameStore, StoreS
 use crate::subject::SubjectVolumes;
 use crate::volume::cameras::CameraTensors;
 use data::{Dataset, OpenOptions, Scene};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use tch::Device;
 
 /// Puts the run's scene in place of the one `dataset` derived (a run keeps its cube), unless
@@ -127,8 +127,9 @@ pub fn open_frames(
     )?)
 }
 
-/// What the stored frames were decoded from: every source file of the sessions with its size
-/// and modification time, the sessions' frame sizes, and the resize rule's version.
+/// What the stored frames were decoded from: every source file of the sessions (named by
+/// [`source_name`]) with its size and modification time, the sessions' frame sizes, and the
+/// resize rule's version.
 fn source_fingerprint(dataset: &Dataset, sessions: &[usize]) -> Result<String, TrainError> {
     let mut text = format!("resize rule {RESIZE_RULE}\n");
     for &s in sessions {
@@ -150,10 +151,21 @@ fn source_fingerprint(dataset: &Dataset, sessions: &[usize]) -> Result<String, T
                 .ok()
                 .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
                 .map_or(0, |d| d.as_nanos());
-            text.push_str(&format!("{} {} {modified}\n", path.display(), meta.len()));
+            let name = source_name(&dataset.root, &path);
+            text.push_str(&format!("{} {} {modified}\n", name.display(), meta.len()));
         }
     }
     Ok(crate::frames::store::short_hash(&text))
+}
+
+/// How a source file is named in the fingerprint: relative to the dataset's folder, or
+/// canonical when it lies outside it, so that every spelling of the dataset's path (relative
+/// on the command line, absolute in a run's config) gives the same fingerprint.
+fn source_name(root: &Path, path: &Path) -> PathBuf {
+    match path.strip_prefix(root) {
+        Ok(inside) => inside.to_path_buf(),
+        Err(_) => path.canonicalize().unwrap_or_else(|_| path.to_path_buf()),
+    }
 }
 
 /// Version of the decode-and-resize rule of the stored frames (a change rebuilds stores).
