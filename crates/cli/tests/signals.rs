@@ -444,10 +444,11 @@ fn predict_interrupted(signal: Signal) {
         "cpu",
     ]);
     let mut child = shared.spawn(&arguments, &log);
+    // The signal goes at once: a predict that ended within the 300 ms this test once waited
+    // here (it did in a clean-clone run on 2026-12-22) proves nothing.
     wait_until_working(&mut child, &log, || {
         std::fs::read_to_string(&log).is_ok_and(|t| t.contains("predicting with"))
     });
-    std::thread::sleep(Duration::from_millis(300));
     let status = interrupt(&mut child, signal);
     assert_no_crash(status, &log);
     assert!(
