@@ -30,6 +30,32 @@ fn final_tensors(run: &Path) -> Vec<(String, Tensor)> {
     tensors
 }
 
+/// Starts the tiny run of `data` in `run` and interrupts it after STEPS / 2 steps; the status
+/// of its frame store.
+fn start_and_stop_halfway(data: &Path, run: &Path) -> StoreStatus {
+    let stop = AtomicBool::new(false);
+    let mut trainer = Trainer::start(
+        data,
+        &OpenOptions::default(),
+        tiny_preset(STEPS, 2),
+        Device::Cpu,
+        run,
+        &frames_dir(run),
+        &mut quiet,
+    )
+    .unwrap();
+    let end = trainer
+        .run(&stop, &mut |m| {
+            if m.step == STEPS / 2 {
+                stop.store(true, Ordering::SeqCst)
+            }
+        })
+        .unwrap();
+    assert_eq!(end, RunEnd::Interrupted);
+    assert_eq!(trainer.step(), STEPS / 2);
+    trainer.frames().1.clone()
+}
+
 #[test]
 fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     tch::set_num_threads(1);
@@ -54,27 +80,7 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     drop(trainer);
 
     let split = dir.path().join("split");
-    let stop = AtomicBool::new(false);
-    let mut first = Trainer::start(
-        &data,
-        &OpenOptions::default(),
-        tiny_preset(STEPS, 2),
-        Device::Cpu,
-        &split,
-        &frames_dir(&split),
-        &mut quiet,
-    )
-    .unwrap();
-    let end = first
-        .run(&stop, &mut |m| {
-            if m.step == STEPS / 2 {
-                stop.store(true, Ordering::SeqCst)
-            }
-        })
-        .unwrap();
-    assert_eq!(end, RunEnd::Interrupted);
-    assert_eq!(first.step(), STEPS / 2);
-    drop(first);
+    start_and_stop_halfway(&data, &split);
     assert!(!split.join("final.json").exists());
     let mut second =
         Trainer::resume(&split, Device::Cpu, None, &frames_dir(&split), &mut quiet).unwrap();
@@ -226,27 +232,8 @@ fn a_run_started_with_a_relative_data_path_reuses_its_frames_when_resumed() {
     let data = relative_to_current_dir(&tiny_dataset(dir.path()));
     assert!(data.is_relative() && data.join("config.toml").exists());
     let run = dir.path().join("run");
-    let stop = AtomicBool::new(false);
-    let mut first = Trainer::start(
-        &data,
-        &OpenOptions::default(),
-        tiny_preset(STEPS, 2),
-        Device::Cpu,
-        &run,
-        &frames_dir(&run),
-        &mut quiet,
-    )
-    .unwrap();
-    assert!(matches!(first.frames().1, StoreStatus::Built(_)));
-    let end = first
-        .run(&stop, &mut |m| {
-            if m.step == STEPS / 2 {
-                stop.store(true, Ordering::SeqCst)
-            }
-        })
-        .unwrap();
-    assert_eq!(end, RunEnd::Interrupted);
-    drop(first);
+    let built = start_and_stop_halfway(&data, &run);
+    assert!(matches!(built, StoreStatus::Built(_)));
     let second = Trainer::resume(&run, Device::Cpu, None, &frames_dir(&run), &mut quiet).unwrap();
     assert_eq!(second.frames().1, &StoreStatus::Reused);
 }
