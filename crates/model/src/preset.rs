@@ -128,6 +128,36 @@ fn clip_edges_before() -> bool {
     true
 }
 
+/// An optional number written as the number or as the string `"none"` (TOML has no null,
+/// and an option every preset names can be changed with `--set`).
+mod none_or_number {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Written {
+        Number(f64),
+        Word(String),
+    }
+
+    pub fn serialize<S: Serializer>(value: &Option<f64>, out: S) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(number) => out.serialize_f64(*number),
+            None => out.serialize_str("none"),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(input: D) -> Result<Option<f64>, D::Error> {
+        match Written::deserialize(input)? {
+            Written::Number(number) => Ok(Some(number)),
+            Written::Word(word) if word == "none" => Ok(None),
+            Written::Word(word) => Err(serde::de::Error::custom(format!(
+                "expected a number or \"none\", found \"{word}\""
+            ))),
+        }
+    }
+}
+
 /// Hyper-parameters of the training loop.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -150,6 +180,13 @@ pub struct TrainConfig {
     /// clipped both.
     #[serde(default = "clip_edges_before")]
     pub clip_edges: bool,
+    /// Floor, as a raw weight, under each keypoint's strongest edge, restored after every
+    /// edge update: when all the edges of a keypoint have faded below it, its strongest one
+    /// is raised back to it, so the keypoint stays drawn in the bottleneck and the
+    /// reconstruction keeps pulling it (ours, not the paper's). `"none"` (written so in the
+    /// TOML, and what runs from before this option get): no floor, as in the paper.
+    #[serde(default, with = "none_or_number")]
+    pub strongest_edge_floor: Option<f64>,
     /// A checkpoint every this many steps (and always at the end).
     pub checkpoint_every: u64,
     /// Optimizer of the network weights.
@@ -250,6 +287,11 @@ impl Preset {
             (
                 !(t.optimizer.lr > 0.0 && t.edge_optimizer.lr > 0.0),
                 "learning rates must be positive numbers",
+            ),
+            (
+                t.strongest_edge_floor
+                    .is_some_and(|floor| !floor.is_finite()),
+                "train.strongest_edge_floor must be a finite number or \"none\"",
             ),
         ];
         match problems.iter().find(|(bad, _)| *bad) {
@@ -396,5 +438,38 @@ mod tests {
         assert_eq!(back.model, preset.model);
         assert_eq!(back.loss, preset.loss);
         assert_eq!(back.train, preset.train);
+    }
+
+    #[test]
+    fn the_edge_floor_is_none_or_a_number_through_toml_and_json() {
+        let without = Preset::resolve("cpu-small", None, &[]).unwrap();
+        assert_eq!(without.train.strongest_edge_floor, None);
+        let with = Preset::resolve(
+            "cpu-small",
+            None,
+            &["train.strongest_edge_floor=1.5".into()],
+        )
+        .unwrap();
+        assert_eq!(with.train.strongest_edge_floor, Some(1.5));
+        for preset in [&without, &with] {
+            let back = Preset::from_toml(&preset.to_toml().unwrap()).unwrap();
+            assert_eq!(back.train, preset.train);
+            let json = serde_json::to_string(&preset.train).unwrap();
+            assert_eq!(
+                serde_json::from_str::<TrainConfig>(&json).unwrap(),
+                preset.train
+            );
+        }
+        let word = Preset::resolve(
+            "cpu-small",
+            None,
+            &["train.strongest_edge_floor=never".into()],
+        );
+        assert!(word.unwrap_err().to_string().contains("never"));
+        let old: toml::Table = without.to_toml().unwrap().parse().unwrap();
+        let mut old_train = old["train"].as_table().unwrap().clone();
+        old_train.remove("strongest_edge_floor");
+        let old_train: TrainConfig = toml::Value::Table(old_train).try_into().unwrap();
+        assert_eq!(old_train.strongest_edge_floor, None);
     }
 }

@@ -1,7 +1,7 @@
 //! Training end to end on a tiny synthetic dataset (run folder, log, checkpoints, prediction
 //! from all cameras and from a subset), and bad input refused with a clear error before any
 //! training step: fewer than 2 cameras, frames of different sizes across views, a cube no
-//! camera sees, a NaN in a camera matrix.
+//! camera sees, a NaN in a camera matrix. The floor under each keypoint's strongest edge.
 
 mod common;
 
@@ -188,4 +188,49 @@ fn a_nan_in_a_camera_matrix_is_refused() {
         message.to_lowercase().contains("nan") || message.contains("finite"),
         "{message}"
     );
+}
+
+/// The learned skeleton of a tiny run of `steps` steps whose edges all start at raw -30
+/// (softplus gradient ~1e-13: they cannot come back by themselves), with `extra` overrides.
+fn skeleton_of_faded_start(extra: &[&str]) -> Vec<model::predict::LearnedEdge> {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    let run = dir.path().join("run");
+    let mut overrides = common::tiny_overrides(2, 2);
+    overrides.push("model.edge_init={constant=-30.0}".into());
+    overrides.extend(extra.iter().map(|s| s.to_string()));
+    let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let mut trainer = Trainer::start(
+        &data,
+        &OpenOptions::default(),
+        preset,
+        Device::Cpu,
+        &run,
+        &frames_dir(&run),
+        &mut quiet,
+    )
+    .unwrap();
+    trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
+    Predictor::load(&run, Device::Cpu).unwrap().skeleton()
+}
+
+#[test]
+fn the_edge_floor_keeps_every_keypoint_drawn() {
+    assert!(
+        skeleton_of_faded_start(&[]).is_empty(),
+        "without the floor, edges at raw -30 stay inactive"
+    );
+    let skeleton = skeleton_of_faded_start(&["train.strongest_edge_floor=0.5"]);
+    let floor = (1.0 + 0.5f64.exp()).ln();
+    for keypoint in 0..4 {
+        let strongest = skeleton
+            .iter()
+            .filter(|edge| edge.pair.contains(&keypoint))
+            .map(|edge| edge.weight)
+            .fold(0.0, f64::max);
+        assert!(
+            strongest >= floor - 1e-6,
+            "keypoint {keypoint}: strongest edge {strongest}, floor {floor} ({skeleton:?})"
+        );
+    }
 }

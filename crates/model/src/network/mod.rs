@@ -4,6 +4,7 @@
 
 pub mod config;
 pub mod decoder;
+pub mod edge_floor;
 pub mod encoder;
 pub mod head;
 pub mod memory;
@@ -11,6 +12,7 @@ pub mod v2v;
 
 use crate::network::config::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, ModelConfig};
 use crate::network::decoder::Decoder;
+use crate::network::edge_floor::raise_strongest_edges;
 use crate::network::encoder::Encoder;
 use crate::network::head::{GeometryHead, HeadOptions};
 use crate::network::v2v::V2v;
@@ -237,6 +239,12 @@ impl Bkind3d {
     /// The keypoint pairs (m, n), m < n, in weight order.
     pub fn edge_pairs(&self) -> Vec<(usize, usize)> {
         self.pairs.clone()
+    }
+
+    /// Raises the strongest edge of every keypoint whose edges all have raw weights below
+    /// `floor` to `floor` (outside autograd); returns how many keypoints it raised.
+    pub fn keep_every_keypoint_drawn(&self, floor: f64) -> usize {
+        raise_strongest_edges(&self.raw_edges, &self.pairs, self.config.keypoints, floor)
     }
 
     /// Checks `frames` is `[N, V, 3, H, W]` with V = the cameras' views, H = W = input_size,

@@ -297,6 +297,9 @@ impl Trainer {
         }
         self.network_optimizer.step();
         self.edge_optimizer.step();
+        if let Some(floor) = train.strongest_edge_floor {
+            self.setup.net.keep_every_keypoint_drawn(floor);
+        }
         self.step += 1;
         let value = |t: &Tensor| t.double_value(&[]);
         let metrics = StepMetrics {
