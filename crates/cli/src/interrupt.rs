@@ -1,5 +1,6 @@
 //! Ctrl-C and SIGTERM during long work: the first signal asks the work to stop at a safe point
-//! (training finishes its step and writes a checkpoint), the second ends the process at once.
+//! (training finishes its step and writes a checkpoint, prediction stops before its next
+//! batch), the second ends the process at once.
 //! Outputs are written atomically, so neither leaves a half-written file under its name.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -27,13 +28,25 @@ pub fn stop_flag() -> &'static AtomicBool {
                 // SAFETY: _exit only ends the process; it touches no Rust or C++ state.
                 unsafe { libc::_exit(i32::from(INTERRUPTED_STATUS)) };
             }
-            eprintln!(
-                "\nstopping: finishing this step and saving a checkpoint (Ctrl-C again to abort)"
-            );
+            eprintln!("\nstopping at a safe point (Ctrl-C again to abort at once)");
         });
         if let Err(error) = installed {
             eprintln!("warning: Ctrl-C will not save a checkpoint ({error})");
         }
         flag
     })
+}
+
+/// A prediction's error for `main`: a stop on a signal becomes [`Interrupted`], after saying
+/// that nothing was written; any other error is passed on.
+pub fn prediction_error(error: model::PredictError) -> anyhow::Error {
+    match error {
+        model::PredictError::Interrupted => {
+            eprintln!(
+                "interrupted: no predictions written (an existing predictions folder is kept)"
+            );
+            Interrupted.into()
+        }
+        other => other.into(),
+    }
 }

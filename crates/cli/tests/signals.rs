@@ -1,8 +1,8 @@
 //! Signals during the long commands, sent to the real binary once it is at work: a single
 //! SIGINT, a double SIGINT (0.1 s apart) and a SIGTERM during `train`, `synth` and `predict`.
 //! Each must leave either the complete output or none under the final name (never a
-//! half-written file; an existing output untouched), end with the stated status (130 for a
-//! stopped `train` or `synth`, never a crash), and leave a run that resumes and finishes.
+//! half-written file; an existing output untouched), end with the stated status (130, never a
+//! crash), and leave a run that resumes and finishes.
 
 use std::collections::BTreeMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
@@ -444,16 +444,18 @@ fn predict_interrupted(signal: Signal) {
         "cpu",
     ]);
     let mut child = shared.spawn(&arguments, &log);
-    // The signal goes at once: a predict that ended within the 300 ms this test once waited
-    // here (it did in a clean-clone run on 2026-12-22) proves nothing.
+    // predict catches the signal itself: inherited, SIGINT can arrive ignored (a background
+    // job of a non-interactive shell), which once let an interrupted predict finish with 0.
     wait_until_working(&mut child, &log, || {
         std::fs::read_to_string(&log).is_ok_and(|t| t.contains("predicting with"))
     });
     let status = interrupt(&mut child, signal);
     assert_no_crash(status, &log);
-    assert!(
-        !status.success(),
-        "{signal:?}: an interrupted predict ended with {status}"
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "{signal:?}: an interrupted predict ended with {status}: {}",
+        std::fs::read_to_string(&log).unwrap_or_default()
     );
     assert_eq!(
         hash_tree(&predictions),

@@ -50,7 +50,7 @@ pub mod volume;
 pub use network::Bkind3d;
 pub use predict::{PredictError, Predictor};
 pub use predictions::{
-    predict_run, write_predictions, Manifest, PredictRun, Predicted, SessionPrediction,
+    predict_run, write_predictions_as, Manifest, PredictRun, Predicted, SessionPrediction,
 };
 pub use preset::{preset_names, Preset, PresetError};
 pub use train::run_dir::{RunConfig, RunPaths};

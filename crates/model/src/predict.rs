@@ -13,6 +13,7 @@ use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
 use data::{Dataset, OpenOptions};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use tch::{nn, Device, Kind, Tensor};
 
 /// Why keypoints could not be predicted.
@@ -31,6 +32,9 @@ pub enum PredictError {
     /// use, a cube no camera sees, volumes beyond the available memory).
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The stop flag was set (Ctrl-C) before the last batch: nothing was written.
+    #[error("interrupted")]
+    Interrupted,
     /// A request that does not fit the run or the dataset (unknown or repeated camera names,
     /// fewer than two cameras, skeleton edges out of range), with no underlying error.
     #[error("{0}")]
@@ -191,6 +195,7 @@ impl Predictor {
         session: usize,
         views: &[usize],
         batch_size: usize,
+        stop: Option<&AtomicBool>,
         progress: &mut dyn FnMut(usize),
     ) -> Result<SessionKeypoints, PredictError> {
         let size = self.preset.model.input_size;
@@ -224,6 +229,9 @@ impl Predictor {
         let mut positions = Vec::with_capacity(count * self.keypoint_count());
         let mut confidence = Vec::with_capacity(count * self.keypoint_count());
         for start in (0..count).step_by(batch_size.max(1)) {
+            if stop.is_some_and(|flag| flag.load(Ordering::SeqCst)) {
+                return Err(PredictError::Interrupted);
+            }
             let end = (start + batch_size.max(1)).min(count);
             let cubes = match &subject {
                 Some(placement) => (start..end)

@@ -27,6 +27,7 @@ use pose::{KeypointArchive, LearnedSkeleton, Pose3d, PoseSequence};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 /// Frame sets per forward pass of `predict` (inference memory grows with it).
 pub const BATCH: usize = 16;
@@ -156,31 +157,10 @@ pub struct SessionPrediction {
 }
 
 /// Predicts every session of `dataset` from the cameras `views` and writes the predictions
-/// folder `out` (replacing an old one only once the new one is complete) in the default
-/// formats ([`Format::DEFAULT`]). `progress(done, total)` counts frame sets; `run` and
-/// `data` are recorded in the manifest.
-pub fn write_predictions(
-    predictor: &Predictor,
-    run: &Path,
-    dataset: &Dataset,
-    views: &[usize],
-    out: &Path,
-    batch_size: usize,
-    progress: &mut dyn FnMut(usize, usize),
-) -> Result<Vec<SessionPrediction>, PredictError> {
-    write_predictions_as(
-        predictor,
-        run,
-        dataset,
-        views,
-        out,
-        batch_size,
-        &Format::DEFAULT,
-        progress,
-    )
-}
-
-/// [`write_predictions`] in the file `formats` asked for (at least one; repeats ignored).
+/// folder `out` (replacing an old one only once the new one is complete) in the file
+/// `formats` asked for (at least one; repeats ignored). `progress(done, total)` counts frame
+/// sets; `run` and `data` are recorded in the manifest. A set `stop` ends it before the
+/// next batch with [`PredictError::Interrupted`], the old folder untouched.
 #[allow(clippy::too_many_arguments)]
 pub fn write_predictions_as(
     predictor: &Predictor,
@@ -190,6 +170,7 @@ pub fn write_predictions_as(
     out: &Path,
     batch_size: usize,
     formats: &[Format],
+    stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<SessionPrediction>, PredictError> {
     let formats: Vec<Format> = Format::ALL
@@ -216,9 +197,10 @@ pub fn write_predictions_as(
     let mut done = 0;
     let mut predictions = Vec::with_capacity(dataset.sessions.len());
     for (index, session) in dataset.sessions.iter().enumerate() {
-        let keypoints = predictor.predict_session(dataset, index, views, batch_size, &mut |n| {
-            progress(done + n, total)
-        })?;
+        let keypoints =
+            predictor.predict_session(dataset, index, views, batch_size, stop, &mut |n| {
+                progress(done + n, total)
+            })?;
         done += session.frame_count;
         let poses = PoseSequence::new(
             names.clone(),
@@ -396,6 +378,9 @@ pub struct PredictRun {
     pub out: Option<PathBuf>,
     /// Frame sets per forward pass.
     pub batch_size: usize,
+    /// When set (by Ctrl-C), prediction stops before its next batch with
+    /// [`PredictError::Interrupted`], leaving the predictions folder as it was.
+    pub stop: Option<&'static AtomicBool>,
 }
 
 /// What to write for a [`PredictRun`] beyond its defaults (see [`predict_run_as`]).
@@ -499,6 +484,7 @@ pub fn predict_run_as(
         &out,
         request.batch_size,
         &outputs.formats,
+        request.stop,
         progress,
     )?;
     Ok(Predicted {

@@ -89,13 +89,22 @@ fn tiny_run_trains_checkpoints_and_predicts() {
     let all = Predictor::views(&dataset, None).unwrap();
     let mut done = 0;
     let predicted = predictor
-        .predict_session(&dataset, 1, &all, 5, &mut |n| done = n)
+        .predict_session(&dataset, 1, &all, 5, None, &mut |n| done = n)
         .unwrap();
     let points = &predicted.positions;
     assert_eq!(done, 12);
     assert_eq!(points.len(), 12 * 4);
     assert!(points.iter().flatten().all(|v| v.is_finite()));
     assert_eq!(predicted.confidence.len(), points.len());
+    let stopped = predictor.predict_session(
+        &dataset,
+        1,
+        &all,
+        5,
+        Some(&AtomicBool::new(true)),
+        &mut |_| {},
+    );
+    assert!(matches!(stopped, Err(model::PredictError::Interrupted)));
     assert!(predicted.confidence.iter().all(|&c| c > 0.0 && c <= 1.0));
     let names: Vec<String> = dataset.rig.names()[..2]
         .iter()
@@ -103,7 +112,7 @@ fn tiny_run_trains_checkpoints_and_predicts() {
         .collect();
     let two = Predictor::views(&dataset, Some(&names)).unwrap();
     let from_two = predictor
-        .predict_session(&dataset, 1, &two, 12, &mut |_| {})
+        .predict_session(&dataset, 1, &two, 12, None, &mut |_| {})
         .unwrap();
     assert_eq!(from_two.positions.len(), points.len());
     let one = Predictor::views(&dataset, Some(&names[..1]));

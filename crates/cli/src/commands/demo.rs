@@ -107,13 +107,15 @@ pub fn run(args: Args) -> Result<()> {
         cameras: None,
         out: None,
         batch_size: model::predictions::BATCH,
+        stop: Some(crate::interrupt::stop_flag()),
     };
     let predicted = predict_run(
         &request,
         device,
         &mut progress::announce_prediction,
         &mut progress::callback("predicting", "frame sets"),
-    )?;
+    )
+    .map_err(crate::interrupt::prediction_error)?;
     let evaluation = score_dataset(
         &predicted.dataset,
         &predicted.poses(),

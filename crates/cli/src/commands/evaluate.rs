@@ -122,13 +122,15 @@ pub fn run(args: Args) -> Result<()> {
                 cameras: None,
                 out: None,
                 batch_size: model::predictions::BATCH,
+                stop: Some(crate::interrupt::stop_flag()),
             };
             let predicted = predict_run(
                 &request,
                 args.device.resolve()?,
                 &mut progress::announce_prediction,
                 &mut progress::callback("predicting", "frame sets"),
-            )?;
+            )
+            .map_err(crate::interrupt::prediction_error)?;
             let dataset = &predicted.dataset;
             if let Some(warning) = data::cube::outside_warning(dataset, &dataset.scene) {
                 eprintln!("warning: {warning}");

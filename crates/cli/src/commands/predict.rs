@@ -52,6 +52,7 @@ pub fn run(args: Args) -> Result<()> {
         cameras: args.cameras.clone(),
         out: args.out.clone(),
         batch_size: model::predictions::BATCH,
+        stop: Some(crate::interrupt::stop_flag()),
     };
     let outputs = Outputs {
         formats: args.format.clone(),
@@ -62,7 +63,8 @@ pub fn run(args: Args) -> Result<()> {
         args.device.resolve()?,
         &mut progress::announce_prediction,
         &mut progress::callback("predicting", "frame sets"),
-    )?;
+    )
+    .map_err(crate::interrupt::prediction_error)?;
     let formats: Vec<&str> = Format::ALL
         .iter()
         .filter(|f| args.format.contains(f))

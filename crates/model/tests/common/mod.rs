@@ -102,6 +102,7 @@ pub fn train_and_predict_subject(
         cameras: None,
         out: None,
         batch_size: 8,
+        stop: None,
     };
     predict_run(&request, Device::Cpu, &mut |_, _, _| {}, &mut quiet).unwrap()
 }
