@@ -102,21 +102,32 @@ pub fn estimate_backgrounds(
     Ok(samples
         .par_iter()
         .zip(full_sizes)
-        .map(|(samples, full_size)| {
-            let image = median_image(samples);
-            let mut histogram = Histogram::default();
-            for sample in samples {
-                histogram.add(&difference(sample, &image));
-            }
-            Background {
-                threshold: histogram.threshold(options.threshold, options.min_threshold),
-                noise_median: histogram.median(),
-                noise_mad: histogram.mad(),
-                image,
-                full_size,
-            }
-        })
+        .map(|(samples, full_size)| Background::from_samples(samples, full_size, options))
         .collect())
+}
+
+impl Background {
+    /// The background of one view from frames sampled over its session (same size each, at
+    /// least one): their per-pixel median, and the threshold `options` choose from their
+    /// differences to it. `full_size` is the size of the view's frames before any resizing.
+    pub fn from_samples(
+        samples: &[RgbImage],
+        full_size: [u32; 2],
+        options: &LocateOptions,
+    ) -> Self {
+        let image = median_image(samples);
+        let mut histogram = Histogram::default();
+        for sample in samples {
+            histogram.add(&difference(sample, &image));
+        }
+        Background {
+            threshold: histogram.threshold(options.threshold, options.min_threshold),
+            noise_median: histogram.median(),
+            noise_mad: histogram.mad(),
+            image,
+            full_size,
+        }
+    }
 }
 
 /// The per-pixel, per-channel median of `samples` (same size each, at least one; an even

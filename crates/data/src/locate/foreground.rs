@@ -74,6 +74,27 @@ pub struct ForegroundMasks {
     pub diff: Vec<u8>,
 }
 
+impl ForegroundMasks {
+    /// The masks the subject is measured on, `(region, core)`: the region and core masks, or
+    /// the unopened mask for both when the opening leaves less than `options.min_area` (a
+    /// subject only a few pixels wide does not survive it). `None` when that foreground is
+    /// smaller than `options.min_area` or covers more than `options.max_foreground_fraction`
+    /// of the image.
+    pub fn subject(&self, options: &LocateOptions) -> Option<(&Mask, &Mask)> {
+        let (region, core) = if self.region.count() >= options.min_area {
+            (&self.region, &self.core)
+        } else {
+            (&self.raw, &self.raw)
+        };
+        let total = region.count();
+        let pixels = (region.width * region.height) as f64;
+        if total < options.min_area || total as f64 > options.max_foreground_fraction * pixels {
+            return None;
+        }
+        Some((region, core))
+    }
+}
+
 /// The foreground masks of a work-size frame (thresholded, shadows removed, opened, thin
 /// parts reconstructed, as `options` say) and its per-pixel differences.
 pub fn foreground_masks(
@@ -146,18 +167,8 @@ pub fn detect(
     let (w, h) = background.image.dimensions();
     let work = downscale(frame, w, h);
     let masks = foreground_masks(&work, background, options);
-    // A subject only a few pixels wide does not survive the opening: take it unopened.
-    let (region_mask, core_mask) = if masks.region.count() >= options.min_area {
-        (&masks.region, &masks.core)
-    } else {
-        (&masks.raw, &masks.raw)
-    };
+    let (region_mask, core_mask) = masks.subject(options)?;
     let total = region_mask.count();
-    if total < options.min_area
-        || total as f64 > options.max_foreground_fraction * (w as f64 * h as f64)
-    {
-        return None;
-    }
     let (labels, found) = label(region_mask, &masks.diff);
     let largest = found.first()?;
     if largest.area < options.min_area {

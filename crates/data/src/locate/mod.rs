@@ -31,6 +31,7 @@
 
 pub mod background;
 pub mod components;
+pub mod distance;
 pub mod draw;
 pub mod extent;
 pub mod foreground;
