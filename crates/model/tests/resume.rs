@@ -5,7 +5,9 @@
 //!
 //! libtorch runs some CPU kernels with several threads and may then sum in a different order
 //! from run to run; these tests set `tch::set_num_threads(1)` so that the comparison is
-//! bitwise.
+//! bitwise. They also train one at a time in this process (`TRAINING`): each step reseeds
+//! libtorch's global generator, so a run beside another in the same process would draw
+//! from a generator the other reseeded.
 
 mod common;
 
@@ -18,8 +20,12 @@ use model::train::{RunEnd, Trainer};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use tch::{Device, Tensor};
+
+/// Held by every test that trains in this process.
+static TRAINING: Mutex<()> = Mutex::new(());
 
 const STEPS: u64 = 6;
 
@@ -58,6 +64,7 @@ fn start_and_stop_halfway(data: &Path, run: &Path) -> StoreStatus {
 
 #[test]
 fn interrupted_and_resumed_run_ends_with_the_same_weights() {
+    let _alone = TRAINING.lock().unwrap_or_else(|e| e.into_inner());
     tch::set_num_threads(1);
     let dir = tempfile::tempdir().unwrap();
     let data = tiny_dataset(dir.path());
@@ -227,6 +234,7 @@ fn relative_to_current_dir(path: &Path) -> PathBuf {
 
 #[test]
 fn a_run_started_with_a_relative_data_path_reuses_its_frames_when_resumed() {
+    let _alone = TRAINING.lock().unwrap_or_else(|e| e.into_inner());
     tch::set_num_threads(1);
     let dir = tempfile::tempdir().unwrap();
     let data = relative_to_current_dir(&tiny_dataset(dir.path()));
