@@ -64,11 +64,16 @@ pub fn train_to_end(trainer: &mut Trainer) -> Result<()> {
 /// One line of loss terms and speed.
 fn step_summary(m: &StepMetrics, steps_per_second: f64) -> String {
     format!(
-        "loss {:.4} (recon {:.4} sep {:.4} len {:.4}) edges {} {:.2} steps/s{}",
+        "loss {:.4} (recon {:.4} sep {:.4} len {:.4}{}) edges {} {:.2} steps/s{}",
         m.total,
         m.recon,
         m.separation,
         m.length,
+        if m.silhouette > 0.0 {
+            format!(" sil {:.4}", m.silhouette)
+        } else {
+            String::new()
+        },
         m.active_edges,
         steps_per_second,
         if m.constraints { "" } else { " [recon only]" }

@@ -43,6 +43,7 @@ pub mod network;
 pub mod predict;
 pub mod predictions;
 pub mod preset;
+pub mod silhouette;
 pub mod subject;
 pub mod train;
 pub mod volume;

@@ -3,7 +3,7 @@
 //! typed configurations for the network, the losses and the training loop.
 
 use crate::loss::config::LossConfig;
-use crate::network::config::ModelConfig;
+use crate::network::config::{CubeMode, ModelConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -57,12 +57,12 @@ pub enum PresetError {
     },
     /// The merged tables do not form a preset (a missing key, a value of the wrong type).
     #[error("invalid configuration: {0}")]
-    Deserialize(#[source] toml::de::Error),
+    Deserialize(toml::de::Error),
     /// A preset or run configuration could not be written as TOML.
     #[error("invalid configuration: {0}")]
-    Serialize(#[source] toml::ser::Error),
+    Serialize(toml::ser::Error),
     /// The network or loss configuration does not fit together.
-    #[error("invalid configuration: {0}")]
+    #[error(transparent)]
     Model(#[from] crate::ModelError),
     /// A training setting out of range (no steps, no batch, a learning rate <= 0, ...).
     #[error("invalid configuration: {0}")]
@@ -293,6 +293,11 @@ impl Preset {
                     .is_some_and(|floor| !floor.is_finite()),
                 "train.strongest_edge_floor must be a finite number or \"none\"",
             ),
+            (
+                self.loss.w_silhouette > 0.0 && self.model.cube == CubeMode::Subject,
+                "loss.w_silhouette > 0 needs model.cube = \"room\": the subject-centred crops \
+                 have no background to find the silhouette against",
+            ),
         ];
         match problems.iter().find(|(bad, _)| *bad) {
             Some((_, message)) => Err(PresetError::Invalid(message.to_string())),
@@ -471,5 +476,36 @@ mod tests {
         old_train.remove("strongest_edge_floor");
         let old_train: TrainConfig = toml::Value::Table(old_train).try_into().unwrap();
         assert_eq!(old_train.strongest_edge_floor, None);
+    }
+
+    #[test]
+    fn the_silhouette_loss_is_off_by_default_and_refused_with_subject_volumes() {
+        for name in ["paper", "fast", "cpu-small", "cpu-small-vgg", "smoke"] {
+            let preset = Preset::resolve(name, None, &[]).unwrap();
+            assert_eq!(preset.loss.w_silhouette, 0.0, "{name}");
+        }
+        let on = ["loss.w_silhouette=100.0".to_string()];
+        assert_eq!(
+            Preset::resolve("cpu-small", None, &on)
+                .unwrap()
+                .loss
+                .w_silhouette,
+            100.0
+        );
+        let subject = [on[0].clone(), "model.cube=\"subject\"".into()];
+        let refused = Preset::resolve("cpu-small", None, &subject).unwrap_err();
+        assert!(refused.to_string().contains("w_silhouette"), "{refused}");
+        let negative = Preset::resolve("cpu-small", None, &["loss.w_silhouette=-1.0".into()]);
+        assert!(negative.unwrap_err().to_string().contains("w_silhouette"));
+        let old: toml::Table = Preset::resolve("cpu-small", None, &[])
+            .unwrap()
+            .to_toml()
+            .unwrap()
+            .parse()
+            .unwrap();
+        let mut old_loss = old["loss"].as_table().unwrap().clone();
+        old_loss.remove("w_silhouette");
+        let old_loss: LossConfig = toml::Value::Table(old_loss).try_into().unwrap();
+        assert_eq!(old_loss.w_silhouette, 0.0);
     }
 }

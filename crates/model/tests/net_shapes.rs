@@ -57,6 +57,7 @@ fn loss_config() -> LossConfig {
         w_sep: 1.0,
         sigma_sep: 0.08,
         w_len: 1.0,
+        w_silhouette: 0.0,
         length_momentum: 0.99,
         ssim_window: 11,
         ssim_sigma: 1.5,
@@ -107,7 +108,7 @@ fn forward_train_shapes_and_gradients() {
 
         let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
         let mut lengths = LengthAverages::new(6);
-        let terms = losses.compute(&out, &frames_t, &frames_tk, true, &mut lengths);
+        let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, &mut lengths);
         assert!(lengths.seen.iter().all(|&s| s), "every pair starts active");
         for value in [
             &terms.total,
@@ -145,6 +146,7 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
         .backpropagate(
             &net,
             &pair(&frames_t, &frames_tk, &cams),
+            None,
             true,
             &mut lengths,
         )
@@ -214,10 +216,10 @@ fn length_loss_uses_the_previous_average_then_updates_it() {
     let (a, b) = (frames(1), frames(2));
     let mut state = LengthAverages::new(6);
     let first = net.forward_train(&pair(&a, &b, &cams)).unwrap();
-    let _ = losses.compute(&first, &a, &b, false, &mut state);
+    let _ = losses.compute(&first, &a, &b, None, false, &mut state);
     let after_first = state.clone();
     let second = net.forward_train(&pair(&b, &a, &cams)).unwrap();
-    let terms = losses.compute(&second, &b, &a, false, &mut state);
+    let terms = losses.compute(&second, &b, &a, None, false, &mut state);
     let points = Tensor::cat(&[&second.t.normalized, &second.tk.normalized], 0);
     let mut expected = 0.0;
     for (p, &(m, n)) in second.pairs.iter().enumerate() {

@@ -1,11 +1,12 @@
 //! Training end to end on a tiny synthetic dataset (run folder, log, checkpoints, prediction
 //! from all cameras and from a subset), and bad input refused with a clear error before any
 //! training step: fewer than 2 cameras, frames of different sizes across views, a cube no
-//! camera sees, a NaN in a camera matrix. The floor under each keypoint's strongest edge.
+//! camera sees, a NaN in a camera matrix. The floor under each keypoint's strongest edge. The
+//! silhouette loss.
 
 mod common;
 
-use common::{frames_dir, quiet, tiny_dataset, tiny_preset};
+use common::{frames_dir, quiet, start_run, tiny_dataset, tiny_preset};
 use data::OpenOptions;
 use model::predict::Predictor;
 use model::train::run_dir::RunConfig;
@@ -53,16 +54,7 @@ fn tiny_run_trains_checkpoints_and_predicts() {
     let dir = tempfile::tempdir().unwrap();
     let data = tiny_dataset(dir.path());
     let run = dir.path().join("run");
-    let mut trainer = Trainer::start(
-        &data,
-        &OpenOptions::default(),
-        tiny_preset(4, 2),
-        Device::Cpu,
-        &run,
-        &frames_dir(&run),
-        &mut quiet,
-    )
-    .unwrap();
+    let mut trainer = start_run(&data, &run, tiny_preset(4, 2));
     assert!(trainer.frames().0.bytes() > 0);
     // One training session of 12 frames, gap 2 -> 10 pairs, batch 2 -> 5 steps per epoch.
     assert_eq!(trainer.pairs(), (10, 5));
@@ -209,16 +201,7 @@ fn skeleton_of_faded_start(extra: &[&str]) -> Vec<model::predict::LearnedEdge> {
     overrides.push("model.edge_init={constant=-30.0}".into());
     overrides.extend(extra.iter().map(|s| s.to_string()));
     let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
-    let mut trainer = Trainer::start(
-        &data,
-        &OpenOptions::default(),
-        preset,
-        Device::Cpu,
-        &run,
-        &frames_dir(&run),
-        &mut quiet,
-    )
-    .unwrap();
+    let mut trainer = start_run(&data, &run, preset);
     trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
     Predictor::load(&run, Device::Cpu).unwrap().skeleton()
 }
@@ -242,4 +225,36 @@ fn the_edge_floor_keeps_every_keypoint_drawn() {
             "keypoint {keypoint}: strongest edge {strongest}, floor {floor} ({skeleton:?})"
         );
     }
+}
+
+#[test]
+fn the_silhouette_loss_trains_and_is_logged() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = common::tiny_dataset_with(dir.path(), 3, [64, 64]);
+    let run = dir.path().join("run");
+    let mut overrides = common::tiny_overrides(3, 3);
+    overrides.push("model.input_size=64".into());
+    overrides.push("loss.w_silhouette=10.0".into());
+    let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let mut trainer = start_run(&data, &run, preset);
+    let mut seen = Vec::new();
+    let end = trainer
+        .run(&AtomicBool::new(false), &mut |m| seen.push(m.clone()))
+        .unwrap();
+    assert_eq!(end, RunEnd::Finished);
+    assert_eq!(seen.len(), 3);
+    for m in &seen {
+        assert!(m.silhouette.is_finite() && m.silhouette >= 0.0, "{m:?}");
+        let recon_and_silhouette = m.recon + 10.0 * m.silhouette;
+        assert!(
+            (m.total - recon_and_silhouette).abs() < 1e-3 * m.total.max(1.0),
+            "{m:?}"
+        );
+    }
+    assert!(
+        seen.iter().any(|m| m.silhouette > 0.0),
+        "no keypoint was ever off the silhouette: {seen:?}"
+    );
+    let logged = metrics::read(&run.join("metrics.jsonl")).unwrap();
+    assert_eq!(logged, seen);
 }

@@ -209,8 +209,8 @@ impl FrameStore {
         self.sessions.iter().map(|(_, _, f)| f.len()).sum::<usize>() * self.set_bytes
     }
 
-    /// Frame sets at `rows` as floats in [0, 1] on `device`: `[rows, V, 3, S, S]`.
-    pub fn gather(&self, rows: &[i64], device: Device) -> Result<Tensor, BatchError> {
+    /// The raw pixels of the frame sets at `rows`, one `[V, 3, S, S]` `u8` block each.
+    pub fn read(&self, rows: &[i64]) -> Result<Vec<u8>, BatchError> {
         let mut pixels = vec![0u8; rows.len() * self.set_bytes];
         for (chunk, &row) in pixels.chunks_exact_mut(self.set_bytes).zip(rows) {
             let offset = self.body_offset + row as u64 * self.set_bytes as u64;
@@ -221,12 +221,28 @@ impl FrameStore {
                     source,
                 })?;
         }
+        Ok(pixels)
+    }
+
+    /// `[N, V, 3, S, S]` floats in [0, 1] on `device` from the pixels of `n` frame sets read
+    /// by [`Self::read`].
+    pub fn tensor(&self, pixels: &[u8], n: usize, device: Device) -> Tensor {
         let s = self.size as i64;
-        Ok(Tensor::from_slice(&pixels)
-            .view([rows.len() as i64, self.views as i64, 3, s, s])
+        Tensor::from_slice(pixels)
+            .view([n as i64, self.views as i64, 3, s, s])
             .to_device(device)
             .to_kind(Kind::Float)
-            / 255.0)
+            / 255.0
+    }
+
+    /// Views per frame set V.
+    pub fn views(&self) -> usize {
+        self.views
+    }
+
+    /// Side S of the square frames.
+    pub fn size(&self) -> u32 {
+        self.size
     }
 }
 
@@ -380,7 +396,7 @@ mod tests {
             cache.row("s1", (1, 4)).unwrap(),
         ];
         assert_eq!(cache.row("s1", (2, 0)), None);
-        let batch = cache.gather(&rows, Device::Cpu).unwrap();
+        let batch = cache.tensor(&cache.read(&rows).unwrap(), rows.len(), Device::Cpu);
         assert_eq!(batch.size(), [3, 2, 3, 4, 4]);
         let byte = |i: i64| batch.double_value(&[i, 1, 2, 3, 3]) * 255.0;
         for (i, want) in [(0, 12.0), (1, 1.0), (2, 5.0)] {

@@ -36,6 +36,11 @@ pub struct LossConfig {
     pub sigma_sep: f64,
     /// Weight w_r of the length loss.
     pub w_len: f64,
+    /// Weight of the silhouette loss (ours; 0: off, as in the paper): each drawn keypoint's
+    /// distance to the subject's silhouette in its views, on from the first step. Needs the
+    /// room cube (absent: 0).
+    #[serde(default)]
+    pub w_silhouette: f64,
     /// Momentum of the running average of edge lengths (0.99).
     pub length_momentum: f64,
     /// SSIM Gaussian window side in pixels (11; odd).
@@ -65,6 +70,12 @@ impl LossConfig {
             || !positive(self.blur_sigma)
         {
             return bad("ssim_window must be odd and the sigmas positive".into());
+        }
+        if !(self.w_silhouette >= 0.0 && self.w_silhouette.is_finite()) {
+            return bad(format!(
+                "w_silhouette must be a finite number >= 0, got {}",
+                self.w_silhouette
+            ));
         }
         if !positive(self.sigma_sep) || !(0.0..1.0).contains(&self.length_momentum) {
             return bad("sigma_sep must be > 0 and length_momentum in [0, 1)".into());

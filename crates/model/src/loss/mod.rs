@@ -1,15 +1,19 @@
 //! Training losses: perceptual (frozen VGG16) + pixel reconstruction of the SSIM structure
 //! target summed over views, separation and learned-length constraints in cube-normalized
-//! units, and the curriculum that switches the constraints on.
+//! units, the curriculum that switches the constraints on, and (ours, optional) the
+//! silhouette loss.
 
 pub mod config;
 pub mod perceptual;
+pub mod silhouette;
 pub mod ssim;
 
 use crate::loss::config::{LossConfig, VggInput};
 use crate::loss::perceptual::{tap_index, Vgg16};
+use crate::loss::silhouette::silhouette_loss;
 use crate::loss::ssim::frame_pair_target;
 use crate::network::{Bkind3d, FramePair, TrainOutput};
+use crate::silhouette::PairSilhouettes;
 use crate::ModelError;
 use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor};
@@ -52,8 +56,8 @@ impl LengthAverages {
 /// The loss terms of one step, each a scalar tensor (`total` carries the gradient).
 #[derive(Debug)]
 pub struct LossTerms {
-    /// What is minimized: `recon`, plus `w_len length + w_sep separation` when the
-    /// constraints are on.
+    /// What is minimized: `recon` plus `w_silhouette silhouette`, plus `w_len length +
+    /// w_sep separation` when the constraints are on.
     pub total: Tensor,
     /// perceptual + pixel.
     pub recon: Tensor,
@@ -67,6 +71,9 @@ pub struct LossTerms {
     pub separation: Tensor,
     /// Squared deviation of the active edges' 3D lengths from their running averages.
     pub length: Tensor,
+    /// Mean distance of the drawn keypoints to the subject's silhouette, frames t and t + k
+    /// averaged (0 without silhouettes).
+    pub silhouette: Tensor,
 }
 
 /// The losses with their frozen VGG16.
@@ -95,13 +102,15 @@ impl Losses {
         })
     }
 
-    /// Loss terms of `out` for frames `[N, V, 3, H, W]` at t and t+k. Updates
-    /// `length_state` (active pairs, after the loss has used the previous average).
+    /// Loss terms of `out` for frames `[N, V, 3, H, W]` at t and t+k, with the silhouette
+    /// term when `silhouettes` are given. Updates `length_state` (active pairs, after the
+    /// loss has used the previous average).
     pub fn compute(
         &self,
         out: &TrainOutput,
         frames_t: &Tensor,
         frames_tk: &Tensor,
+        silhouettes: Option<&PairSilhouettes>,
         constraints_on: bool,
         length_state: &mut LengthAverages,
     ) -> LossTerms {
@@ -123,10 +132,19 @@ impl Losses {
                 .unwrap_or_else(|_| vec![false; out.pairs.len()]);
         let (length, batch_means) = length_loss(&points, &out.pairs, &active, length_state);
         length_state.update(&batch_means, &active, c.length_momentum);
+        let silhouette = match silhouettes {
+            Some(maps) => {
+                (silhouette_loss(&out.t.keypoints_2d, &out.t.drawn, &maps.t)
+                    + silhouette_loss(&out.tk.keypoints_2d, &out.tk.drawn, &maps.tk))
+                    * 0.5
+            }
+            None => Tensor::zeros([], (Kind::Float, recon.device())),
+        };
+        let data_terms = &recon + &silhouette * c.w_silhouette;
         let total = if constraints_on {
-            &recon + &length * c.w_len + &separation * c.w_sep
+            &data_terms + &length * c.w_len + &separation * c.w_sep
         } else {
-            recon.shallow_clone()
+            data_terms
         };
         LossTerms {
             total,
@@ -135,6 +153,7 @@ impl Losses {
             pixel,
             separation,
             length,
+            silhouette,
         }
     }
 
@@ -144,11 +163,19 @@ impl Losses {
         &self,
         net: &Bkind3d,
         pair: &FramePair,
+        silhouettes: Option<&PairSilhouettes>,
         constraints_on: bool,
         length_state: &mut LengthAverages,
     ) -> Result<LossTerms, ModelError> {
         let out = net.forward_train(pair)?;
-        let terms = self.compute(&out, pair.t, pair.tk, constraints_on, length_state);
+        let terms = self.compute(
+            &out,
+            pair.t,
+            pair.tk,
+            silhouettes,
+            constraints_on,
+            length_state,
+        );
         net.backward(&out, &terms.total);
         Ok(terms)
     }

@@ -23,6 +23,9 @@ pub struct StepMetrics {
     pub separation: f64,
     /// Edge-length loss (logged also while the constraints are off).
     pub length: f64,
+    /// Silhouette loss, unweighted (0 when off, and in logs written before it existed).
+    #[serde(default)]
+    pub silhouette: f64,
     /// Joint gradient norm before clipping.
     pub grad_norm: f64,
     /// Seconds of the step spent reading its frames from the frame store (0 in logs written

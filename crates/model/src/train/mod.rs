@@ -311,6 +311,7 @@ impl Trainer {
             pixel: value(&terms.pixel),
             separation: value(&terms.separation),
             length: value(&terms.length),
+            silhouette: value(&terms.silhouette),
             grad_norm,
             data_seconds,
             constraints,

@@ -1,7 +1,7 @@
 //! Everything a training step needs, built from a dataset and a preset: every training
 //! session's checked rig and the cube as camera tensors (sessions may have different
-//! calibrations), the training frames, the network with its var-store, the losses and the
-//! running edge-length averages.
+//! calibrations), the training frames, the network with its var-store, the losses, the
+//! running edge-length averages and the backgrounds of the silhouette loss.
 
 use super::inputs::{
     keep_run_scene, open_checked, open_frames, plan_pairs, session_cameras, Volumes,
@@ -14,6 +14,7 @@ use crate::loss::{LengthAverages, LossTerms, Losses};
 use crate::network::config::CubeMode;
 use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
+use crate::silhouette::{PairSilhouettes, Silhouettes};
 use crate::subject::SubjectVolumes;
 use data::{OpenOptions, Scene};
 use std::path::Path;
@@ -57,6 +58,8 @@ pub struct Setup {
     pub frames: FrameStore,
     /// Whether the frame store was reused or (why it was) built.
     pub frames_status: StoreStatus,
+    /// The backgrounds of the silhouette loss (when its weight is > 0).
+    pub silhouettes: Option<Silhouettes>,
     /// Every training pair, in session order.
     pub pairs: Vec<Pair>,
     /// Frames of the recording's clock between the two frames of a pair.
@@ -113,7 +116,7 @@ impl Setup {
         let (frames, status) = open_frames(
             &dataset, &sessions, &planned, gap, size, subject, frames_dir, progress,
         )?;
-        let pairs = planned
+        let pairs: Vec<Pair> = planned
             .iter()
             .enumerate()
             .flat_map(|(stored, plan)| {
@@ -129,6 +132,15 @@ impl Setup {
                 })
             })
             .collect();
+        let silhouettes = if preset.loss.w_silhouette > 0.0 {
+            let mut rows = vec![Vec::new(); sessions.len()];
+            for pair in &pairs {
+                rows[pair.session].push(pair.first);
+            }
+            Some(Silhouettes::new(&frames, &rows)?)
+        } else {
+            None
+        };
         tch::manual_seed(preset.train.seed as i64);
         let vs = nn::VarStore::new(device);
         let net = Bkind3d::new(&vs.root(), &preset.model);
@@ -144,6 +156,7 @@ impl Setup {
             volumes,
             frames,
             frames_status: status,
+            silhouettes,
             pairs,
             gap,
             scene: dataset.scene.clone(),
@@ -175,8 +188,17 @@ impl Setup {
         let first: Vec<i64> = batch.iter().map(|p| p.first).collect();
         let second: Vec<i64> = batch.iter().map(|p| p.second).collect();
         let reading = std::time::Instant::now();
-        let frames_t = self.frames.gather(&first, self.device)?;
-        let frames_tk = self.frames.gather(&second, self.device)?;
+        let pixels_t = self.frames.read(&first)?;
+        let pixels_tk = self.frames.read(&second)?;
+        let frames_t = self.frames.tensor(&pixels_t, batch.len(), self.device);
+        let frames_tk = self.frames.tensor(&pixels_tk, batch.len(), self.device);
+        let silhouettes = self.silhouettes.as_ref().map(|s| {
+            let sessions: Vec<usize> = batch.iter().map(|p| p.session).collect();
+            PairSilhouettes {
+                t: s.maps(&pixels_t, &sessions, self.device),
+                tk: s.maps(&pixels_tk, &sessions, self.device),
+            }
+        });
         let data_seconds = reading.elapsed().as_secs_f64();
         let cams = self
             .volumes
@@ -187,9 +209,13 @@ impl Setup {
             cams_t: &cams,
             cams_tk: &cams,
         };
-        let terms = self
-            .losses
-            .backpropagate(&self.net, &pair, constraints, &mut self.lengths)?;
+        let terms = self.losses.backpropagate(
+            &self.net,
+            &pair,
+            silhouettes.as_ref(),
+            constraints,
+            &mut self.lengths,
+        )?;
         Ok((terms, data_seconds))
     }
 

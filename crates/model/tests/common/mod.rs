@@ -64,6 +64,20 @@ pub fn tiny_preset(steps: u64, checkpoint_every: u64) -> Preset {
         .expect("tiny preset")
 }
 
+/// A new run in `run` on `data` with `preset`, its frame store beside it.
+pub fn start_run(data: &Path, run: &Path, preset: Preset) -> Trainer {
+    Trainer::start(
+        data,
+        &OpenOptions::default(),
+        preset,
+        Device::Cpu,
+        run,
+        &frames_dir(run),
+        &mut quiet,
+    )
+    .unwrap()
+}
+
 /// No progress reporting.
 pub fn quiet(_: usize, _: usize) {}
 
@@ -83,16 +97,7 @@ pub fn train_and_predict_subject(
     let mut overrides = tiny_overrides(steps, checkpoint_every);
     overrides.push("model.cube=\"subject\"".into());
     let preset = Preset::resolve("cpu-small", None, &overrides).unwrap();
-    let mut trainer = Trainer::start(
-        data,
-        &OpenOptions::default(),
-        preset,
-        Device::Cpu,
-        run,
-        &frames_dir(run),
-        &mut quiet,
-    )
-    .unwrap();
+    let mut trainer = start_run(data, run, preset);
     trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
     drop(trainer);
     let request = PredictRun {

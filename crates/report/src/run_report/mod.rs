@@ -48,13 +48,14 @@ pub struct RunReportSummary {
 type Term = fn(&StepMetrics) -> f64;
 
 /// The loss terms of `metrics.jsonl`, in the order shown.
-const TERMS: [(&str, Term); 7] = [
+const TERMS: [(&str, Term); 8] = [
     ("total", |m| m.total),
     ("reconstruction", |m| m.recon),
     ("perceptual", |m| m.perceptual),
     ("pixel", |m| m.pixel),
     ("separation", |m| m.separation),
     ("length", |m| m.length),
+    ("silhouette", |m| m.silhouette),
     ("gradient norm", |m| m.grad_norm),
 ];
 
