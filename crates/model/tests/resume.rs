@@ -24,7 +24,7 @@ use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use tch::{Device, Tensor};
 
-/// Held by every test that trains in this process.
+/// Held by every test while it trains in this process.
 static TRAINING: Mutex<()> = Mutex::new(());
 
 const STEPS: u64 = 6;
@@ -188,6 +188,7 @@ fn killed_run_resumes_from_its_last_checkpoint() {
     child.kill().expect("SIGKILL the child");
     child.wait().unwrap();
 
+    let _alone = TRAINING.lock().unwrap_or_else(|e| e.into_inner());
     let saved = checkpoint::load(&checkpoint::latest(&run.join("checkpoints")).unwrap()).unwrap();
     let resumed_from = saved.sidecar.step;
     assert!(resumed_from >= 2 && resumed_from.is_multiple_of(2));
