@@ -3,7 +3,7 @@
 //! typed configurations for the network, the losses and the training loop.
 
 use crate::loss::config::LossConfig;
-use crate::network::config::{CubeMode, ModelConfig};
+use crate::network::config::ModelConfig;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -293,11 +293,6 @@ impl Preset {
                     .is_some_and(|floor| !floor.is_finite()),
                 "train.strongest_edge_floor must be a finite number or \"none\"",
             ),
-            (
-                self.loss.w_silhouette > 0.0 && self.model.cube == CubeMode::Subject,
-                "loss.w_silhouette > 0 needs model.cube = \"room\": the subject-centred crops \
-                 have no background to find the silhouette against",
-            ),
         ];
         match problems.iter().find(|(bad, _)| *bad) {
             Some((_, message)) => Err(PresetError::Invalid(message.to_string())),
@@ -479,7 +474,7 @@ mod tests {
     }
 
     #[test]
-    fn the_silhouette_loss_is_off_by_default_and_refused_with_subject_volumes() {
+    fn the_silhouette_loss_is_off_by_default_and_its_weight_checked() {
         for name in ["paper", "fast", "cpu-small", "cpu-small-vgg", "smoke"] {
             let preset = Preset::resolve(name, None, &[]).unwrap();
             assert_eq!(preset.loss.w_silhouette, 0.0, "{name}");
@@ -493,8 +488,7 @@ mod tests {
             100.0
         );
         let subject = [on[0].clone(), "model.cube=\"subject\"".into()];
-        let refused = Preset::resolve("cpu-small", None, &subject).unwrap_err();
-        assert!(refused.to_string().contains("w_silhouette"), "{refused}");
+        assert!(Preset::resolve("cpu-small", None, &subject).is_ok());
         let negative = Preset::resolve("cpu-small", None, &["loss.w_silhouette=-1.0".into()]);
         assert!(negative.unwrap_err().to_string().contains("w_silhouette"));
         let old: toml::Table = Preset::resolve("cpu-small", None, &[])

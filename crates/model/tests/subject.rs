@@ -1,14 +1,18 @@
 //! Subject-centred volumes on a synthetic recording: the label-free localiser's track places
 //! a cube whose windows hold the subject in every view (checked with the ground truth the
 //! test knows), a run trains and predicts in that mode, and keypoints come out in world
-//! coordinates near the subject.
+//! coordinates near the subject. The silhouettes of the subject-centred crops hold the
+//! subject's joints, and the silhouette loss trains in that mode.
 
 mod common;
 
 use common::train_and_predict_subject;
 use data::locate::{locate_session, track_path, LocateOptions};
 use data::Dataset;
+use model::frames::frame_set_tensor;
+use model::silhouette::{FrameOrigin, Silhouettes};
 use model::subject::SubjectVolumes;
+use std::sync::atomic::AtomicBool;
 
 use std::path::{Path, PathBuf};
 
@@ -94,4 +98,87 @@ fn the_subject_cube_holds_the_subject_in_every_view_and_a_run_trains_and_predict
             }
         }
     }
+}
+
+#[test]
+fn the_crops_silhouettes_hold_the_joints_and_the_silhouette_loss_trains_in_them() {
+    const SIZE: u32 = 64;
+    let dir = tempfile::tempdir().unwrap();
+    let root = located_dataset(dir.path());
+    let dataset = Dataset::open(&root).unwrap();
+    let sessions: Vec<usize> = (0..dataset.sessions.len()).collect();
+    let volumes = SubjectVolumes::new(&dataset, &sessions, &dataset.scene).unwrap();
+    let silhouettes = Silhouettes::from_videos(&dataset, &sessions, SIZE).unwrap();
+    let (mut views_found, mut views_all) = (0, 0);
+    let mut joint_distances = Vec::new();
+    for (i, session) in dataset.sessions.iter().enumerate() {
+        let truth = session.ground_truth.as_ref().unwrap();
+        let views: Vec<usize> = (0..session.rig.len()).collect();
+        for t in (0..session.frame_count).step_by(11) {
+            let cube = volumes.cube(i, t).unwrap();
+            let set =
+                frame_set_tensor(&dataset, i, (t, 0), &views, Some(&cube.windows), SIZE).unwrap();
+            let pixels = Vec::<u8>::try_from(set.view([-1])).unwrap();
+            let origin = FrameOrigin {
+                session: i,
+                windows: Some(&cube.windows),
+            };
+            let maps = silhouettes.maps(&pixels, &[origin], tch::Device::Cpu);
+            let found = Vec::<bool>::try_from(maps.found.view([-1])).unwrap();
+            let distances = Vec::<f32>::try_from(maps.distances.view([-1])).unwrap();
+            for (v, camera) in cube.rig.cameras().iter().enumerate() {
+                views_all += 1;
+                if !found[v] {
+                    continue;
+                }
+                views_found += 1;
+                let camera = camera.resized(SIZE, SIZE);
+                let map = &distances[v * (SIZE * SIZE) as usize..][..(SIZE * SIZE) as usize];
+                for joint in truth.pose(truth.row_of_frame(t).unwrap()) {
+                    let p = camera
+                        .project(&geometry::nalgebra::Point3::from(*joint))
+                        .unwrap();
+                    let (x, y) = (p.x.round() as i64, p.y.round() as i64);
+                    if (0..SIZE as i64).contains(&x) && (0..SIZE as i64).contains(&y) {
+                        let pixels_away = map[(y * SIZE as i64 + x) as usize] * SIZE as f32 / 2.0;
+                        joint_distances.push(pixels_away);
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        views_found as f64 >= 0.9 * views_all as f64,
+        "a silhouette in {views_found} of {views_all} views"
+    );
+    joint_distances.sort_by(f32::total_cmp);
+    let median = joint_distances[joint_distances.len() / 2];
+    let p90 = joint_distances[joint_distances.len() * 9 / 10];
+    assert!(
+        median <= 0.5 && p90 <= 2.0,
+        "joints lie {median} (median) and {p90} (90th percentile) pixels from the silhouette"
+    );
+
+    let mut overrides = common::tiny_overrides(2, 2);
+    overrides.push("model.cube=\"subject\"".into());
+    overrides.push("loss.w_silhouette=10.0".into());
+    let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let mut trainer = common::start_run(&root, &dir.path().join("run"), preset);
+    let mut seen = Vec::new();
+    trainer
+        .run(&AtomicBool::new(false), &mut |m| seen.push(m.clone()))
+        .unwrap();
+    assert_eq!(seen.len(), 2);
+    for m in &seen {
+        assert!(m.silhouette.is_finite() && m.silhouette >= 0.0, "{m:?}");
+        let recon_and_silhouette = m.recon + 10.0 * m.silhouette;
+        assert!(
+            (m.total - recon_and_silhouette).abs() < 1e-3 * m.total.max(1.0),
+            "{m:?}"
+        );
+    }
+    eprintln!(
+        "silhouette terms: {:?}",
+        seen.iter().map(|m| m.silhouette).collect::<Vec<_>>()
+    );
 }

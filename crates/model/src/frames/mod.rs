@@ -86,15 +86,24 @@ pub fn frame_set_tensor(
     size: u32,
 ) -> Result<Tensor, BatchError> {
     let images = decode_frame_set(dataset, session, (t, offset), views)?;
-    let images = match windows {
+    let resized: Vec<Tensor> = match windows {
         Some(windows) => images
             .iter()
             .zip(windows)
-            .map(|(image, window)| window.cut(image))
+            .map(|(image, window)| windowed(image, window, size))
             .collect(),
-        None => images,
+        None => images
+            .iter()
+            .map(|image| resize_u8(&image_tensor(image), size))
+            .collect(),
     };
-    Ok(resize_set(&images, size))
+    Ok(Tensor::stack(&resized, 0))
+}
+
+/// `image` cut to `window` and resized to the square network input: `[3, size, size]` u8,
+/// as a subject-centred volume's frames are stored.
+pub fn windowed(image: &image::RgbImage, window: &Window, size: u32) -> Tensor {
+    resize_u8(&image_tensor(&window.cut(image)), size)
 }
 
 /// The images of cameras `views` `offset` clock frames after frame `t`, each checked against
@@ -130,15 +139,6 @@ fn decode_frame_set(
         chosen.push(image);
     }
     Ok(chosen)
-}
-
-/// Images `[views]` -> `[views, 3, size, size]` u8.
-fn resize_set(images: &[image::RgbImage], size: u32) -> Tensor {
-    let resized: Vec<Tensor> = images
-        .iter()
-        .map(|i| resize_u8(&image_tensor(i), size))
-        .collect();
-    Tensor::stack(&resized, 0)
 }
 
 /// An RGB image as a `[3, H, W]` u8 tensor.

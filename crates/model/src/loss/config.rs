@@ -37,8 +37,8 @@ pub struct LossConfig {
     /// Weight w_r of the length loss.
     pub w_len: f64,
     /// Weight of the silhouette loss (ours; 0: off, as in the paper): each drawn keypoint's
-    /// distance to the subject's silhouette in its views, on from the first step. Needs the
-    /// room cube (absent: 0).
+    /// distance to the subject's silhouette in its views, on from the first step (absent:
+    /// 0).
     #[serde(default)]
     pub w_silhouette: f64,
     /// Momentum of the running average of edge lengths (0.99).

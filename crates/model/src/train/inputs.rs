@@ -8,6 +8,7 @@ use super::TrainError;
 use crate::frames::{frame_set_tensor, FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
 use crate::subject::SubjectVolumes;
 use crate::volume::cameras::CameraTensors;
+use data::window::Window;
 use data::{Dataset, OpenOptions, Scene};
 use std::path::{Path, PathBuf};
 use tch::Device;
@@ -266,6 +267,19 @@ pub enum Volumes {
 }
 
 impl Volumes {
+    /// The window each view of each pair of `batch` was cut to (subject-centred volumes);
+    /// `None` with the room cube.
+    pub fn windows(&self, batch: &[Pair]) -> Result<Option<Vec<Vec<Window>>>, TrainError> {
+        match self {
+            Volumes::Room { .. } => Ok(None),
+            Volumes::Subject(volumes) => batch
+                .iter()
+                .map(|p| Ok(volumes.cube(p.session, p.frame)?.windows))
+                .collect::<Result<Vec<_>, TrainError>>()
+                .map(Some),
+        }
+    }
+
     /// The cameras of `batch` (one sample per pair, or one for all when they share them) at
     /// `input_size`.
     pub fn cameras(

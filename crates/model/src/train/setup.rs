@@ -14,7 +14,7 @@ use crate::loss::{LengthAverages, LossTerms, Losses};
 use crate::network::config::CubeMode;
 use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
-use crate::silhouette::{PairSilhouettes, Silhouettes};
+use crate::silhouette::{FrameOrigin, PairSilhouettes, Silhouettes};
 use crate::subject::SubjectVolumes;
 use data::{OpenOptions, Scene};
 use std::path::Path;
@@ -132,14 +132,23 @@ impl Setup {
                 })
             })
             .collect();
-        let silhouettes = if preset.loss.w_silhouette > 0.0 {
-            let mut rows = vec![Vec::new(); sessions.len()];
-            for pair in &pairs {
-                rows[pair.session].push(pair.first);
+        let silhouettes = match (preset.loss.w_silhouette > 0.0, &volumes) {
+            (false, _) => None,
+            (true, Volumes::Room { .. }) => {
+                let mut rows = vec![Vec::new(); sessions.len()];
+                for pair in &pairs {
+                    rows[pair.session].push(pair.first);
+                }
+                Some(Silhouettes::new(&frames, &rows)?)
             }
-            Some(Silhouettes::new(&frames, &rows)?)
-        } else {
-            None
+            (true, Volumes::Subject(_)) => Some(
+                Silhouettes::from_videos(&dataset, &sessions, size).map_err(|source| {
+                    TrainError::Data {
+                        dataset: dataset.root.clone(),
+                        source: Box::new(source),
+                    }
+                })?,
+            ),
         };
         tch::manual_seed(preset.train.seed as i64);
         let vs = nn::VarStore::new(device);
@@ -192,13 +201,24 @@ impl Setup {
         let pixels_tk = self.frames.read(&second)?;
         let frames_t = self.frames.tensor(&pixels_t, batch.len(), self.device);
         let frames_tk = self.frames.tensor(&pixels_tk, batch.len(), self.device);
-        let silhouettes = self.silhouettes.as_ref().map(|s| {
-            let sessions: Vec<usize> = batch.iter().map(|p| p.session).collect();
-            PairSilhouettes {
-                t: s.maps(&pixels_t, &sessions, self.device),
-                tk: s.maps(&pixels_tk, &sessions, self.device),
+        let silhouettes = match &self.silhouettes {
+            Some(s) => {
+                let windows = self.volumes.windows(batch)?;
+                let origins: Vec<FrameOrigin> = batch
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| FrameOrigin {
+                        session: p.session,
+                        windows: windows.as_ref().map(|w| w[i].as_slice()),
+                    })
+                    .collect();
+                Some(PairSilhouettes {
+                    t: s.maps(&pixels_t, &origins, self.device),
+                    tk: s.maps(&pixels_tk, &origins, self.device),
+                })
             }
-        });
+            None => None,
+        };
         let data_seconds = reading.elapsed().as_secs_f64();
         let cams = self
             .volumes
