@@ -66,8 +66,9 @@ pub(super) fn check_size(
 }
 
 /// The background of every view of `session` (rig order) from
-/// `options.background_frames` frames sampled over it. Only the sampled frames, at the work
-/// size, are held in memory.
+/// `options.background_frames` frames sampled over it. Views are worked on in parallel, one
+/// per thread, each reading its frames in order, so memory holds the sampled frames (at the
+/// work size) of at most as many views as there are threads.
 pub fn estimate_backgrounds(
     session: &Session,
     options: &LocateOptions,
@@ -80,30 +81,20 @@ pub fn estimate_backgrounds(
             session.name, session.frame_count
         )));
     }
-    let views: Vec<usize> = (0..session.view_count()).collect();
-    let mut samples: Vec<Vec<RgbImage>> = vec![Vec::with_capacity(frames.len()); views.len()];
-    let mut full_sizes = vec![[0u32; 2]; views.len()];
-    for &t in &frames {
-        let images = session.load_views(&views, t)?;
-        let reduced: Vec<(RgbImage, [u32; 2])> = images
-            .into_par_iter()
-            .enumerate()
-            .map(|(view, image)| {
-                let size = check_size(session, view, t, &image)?;
-                let (w, h) = work_dimensions(size[0], size[1], options.work_size);
-                Ok((downscale(&image, w, h), size))
-            })
-            .collect::<Result<_, DataError>>()?;
-        for (view, (image, size)) in reduced.into_iter().enumerate() {
-            samples[view].push(image);
-            full_sizes[view] = size;
-        }
-    }
-    Ok(samples
-        .par_iter()
-        .zip(full_sizes)
-        .map(|(samples, full_size)| Background::from_samples(samples, full_size, options))
-        .collect())
+    (0..session.view_count())
+        .into_par_iter()
+        .map(|view| {
+            let mut samples = Vec::with_capacity(frames.len());
+            let mut full_size = [0u32; 2];
+            for &t in &frames {
+                let image = session.load_frame(view, t)?;
+                full_size = check_size(session, view, t, &image)?;
+                let (w, h) = work_dimensions(full_size[0], full_size[1], options.work_size);
+                samples.push(downscale(&image, w, h));
+            }
+            Ok(Background::from_samples(&samples, full_size, options))
+        })
+        .collect()
 }
 
 impl Background {
