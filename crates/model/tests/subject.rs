@@ -169,14 +169,7 @@ fn the_crops_silhouettes_hold_the_joints_and_the_silhouette_loss_trains_in_them(
         .run(&AtomicBool::new(false), &mut |m| seen.push(m.clone()))
         .unwrap();
     assert_eq!(seen.len(), 2);
-    for m in &seen {
-        assert!(m.silhouette.is_finite() && m.silhouette >= 0.0, "{m:?}");
-        let recon_and_silhouette = m.recon + 10.0 * m.silhouette;
-        assert!(
-            (m.total - recon_and_silhouette).abs() < 1e-3 * m.total.max(1.0),
-            "{m:?}"
-        );
-    }
+    common::assert_total_is_recon_plus_silhouette(&seen, 10.0);
     eprintln!(
         "silhouette terms: {:?}",
         seen.iter().map(|m| m.silhouette).collect::<Vec<_>>()

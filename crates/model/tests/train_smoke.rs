@@ -243,14 +243,7 @@ fn the_silhouette_loss_trains_and_is_logged() {
         .unwrap();
     assert_eq!(end, RunEnd::Finished);
     assert_eq!(seen.len(), 3);
-    for m in &seen {
-        assert!(m.silhouette.is_finite() && m.silhouette >= 0.0, "{m:?}");
-        let recon_and_silhouette = m.recon + 10.0 * m.silhouette;
-        assert!(
-            (m.total - recon_and_silhouette).abs() < 1e-3 * m.total.max(1.0),
-            "{m:?}"
-        );
-    }
+    common::assert_total_is_recon_plus_silhouette(&seen, 10.0);
     assert!(
         seen.iter().any(|m| m.silhouette > 0.0),
         "no keypoint was ever off the silhouette: {seen:?}"

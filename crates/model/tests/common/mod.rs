@@ -111,3 +111,19 @@ pub fn train_and_predict_subject(
     };
     predict_run(&request, Device::Cpu, &mut |_, _, _| {}, &mut quiet).unwrap()
 }
+
+/// Every step's total loss is its reconstruction plus `weight` times its silhouette term
+/// (no other term active yet), and that term is a finite, non-negative number.
+pub fn assert_total_is_recon_plus_silhouette(
+    seen: &[model::train::metrics::StepMetrics],
+    weight: f64,
+) {
+    for m in seen {
+        assert!(m.silhouette.is_finite() && m.silhouette >= 0.0, "{m:?}");
+        let recon_and_silhouette = m.recon + weight * m.silhouette;
+        assert!(
+            (m.total - recon_and_silhouette).abs() < 1e-3 * m.total.max(1.0),
+            "{m:?}"
+        );
+    }
+}
