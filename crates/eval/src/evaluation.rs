@@ -33,6 +33,11 @@ pub struct Evaluation {
     /// skeleton's bones are known.
     #[serde(default)]
     pub on_body: Option<crate::on_body::OnBody>,
+    /// The model row's mean errors on the train split, the regressor's own fitting data.
+    /// Far below the test row, it says the regressor leans on correlations of the train
+    /// sessions (for example heading against position) that the keypoints do not carry.
+    #[serde(default)]
+    pub train_fit: Option<Metrics>,
 }
 
 /// The body length and where it came from.
@@ -149,6 +154,14 @@ impl fmt::Display for Evaluation {
         let body = self.body_length.value;
         for row in &self.rows {
             write_row(f, &row.name, &row.errors.mean, body)?;
+        }
+        if let Some(fit) = &self.train_fit {
+            write_row(f, "model, train split", fit, body)?;
+            writeln!(
+                f,
+                "(the regressor's fit on its own data; a test row far above it means the \
+                 regressor leans on correlations of the train sessions)"
+            )?;
         }
         if let Some(on_body) = &self.on_body {
             writeln!(

@@ -84,7 +84,14 @@ pub fn evaluate(
     let x_test = to_matrix(&test_frames.prediction, test_frames.frames());
     let y_test = to_matrix(&test_frames.truth, test_frames.frames());
 
-    let model = options.regressor.fit(&x_train, &y_train).predict(&x_test);
+    let fitted = options.regressor.fit(&x_train, &y_train);
+    let model = fitted.predict(&x_test);
+    let train_fit = score(
+        &from_matrix(&fitted.predict(&x_train)),
+        &train_frames.truth,
+        true_joints,
+    )
+    .mean;
     let sanity = options.regressor.fit(&y_train, &y_train).predict(&y_test);
     let centroid = centroid_baseline(&train_frames.truth, &test_frames.truth, true_joints);
 
@@ -107,6 +114,7 @@ pub fn evaluate(
         .and_then(|bones| on_body(test, bones, ON_BODY_FRACTION * body.value));
     Ok(Evaluation {
         on_body,
+        train_fit: Some(train_fit),
         regressor: options.regressor.describe(),
         joint_names: reference.truth.joint_names.clone(),
         prediction_joints: pred_joints,

@@ -73,6 +73,7 @@ fn known_answers_for_the_model_and_the_reference_rows() {
     // The predictions are a linear image of the truth: the bias-free fit recovers it exactly.
     assert!(model.errors.mean.mpjpe < 1e-8, "{:?}", model.errors.mean);
     assert!(report.row(TRUTH_ROW).unwrap().errors.mean.mpjpe < 1e-8);
+    assert!(report.train_fit.as_ref().unwrap().mpjpe < 1e-8);
     // The mean train pose is (A + B) / 2, off by |A - B| / 2 per joint in every frame.
     let centroid = report.row(CENTROID_ROW).unwrap();
     let half = std::f64::consts::SQRT_2 / 2.0;
@@ -102,6 +103,51 @@ fn known_answers_for_the_model_and_the_reference_rows() {
         text.contains("centroid baseline") && text.contains("tail"),
         "{text}"
     );
+}
+
+/// `session` with keypoints that are not a linear image of its truth.
+fn scrambled(session: &SessionPoses) -> SessionPoses {
+    let frames = session.prediction.frames.clone();
+    let positions = (0..frames.len() * 3)
+        .map(|i| [(i % 5) as f64, ((i * i) % 11) as f64, (i % 3) as f64 - 1.0])
+        .collect();
+    SessionPoses {
+        prediction: PoseSequence::new(PoseSequence::keypoint_names(3), frames, positions).unwrap(),
+        ..session.clone()
+    }
+}
+
+#[test]
+fn the_train_fit_is_the_model_row_scored_on_the_train_split() {
+    // An exact fit on the train split, keypoints unrelated to the truth on the test split.
+    let (train, test) = splits();
+    let test: Vec<SessionPoses> = test.iter().map(scrambled).collect();
+    let report = evaluate(&train, &test, &EvaluationOptions::default()).unwrap();
+    assert!(report.train_fit.as_ref().unwrap().mpjpe < 1e-8);
+    assert!(report.model().unwrap().errors.mean.mpjpe > 0.1);
+    assert!(report.to_string().contains("model, train split"));
+
+    // An inexact fit, scored on a copy of the train split: the same figures as the fit.
+    let train: Vec<SessionPoses> = train.iter().map(scrambled).collect();
+    let copies: Vec<SessionPoses> = train
+        .iter()
+        .map(|s| SessionPoses {
+            name: format!("copy of {}", s.name),
+            ..s.clone()
+        })
+        .collect();
+    let report = evaluate(&train, &copies, &EvaluationOptions::default()).unwrap();
+    let fit = report.train_fit.unwrap();
+    let model = &report.model().unwrap().errors.mean;
+    assert!(fit.mpjpe > 0.1, "{fit:?}");
+    for (a, b) in [
+        (fit.mpjpe, model.mpjpe),
+        (fit.mean_shift_mpjpe, model.mean_shift_mpjpe),
+        (fit.pmpjpe, model.pmpjpe),
+        (fit.n_mpjpe, model.n_mpjpe),
+    ] {
+        assert_relative_eq!(a, b, epsilon = 1e-9);
+    }
 }
 
 #[test]

@@ -187,6 +187,7 @@ fn input() -> ReportInput {
             train: SplitSummary::default(),
             test: SplitSummary::default(),
             on_body: None,
+            train_fit: None,
             rows: vec![row(MODEL_ROW, 1.0), row(CENTROID_ROW, 3.0)],
         }),
         video: None,

@@ -165,6 +165,11 @@ fn metrics_tables(html: &mut String, report: &Evaluation) {
         cells(html, &row.errors.mean, body);
         html.push_str("</tr>\n");
     }
+    if let Some(fit) = &report.train_fit {
+        html.push_str("<tr><td>model, train split (the regressor's fit)</td>");
+        cells(html, fit, body);
+        html.push_str("</tr>\n");
+    }
     html.push_str("</table>\n");
     if let Some(model) = report.row(MODEL_ROW) {
         let _ = writeln!(
