@@ -11,6 +11,9 @@ pub const MODEL_ROW: &str = "model";
 pub const CENTROID_ROW: &str = "centroid baseline";
 /// Name of the sanity row: the regressor fitted from the ground truth to itself.
 pub const TRUTH_ROW: &str = "truth -> truth";
+/// Label of the model's errors on the train split (the regressor's own fit), printed under
+/// the test rows.
+pub const TRAIN_FIT_ROW: &str = "model, train split";
 
 /// The whole evaluation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -156,7 +159,7 @@ impl fmt::Display for Evaluation {
             write_row(f, &row.name, &row.errors.mean, body)?;
         }
         if let Some(fit) = &self.train_fit {
-            write_row(f, "model, train split", fit, body)?;
+            write_row(f, TRAIN_FIT_ROW, fit, body)?;
             writeln!(
                 f,
                 "(the regressor's fit on its own data; a test row far above it means the \

@@ -1,7 +1,7 @@
 //! The report's HTML: one self-contained page (inline CSS, no JavaScript, no external URLs)
 //! linking the PNGs written next to it by relative names.
 
-use eval::evaluation::MODEL_ROW;
+use eval::evaluation::{MODEL_ROW, TRAIN_FIT_ROW};
 use eval::Evaluation;
 use eval::Metrics;
 use std::fmt::Write;
@@ -166,7 +166,7 @@ fn metrics_tables(html: &mut String, report: &Evaluation) {
         html.push_str("</tr>\n");
     }
     if let Some(fit) = &report.train_fit {
-        html.push_str("<tr><td>model, train split (the regressor's fit)</td>");
+        let _ = write!(html, "<tr><td>{TRAIN_FIT_ROW} (the regressor's fit)</td>");
         cells(html, fit, body);
         html.push_str("</tr>\n");
     }
