@@ -193,6 +193,10 @@ pub struct TrainConfig {
     pub optimizer: OptimizerConfig,
     /// Optimizer of the learned edge weights (the "edges" sub-path).
     pub edge_optimizer: OptimizerConfig,
+    /// Colour augmentation of the training pairs (ours, not the paper's; all 0: off, and
+    /// what runs from before this option get).
+    #[serde(default)]
+    pub colour_jitter: crate::train::colour::ColourJitter,
 }
 
 /// A fully resolved configuration: everything a run needs besides the data.
@@ -273,6 +277,7 @@ impl Preset {
         self.model.validate()?;
         self.loss.validate()?;
         let t = &self.train;
+        let colour = t.colour_jitter.problem();
         let problems = [
             (t.steps == 0, "train.steps must be > 0"),
             (t.batch_size == 0, "train.batch_size must be > 0"),
@@ -293,6 +298,7 @@ impl Preset {
                     .is_some_and(|floor| !floor.is_finite()),
                 "train.strongest_edge_floor must be a finite number or \"none\"",
             ),
+            (colour.is_some(), colour.unwrap_or_default()),
         ];
         match problems.iter().find(|(bad, _)| *bad) {
             Some((_, message)) => Err(PresetError::Invalid(message.to_string())),
@@ -471,6 +477,35 @@ mod tests {
         old_train.remove("strongest_edge_floor");
         let old_train: TrainConfig = toml::Value::Table(old_train).try_into().unwrap();
         assert_eq!(old_train.strongest_edge_floor, None);
+    }
+
+    #[test]
+    fn colour_jitter_is_off_in_every_preset_settable_and_absent_in_old_runs() {
+        for name in preset_names() {
+            let preset = Preset::resolve(name, None, &[]).unwrap();
+            assert!(preset.train.colour_jitter.is_off(), "{name}");
+        }
+        let on = [
+            "train.colour_jitter.brightness=0.3".to_string(),
+            "train.colour_jitter.hue=0.05".to_string(),
+        ];
+        let preset = Preset::resolve("cpu-small", None, &on).unwrap();
+        assert_eq!(preset.train.colour_jitter.brightness, 0.3);
+        assert_eq!(preset.train.colour_jitter.hue, 0.05);
+        assert!(!preset.train.colour_jitter.is_off());
+        assert_eq!(
+            Preset::from_toml(&preset.to_toml().unwrap()).unwrap().train,
+            preset.train
+        );
+        let old: toml::Table = preset.to_toml().unwrap().parse().unwrap();
+        let mut old_train = old["train"].as_table().unwrap().clone();
+        old_train.remove("colour_jitter");
+        let old_train: TrainConfig = toml::Value::Table(old_train).try_into().unwrap();
+        assert!(old_train.colour_jitter.is_off());
+        let hue = Preset::resolve("cpu-small", None, &["train.colour_jitter.hue=0.6".into()]);
+        assert!(hue.unwrap_err().to_string().contains("hue"));
+        let typo = Preset::resolve("cpu-small", None, &["train.colour_jitter.tint=0.1".into()]);
+        assert!(typo.unwrap_err().to_string().contains("tint"));
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Exact resume: N steps straight and N/2 + resume + N/2 end with bitwise identical weights
-//! and optimizer state on CPU with a fixed seed; a run killed with SIGKILL after its first
+//! and optimizer state on CPU with a fixed seed (with colour augmentation on, whose draws
+//! must follow the step, not the process); a run killed with SIGKILL after its first
 //! checkpoint resumes from its last checkpoint and completes; a run started with a relative
 //! dataset path reuses its frame store when resumed.
 //!
@@ -29,6 +30,18 @@ static TRAINING: Mutex<()> = Mutex::new(());
 
 const STEPS: u64 = 6;
 
+/// The tiny preset of `steps` with colour augmentation on.
+fn jittered_preset(steps: u64) -> model::preset::Preset {
+    let mut preset = tiny_preset(steps, 2);
+    preset.train.colour_jitter = model::train::colour::ColourJitter {
+        brightness: 0.3,
+        contrast: 0.3,
+        saturation: 0.3,
+        hue: 0.05,
+    };
+    preset
+}
+
 fn final_tensors(run: &Path) -> Vec<(String, Tensor)> {
     let mut tensors =
         Tensor::read_safetensors(run.join("final.safetensors")).expect("final weights");
@@ -43,7 +56,7 @@ fn start_and_stop_halfway(data: &Path, run: &Path) -> StoreStatus {
     let mut trainer = Trainer::start(
         data,
         &OpenOptions::default(),
-        tiny_preset(STEPS, 2),
+        jittered_preset(STEPS),
         Device::Cpu,
         run,
         &frames_dir(run),
@@ -73,7 +86,7 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     let mut trainer = Trainer::start(
         &data,
         &OpenOptions::default(),
-        tiny_preset(STEPS, 2),
+        jittered_preset(STEPS),
         Device::Cpu,
         &straight,
         &frames_dir(&straight),
@@ -128,6 +141,36 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     assert_eq!(sidecar_a.length_averages, sidecar_b.length_averages);
     assert!(sidecar_a.length_averages.seen.iter().any(|&s| s));
     assert_eq!(sidecar_a.optimizer_steps, [STEPS, STEPS]);
+}
+
+#[test]
+fn colour_augmentation_changes_the_frames_the_network_is_trained_on() {
+    let _alone = TRAINING.lock().unwrap_or_else(|e| e.into_inner());
+    tch::set_num_threads(1);
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    let first_loss = |name: &str, preset: model::preset::Preset| {
+        let run = dir.path().join(name);
+        let mut trainer = Trainer::start(
+            &data,
+            &OpenOptions::default(),
+            preset,
+            Device::Cpu,
+            &run,
+            &frames_dir(&run),
+            &mut quiet,
+        )
+        .unwrap();
+        trainer.train_step().unwrap().recon
+    };
+    let plain = first_loss("plain", tiny_preset(1, 2));
+    let again = first_loss("again", tiny_preset(1, 2));
+    let jittered = first_loss("jittered", jittered_preset(1));
+    assert_eq!(plain, again);
+    assert!(
+        (plain - jittered).abs() > 1e-6 * plain.abs(),
+        "the same reconstruction loss with and without colour changes: {plain}"
+    );
 }
 
 /// Child side of the kill test: trains the run named by the environment, never returns in

@@ -2,6 +2,7 @@
 //! preset, runs optimizer steps with the curriculum, logs metrics, and checkpoints so that an
 //! interrupted run resumes exactly (same batches, same optimizer state, same weights).
 
+pub mod colour;
 pub mod curriculum;
 pub mod inputs;
 pub mod metrics;
@@ -281,7 +282,9 @@ impl Trainer {
         let batch = self.sampler.batch(self.step);
         self.network_optimizer.zero_grad();
         self.edge_optimizer.zero_grad();
-        let (terms, data_seconds) = self.setup.forward_backward(&batch, constraints)?;
+        let (terms, data_seconds) = self
+            .setup
+            .forward_backward(&batch, self.step, constraints)?;
         let train = &self.setup.preset.train;
         let edges = self.edge_optimizer.params().filter(|_| train.clip_edges);
         let grad_norm = clip_grad_norm(

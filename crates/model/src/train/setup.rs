@@ -3,6 +3,7 @@
 //! calibrations), the training frames, the network with its var-store, the losses, the
 //! running edge-length averages and the backgrounds of the silhouette loss.
 
+use super::colour;
 use super::inputs::{
     keep_run_scene, open_checked, open_frames, plan_pairs, session_cameras, Volumes,
 };
@@ -187,11 +188,13 @@ impl Setup {
         parameter_groups(&self.vs)
     }
 
-    /// Loss terms for one batch of pairs, back-propagated into the parameters' gradients, and
-    /// the seconds spent reading the batch's frames.
+    /// Loss terms for one batch of pairs (of the 0-based training step `step`, which draws
+    /// the colour changes), back-propagated into the parameters' gradients, and the seconds
+    /// spent reading the batch's frames.
     pub fn forward_backward(
         &mut self,
         batch: &[Pair],
+        step: u64,
         constraints: bool,
     ) -> Result<(LossTerms, f64), TrainError> {
         let first: Vec<i64> = batch.iter().map(|p| p.first).collect();
@@ -199,8 +202,14 @@ impl Setup {
         let reading = std::time::Instant::now();
         let pixels_t = self.frames.read(&first)?;
         let pixels_tk = self.frames.read(&second)?;
-        let frames_t = self.frames.tensor(&pixels_t, batch.len(), self.device);
-        let frames_tk = self.frames.tensor(&pixels_tk, batch.len(), self.device);
+        let mut frames_t = self.frames.tensor(&pixels_t, batch.len(), self.device);
+        let mut frames_tk = self.frames.tensor(&pixels_tk, batch.len(), self.device);
+        let jitter = &self.preset.train.colour_jitter;
+        if !jitter.is_off() {
+            let changes = jitter.draw(self.preset.train.seed, step, batch.len());
+            frames_t = colour::apply(&frames_t, &changes, self.device);
+            frames_tk = colour::apply(&frames_tk, &changes, self.device);
+        }
         let silhouettes = match &self.silhouettes {
             Some(s) => {
                 let windows = self.volumes.windows(batch)?;
