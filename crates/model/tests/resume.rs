@@ -12,8 +12,7 @@
 
 mod common;
 
-use common::{frames_dir, quiet, tiny_dataset, tiny_preset};
-use data::OpenOptions;
+use common::{frames_dir, quiet, start_run, tiny_dataset, tiny_preset};
 use model::checkpoint;
 use model::frames::StoreStatus;
 use model::train::metrics;
@@ -53,16 +52,7 @@ fn final_tensors(run: &Path) -> Vec<(String, Tensor)> {
 /// of its frame store.
 fn start_and_stop_halfway(data: &Path, run: &Path) -> StoreStatus {
     let stop = AtomicBool::new(false);
-    let mut trainer = Trainer::start(
-        data,
-        &OpenOptions::default(),
-        jittered_preset(STEPS),
-        Device::Cpu,
-        run,
-        &frames_dir(run),
-        &mut quiet,
-    )
-    .unwrap();
+    let mut trainer = start_run(data, run, jittered_preset(STEPS));
     let end = trainer
         .run(&stop, &mut |m| {
             if m.step == STEPS / 2 {
@@ -83,16 +73,7 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     let data = tiny_dataset(dir.path());
 
     let straight = dir.path().join("straight");
-    let mut trainer = Trainer::start(
-        &data,
-        &OpenOptions::default(),
-        jittered_preset(STEPS),
-        Device::Cpu,
-        &straight,
-        &frames_dir(&straight),
-        &mut quiet,
-    )
-    .unwrap();
+    let mut trainer = start_run(&data, &straight, jittered_preset(STEPS));
     assert_eq!(
         trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
         RunEnd::Finished
@@ -151,16 +132,7 @@ fn colour_augmentation_changes_the_frames_the_network_is_trained_on() {
     let data = tiny_dataset(dir.path());
     let first_loss = |name: &str, preset: model::preset::Preset| {
         let run = dir.path().join(name);
-        let mut trainer = Trainer::start(
-            &data,
-            &OpenOptions::default(),
-            preset,
-            Device::Cpu,
-            &run,
-            &frames_dir(&run),
-            &mut quiet,
-        )
-        .unwrap();
+        let mut trainer = start_run(&data, &run, preset);
         trainer.train_step().unwrap().recon
     };
     let plain = first_loss("plain", tiny_preset(1, 2));
@@ -184,16 +156,7 @@ fn child_training_run() {
     ) else {
         return;
     };
-    let mut trainer = Trainer::start(
-        Path::new(&data),
-        &OpenOptions::default(),
-        tiny_preset(10_000, 2),
-        Device::Cpu,
-        Path::new(&run),
-        &frames_dir(Path::new(&run)),
-        &mut quiet,
-    )
-    .unwrap();
+    let mut trainer = start_run(Path::new(&data), Path::new(&run), tiny_preset(10_000, 2));
     trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
 }
 

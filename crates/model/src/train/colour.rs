@@ -5,7 +5,7 @@
 
 use data::rng::Rng;
 use serde::{Deserialize, Serialize};
-use tch::{Device, Kind, Tensor};
+use tch::{Kind, Tensor};
 
 /// How far each colour property may be changed; every field 0 (the default, and what runs
 /// from before this option get) leaves the frames as they are.
@@ -137,22 +137,19 @@ fn grey_axis_rotation(angle: f64) -> [[f64; 3]; 3] {
 }
 
 /// `frames` (`[N, V, 3, S, S]` in [0, 1]) with sample n changed by `changes[n]` in every view.
-pub fn apply(frames: &Tensor, changes: &[ColourChange], device: Device) -> Tensor {
+pub fn apply(frames: &Tensor, changes: &[ColourChange]) -> Tensor {
     let n = changes.len() as i64;
     let matrices: Vec<f32> = changes
         .iter()
-        .flat_map(|c| {
-            c.matrix
-                .iter()
-                .flatten()
-                .map(|&x| x as f32)
-                .collect::<Vec<_>>()
-        })
+        .flat_map(|c| c.matrix.into_iter().flatten())
+        .map(|x| x as f32)
         .collect();
     let offsets: Vec<f32> = changes
         .iter()
-        .flat_map(|c| c.offset.map(|x| x as f32))
+        .flat_map(|c| c.offset)
+        .map(|x| x as f32)
         .collect();
+    let device = frames.device();
     let matrices = Tensor::from_slice(&matrices)
         .view([n, 3, 3])
         .to_device(device);
@@ -266,7 +263,7 @@ mod tests {
             ColourChange::from_factors(1.5, 1.0, 1.0, 0.0),
             ColourChange::from_factors(1.0, 1.0, 1.0, 1.0 / 3.0),
         ];
-        let out = apply(&frames, &changes, Device::Cpu);
+        let out = apply(&frames, &changes);
         assert_eq!(out.size(), vec![2, 2, 3, 2, 2]);
         let expected = [[0.9f32, 0.45, 0.3], [0.2, 0.6, 0.3]];
         for (n, rgb) in expected.iter().enumerate() {
@@ -279,9 +276,6 @@ mod tests {
             }
         }
         let bright = [ColourChange::from_factors(1.9, 1.0, 1.0, 0.0); 2];
-        assert_eq!(
-            apply(&frames, &bright, Device::Cpu).max().double_value(&[]),
-            1.0
-        );
+        assert_eq!(apply(&frames, &bright).max().double_value(&[]), 1.0);
     }
 }

@@ -207,8 +207,8 @@ impl Setup {
         let jitter = &self.preset.train.colour_jitter;
         if !jitter.is_off() {
             let changes = jitter.draw(self.preset.train.seed, step, batch.len());
-            frames_t = colour::apply(&frames_t, &changes, self.device);
-            frames_tk = colour::apply(&frames_tk, &changes, self.device);
+            frames_t = colour::apply(&frames_t, &changes);
+            frames_tk = colour::apply(&frames_tk, &changes);
         }
         let silhouettes = match &self.silhouettes {
             Some(s) => {
