@@ -197,6 +197,12 @@ pub struct TrainConfig {
     /// what runs from before this option get).
     #[serde(default)]
     pub colour_jitter: crate::train::colour::ColourJitter,
+    /// Zoom augmentation (ours, not the paper's; `model.cube = "subject"` only): at each step
+    /// the subject's cube shrinks by a factor drawn from [1, 1 + `zoom_in`], so the subject
+    /// looks larger in the cube and the views. 0 (the default, and what runs from before this
+    /// option get): off.
+    #[serde(default)]
+    pub zoom_in: f64,
 }
 
 /// A fully resolved configuration: everything a run needs besides the data.
@@ -278,6 +284,7 @@ impl Preset {
         self.loss.validate()?;
         let t = &self.train;
         let colour = t.colour_jitter.problem();
+        let zoom = crate::train::zoom::problem(t.zoom_in);
         let problems = [
             (t.steps == 0, "train.steps must be > 0"),
             (t.batch_size == 0, "train.batch_size must be > 0"),
@@ -299,6 +306,11 @@ impl Preset {
                 "train.strongest_edge_floor must be a finite number or \"none\"",
             ),
             (colour.is_some(), colour.unwrap_or_default()),
+            (zoom.is_some(), zoom.unwrap_or_default()),
+            (
+                t.zoom_in > 0.0 && self.model.cube != crate::network::config::CubeMode::Subject,
+                "train.zoom_in needs model.cube = \"subject\" (it shrinks the subject's cube)",
+            ),
         ];
         match problems.iter().find(|(bad, _)| *bad) {
             Some((_, message)) => Err(PresetError::Invalid(message.to_string())),
@@ -477,6 +489,33 @@ mod tests {
         old_train.remove("strongest_edge_floor");
         let old_train: TrainConfig = toml::Value::Table(old_train).try_into().unwrap();
         assert_eq!(old_train.strongest_edge_floor, None);
+    }
+
+    #[test]
+    fn zoom_is_off_in_every_preset_needs_the_subject_cube_and_is_absent_in_old_runs() {
+        for name in preset_names() {
+            let preset = Preset::resolve(name, None, &[]).unwrap();
+            assert_eq!(preset.train.zoom_in, 0.0, "{name}");
+        }
+        let on = [
+            "model.cube=\"subject\"".to_string(),
+            "train.zoom_in=0.25".to_string(),
+        ];
+        let preset = Preset::resolve("cpu-small", None, &on).unwrap();
+        assert_eq!(preset.train.zoom_in, 0.25);
+        let room = Preset::resolve("cpu-small", None, &on[1..]).unwrap_err();
+        assert!(room.to_string().contains("model.cube"), "{room}");
+        let far = Preset::resolve(
+            "cpu-small",
+            None,
+            &[on[0].clone(), "train.zoom_in=2".into()],
+        );
+        assert!(far.unwrap_err().to_string().contains("zoom_in"));
+        let old: toml::Table = preset.to_toml().unwrap().parse().unwrap();
+        let mut old_train = old["train"].as_table().unwrap().clone();
+        old_train.remove("zoom_in");
+        let old_train: TrainConfig = toml::Value::Table(old_train).try_into().unwrap();
+        assert_eq!(old_train.zoom_in, 0.0);
     }
 
     #[test]

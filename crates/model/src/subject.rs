@@ -104,11 +104,18 @@ impl SubjectVolumes {
 
     /// The cube at frame `t` of the `i`-th session.
     pub fn cube(&self, i: usize, t: usize) -> Result<SubjectCube, ModelError> {
+        self.shrunk_cube(i, t, 1.0)
+    }
+
+    /// The cube at frame `t` of the `i`-th session with its side divided by `zoom` (>= 1: the
+    /// zoom augmentation), on the same centre.
+    pub fn shrunk_cube(&self, i: usize, t: usize, zoom: f64) -> Result<SubjectCube, ModelError> {
         let (name, rig, centres) = &self.sessions[i];
         let centre = *centres.get(t).ok_or_else(|| {
             ModelError::Input(format!("session {name}: the track has no frame {t}"))
         })?;
-        SubjectCube::new(rig, centre, self.side, &format!("session {name} frame {t}"))
+        let what = format!("session {name} frame {t}");
+        SubjectCube::new(rig, centre, self.side / zoom, &what)
     }
 
     /// Text that changes when a track or the side does (for the frame store's fingerprint).

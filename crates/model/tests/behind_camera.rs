@@ -254,7 +254,7 @@ fn a_training_step_with_a_camera_inside_the_cube_has_finite_gradients() {
     );
     let losses = Losses::new(&preset.loss, Device::Cpu).unwrap();
     let mut lengths = LengthAverages::new(config.pairs());
-    let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, &mut lengths);
+    let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut lengths);
     assert!(terms.total.double_value(&[]).is_finite());
     net.backward(&out, &terms.total);
     for (name, variable) in vs.trainable_variables().iter().enumerate() {

@@ -108,7 +108,7 @@ fn forward_train_shapes_and_gradients() {
 
         let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
         let mut lengths = LengthAverages::new(6);
-        let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, &mut lengths);
+        let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut lengths);
         assert!(lengths.seen.iter().all(|&s| s), "every pair starts active");
         for value in [
             &terms.total,
@@ -148,6 +148,7 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
             &pair(&frames_t, &frames_tk, &cams),
             None,
             true,
+            1.0,
             &mut lengths,
         )
         .unwrap();
@@ -216,10 +217,10 @@ fn length_loss_uses_the_previous_average_then_updates_it() {
     let (a, b) = (frames(1), frames(2));
     let mut state = LengthAverages::new(6);
     let first = net.forward_train(&pair(&a, &b, &cams)).unwrap();
-    let _ = losses.compute(&first, &a, &b, None, false, &mut state);
+    let _ = losses.compute(&first, &a, &b, None, false, 1.0, &mut state);
     let after_first = state.clone();
     let second = net.forward_train(&pair(&b, &a, &cams)).unwrap();
-    let terms = losses.compute(&second, &b, &a, None, false, &mut state);
+    let terms = losses.compute(&second, &b, &a, None, false, 1.0, &mut state);
     let points = Tensor::cat(&[&second.t.normalized, &second.tk.normalized], 0);
     let mut expected = 0.0;
     for (p, &(m, n)) in second.pairs.iter().enumerate() {

@@ -135,7 +135,7 @@ pub fn run(
             cams_t: &cams,
             cams_tk: &cams,
         };
-        losses.backpropagate(&net, &pair, None, true, &mut lengths)?;
+        losses.backpropagate(&net, &pair, None, true, 1.0, &mut lengths)?;
         let edges = edge_optimizer.params().filter(|_| preset.train.clip_edges);
         clip_grad_norm(
             network_optimizer.params().chain(edges),

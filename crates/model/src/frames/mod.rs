@@ -4,7 +4,7 @@
 
 pub mod store;
 
-pub use store::{FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
+pub use store::{pixels_tensor, FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
 
 use data::window::Window;
 use data::Dataset;

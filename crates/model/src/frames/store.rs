@@ -227,12 +227,7 @@ impl FrameStore {
     /// `[N, V, 3, S, S]` floats in [0, 1] on `device` from the pixels of `n` frame sets read
     /// by [`Self::read`].
     pub fn tensor(&self, pixels: &[u8], n: usize, device: Device) -> Tensor {
-        let s = self.size as i64;
-        Tensor::from_slice(pixels)
-            .view([n as i64, self.views as i64, 3, s, s])
-            .to_device(device)
-            .to_kind(Kind::Float)
-            / 255.0
+        pixels_tensor(pixels, [n, self.views], self.size, device)
     }
 
     /// Views per frame set V.
@@ -244,6 +239,17 @@ impl FrameStore {
     pub fn size(&self) -> u32 {
         self.size
     }
+}
+
+/// `[N, V, 3, S, S]` floats in [0, 1] on `device` from `N` frame sets of `V` views, `S` = `size`,
+/// as u8 bytes in that order.
+pub fn pixels_tensor(pixels: &[u8], [n, views]: [usize; 2], size: u32, device: Device) -> Tensor {
+    let s = size as i64;
+    Tensor::from_slice(pixels)
+        .view([n as i64, views as i64, 3, s, s])
+        .to_device(device)
+        .to_kind(Kind::Float)
+        / 255.0
 }
 
 /// Bytes of one `[V, 3, S, S]` frame set.

@@ -103,8 +103,11 @@ impl Losses {
     }
 
     /// Loss terms of `out` for frames `[N, V, 3, H, W]` at t and t+k, with the silhouette
-    /// term when `silhouettes` are given. Updates `length_state` (active pairs, after the
-    /// loss has used the previous average).
+    /// term when `silhouettes` are given. The separation and length terms measure the
+    /// keypoints in units of the unshrunk cube: `cube_zoom` is the factor the batch's cube was
+    /// shrunk by (the zoom augmentation; 1: none). Updates `length_state` (active pairs, after
+    /// the loss has used the previous average).
+    #[allow(clippy::too_many_arguments)]
     pub fn compute(
         &self,
         out: &TrainOutput,
@@ -112,6 +115,7 @@ impl Losses {
         frames_tk: &Tensor,
         silhouettes: Option<&PairSilhouettes>,
         constraints_on: bool,
+        cube_zoom: f64,
         length_state: &mut LengthAverages,
     ) -> LossTerms {
         let c = &self.config;
@@ -124,7 +128,7 @@ impl Losses {
         );
         let (perceptual, pixel) = self.reconstruction(&out.reconstruction, &target);
         let recon = &perceptual + &pixel;
-        let points = Tensor::cat(&[&out.t.normalized, &out.tk.normalized], 0);
+        let points = Tensor::cat(&[&out.t.normalized, &out.tk.normalized], 0) / cube_zoom;
         let separation = separation_loss(&points, c.sigma_sep);
         let active: Vec<bool> =
             Vec::<f64>::try_from(out.raw_edge_weights.detach().to_kind(Kind::Double))
@@ -165,6 +169,7 @@ impl Losses {
         pair: &FramePair,
         silhouettes: Option<&PairSilhouettes>,
         constraints_on: bool,
+        cube_zoom: f64,
         length_state: &mut LengthAverages,
     ) -> Result<LossTerms, ModelError> {
         let out = net.forward_train(pair)?;
@@ -174,6 +179,7 @@ impl Losses {
             pair.tk,
             silhouettes,
             constraints_on,
+            cube_zoom,
             length_state,
         );
         net.backward(&out, &terms.total);

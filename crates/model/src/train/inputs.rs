@@ -6,9 +6,8 @@
 use super::sampling::Pair;
 use super::TrainError;
 use crate::frames::{frame_set_tensor, FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
-use crate::subject::SubjectVolumes;
+use crate::subject::{SubjectCube, SubjectVolumes};
 use crate::volume::cameras::CameraTensors;
-use data::window::Window;
 use data::{Dataset, OpenOptions, Scene};
 use std::path::{Path, PathBuf};
 use tch::Device;
@@ -267,32 +266,41 @@ pub enum Volumes {
 }
 
 impl Volumes {
-    /// The window each view of each pair of `batch` was cut to (subject-centred volumes);
-    /// `None` with the room cube.
-    pub fn windows(&self, batch: &[Pair]) -> Result<Option<Vec<Vec<Window>>>, TrainError> {
+    /// The subject cube of each pair of `batch`, its side divided by `zoom` (1: the cube the
+    /// stored frames were cut to); `None` with the room cube.
+    pub fn subject_cubes(
+        &self,
+        batch: &[Pair],
+        zoom: f64,
+    ) -> Result<Option<Vec<SubjectCube>>, TrainError> {
         match self {
             Volumes::Room { .. } => Ok(None),
             Volumes::Subject(volumes) => batch
                 .iter()
-                .map(|p| Ok(volumes.cube(p.session, p.frame)?.windows))
+                .map(|p| Ok(volumes.shrunk_cube(p.session, p.frame, zoom)?))
                 .collect::<Result<Vec<_>, TrainError>>()
                 .map(Some),
         }
     }
 
     /// The cameras of `batch` (one sample per pair, or one for all when they share them) at
-    /// `input_size`.
+    /// `input_size`: the room cube's, or those of the pairs' `cubes` (subject-centred volumes,
+    /// from [`Self::subject_cubes`]).
     pub fn cameras(
         &self,
         batch: &[Pair],
+        cubes: Option<&[SubjectCube]>,
         input_size: u32,
         device: Device,
     ) -> Result<BatchCameras<'_>, TrainError> {
-        match self {
-            Volumes::Room {
-                cameras,
-                session_cameras,
-            } => {
+        match (self, cubes) {
+            (
+                Volumes::Room {
+                    cameras,
+                    session_cameras,
+                },
+                _,
+            ) => {
                 let sets: Vec<usize> = batch.iter().map(|p| session_cameras[p.session]).collect();
                 if sets.iter().all(|&c| c == sets[0]) {
                     return Ok(BatchCameras::Shared(&cameras[sets[0]]));
@@ -300,18 +308,17 @@ impl Volumes {
                 let parts: Vec<&CameraTensors> = sets.iter().map(|&c| &cameras[c]).collect();
                 Ok(BatchCameras::Joined(CameraTensors::cat(&parts)?))
             }
-            Volumes::Subject(volumes) => {
-                let samples = batch
+            (Volumes::Subject(_), Some(cubes)) => {
+                let samples = cubes
                     .iter()
-                    .map(|p| {
-                        volumes
-                            .cube(p.session, p.frame)?
-                            .cameras(input_size, device)
-                    })
+                    .map(|cube| cube.cameras(input_size, device))
                     .collect::<Result<Vec<_>, _>>()?;
                 let parts: Vec<&CameraTensors> = samples.iter().collect();
                 Ok(BatchCameras::Joined(CameraTensors::cat(&parts)?))
             }
+            (Volumes::Subject(_), None) => Err(TrainError::Input(
+                "subject-centred volumes need the batch's cubes".into(),
+            )),
         }
     }
 }

@@ -10,6 +10,7 @@ pub mod optim;
 pub mod run_dir;
 pub mod sampling;
 pub mod setup;
+pub mod zoom;
 
 use crate::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
 use crate::preset::Preset;

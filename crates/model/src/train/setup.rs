@@ -3,20 +3,21 @@
 //! calibrations), the training frames, the network with its var-store, the losses, the
 //! running edge-length averages and the backgrounds of the silhouette loss.
 
-use super::colour;
 use super::inputs::{
     keep_run_scene, open_checked, open_frames, plan_pairs, session_cameras, Volumes,
 };
 use super::sampling::{Pair, PairSampler};
 use super::TrainError;
+use super::{colour, zoom};
 use crate::checkpoint::{Checkpoint, CheckpointError};
-use crate::frames::{FrameStore, StoreStatus};
+use crate::frames::{pixels_tensor, FrameStore, StoreStatus};
 use crate::loss::{LengthAverages, LossTerms, Losses};
 use crate::network::config::CubeMode;
 use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
 use crate::silhouette::{FrameOrigin, PairSilhouettes, Silhouettes};
-use crate::subject::SubjectVolumes;
+use crate::subject::{SubjectCube, SubjectVolumes};
+use data::window::Window;
 use data::{OpenOptions, Scene};
 use std::path::Path;
 use tch::{nn, Device, Tensor};
@@ -114,8 +115,16 @@ impl Setup {
             Volumes::Subject(v) => Some(v),
             Volumes::Room { .. } => None,
         };
+        let stored_size = zoom::stored_size(size, preset.train.zoom_in);
         let (frames, status) = open_frames(
-            &dataset, &sessions, &planned, gap, size, subject, frames_dir, progress,
+            &dataset,
+            &sessions,
+            &planned,
+            gap,
+            stored_size,
+            subject,
+            frames_dir,
+            progress,
         )?;
         let pairs: Vec<Pair> = planned
             .iter()
@@ -200,38 +209,49 @@ impl Setup {
         let first: Vec<i64> = batch.iter().map(|p| p.first).collect();
         let second: Vec<i64> = batch.iter().map(|p| p.second).collect();
         let reading = std::time::Instant::now();
-        let pixels_t = self.frames.read(&first)?;
-        let pixels_tk = self.frames.read(&second)?;
-        let mut frames_t = self.frames.tensor(&pixels_t, batch.len(), self.device);
-        let mut frames_tk = self.frames.tensor(&pixels_tk, batch.len(), self.device);
-        let jitter = &self.preset.train.colour_jitter;
+        let mut pixels_t = self.frames.read(&first)?;
+        let mut pixels_tk = self.frames.read(&second)?;
+        let train = &self.preset.train;
+        let size = self.preset.model.input_size;
+        let zoom = zoom::factor(train.zoom_in, train.seed, step);
+        let cubes = self.volumes.subject_cubes(batch, zoom)?;
+        if let (true, Some(zoomed)) = (train.zoom_in > 0.0, &cubes) {
+            let windows = |cubes: &[SubjectCube]| -> Vec<Vec<Window>> {
+                cubes.iter().map(|c| c.windows.clone()).collect()
+            };
+            let stored = self.volumes.subject_cubes(batch, 1.0)?.unwrap_or_default();
+            let (from, to) = (windows(&stored), windows(zoomed));
+            let sizes = (self.frames.size(), size);
+            pixels_t = zoom::rewindow(&pixels_t, sizes, &from, &to);
+            pixels_tk = zoom::rewindow(&pixels_tk, sizes, &from, &to);
+        }
+        let views = [batch.len(), self.frames.views()];
+        let mut frames_t = pixels_tensor(&pixels_t, views, size, self.device);
+        let mut frames_tk = pixels_tensor(&pixels_tk, views, size, self.device);
+        let jitter = &train.colour_jitter;
         if !jitter.is_off() {
-            let changes = jitter.draw(self.preset.train.seed, step, batch.len());
+            let changes = jitter.draw(train.seed, step, batch.len());
             frames_t = colour::apply(&frames_t, &changes);
             frames_tk = colour::apply(&frames_tk, &changes);
         }
-        let silhouettes = match &self.silhouettes {
-            Some(s) => {
-                let windows = self.volumes.windows(batch)?;
-                let origins: Vec<FrameOrigin> = batch
-                    .iter()
-                    .enumerate()
-                    .map(|(i, p)| FrameOrigin {
-                        session: p.session,
-                        windows: windows.as_ref().map(|w| w[i].as_slice()),
-                    })
-                    .collect();
-                Some(PairSilhouettes {
-                    t: s.maps(&pixels_t, &origins, self.device),
-                    tk: s.maps(&pixels_tk, &origins, self.device),
+        let silhouettes = self.silhouettes.as_ref().map(|s| {
+            let origins: Vec<FrameOrigin> = batch
+                .iter()
+                .enumerate()
+                .map(|(i, p)| FrameOrigin {
+                    session: p.session,
+                    windows: cubes.as_ref().map(|c| c[i].windows.as_slice()),
                 })
+                .collect();
+            PairSilhouettes {
+                t: s.maps(&pixels_t, &origins, self.device),
+                tk: s.maps(&pixels_tk, &origins, self.device),
             }
-            None => None,
-        };
+        });
         let data_seconds = reading.elapsed().as_secs_f64();
         let cams = self
             .volumes
-            .cameras(batch, self.preset.model.input_size, self.device)?;
+            .cameras(batch, cubes.as_deref(), size, self.device)?;
         let pair = FramePair {
             t: &frames_t,
             tk: &frames_tk,
@@ -243,6 +263,7 @@ impl Setup {
             &pair,
             silhouettes.as_ref(),
             constraints,
+            zoom,
             &mut self.lengths,
         )?;
         Ok((terms, data_seconds))
