@@ -224,12 +224,6 @@ impl FrameStore {
         Ok(pixels)
     }
 
-    /// `[N, V, 3, S, S]` floats in [0, 1] on `device` from the pixels of `n` frame sets read
-    /// by [`Self::read`].
-    pub fn tensor(&self, pixels: &[u8], n: usize, device: Device) -> Tensor {
-        pixels_tensor(pixels, [n, self.views], self.size, device)
-    }
-
     /// Views per frame set V.
     pub fn views(&self) -> usize {
         self.views
@@ -242,7 +236,7 @@ impl FrameStore {
 }
 
 /// `[N, V, 3, S, S]` floats in [0, 1] on `device` from `N` frame sets of `V` views, `S` = `size`,
-/// as u8 bytes in that order.
+/// as u8 bytes in that order (as [`FrameStore::read`] returns them).
 pub fn pixels_tensor(pixels: &[u8], [n, views]: [usize; 2], size: u32, device: Device) -> Tensor {
     let s = size as i64;
     Tensor::from_slice(pixels)
@@ -402,7 +396,13 @@ mod tests {
             cache.row("s1", (1, 4)).unwrap(),
         ];
         assert_eq!(cache.row("s1", (2, 0)), None);
-        let batch = cache.tensor(&cache.read(&rows).unwrap(), rows.len(), Device::Cpu);
+        let pixels = cache.read(&rows).unwrap();
+        let batch = pixels_tensor(
+            &pixels,
+            [rows.len(), cache.views()],
+            cache.size(),
+            Device::Cpu,
+        );
         assert_eq!(batch.size(), [3, 2, 3, 4, 4]);
         let byte = |i: i64| batch.double_value(&[i, 1, 2, 3, 3]) * 255.0;
         for (i, want) in [(0, 12.0), (1, 1.0), (2, 5.0)] {
