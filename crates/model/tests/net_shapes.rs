@@ -23,6 +23,7 @@ fn config(bottleneck: Bottleneck) -> ModelConfig {
             widths: vec![8, 8, 16, 16],
             blocks: vec![1, 1, 1, 1],
         },
+        recompute_encoder: false,
         head: HeadKind::Fpn,
         head_width: 8,
         heatmap_channels: 4,
@@ -168,12 +169,11 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
     state
 }
 
-#[test]
-fn recomputing_v2v_in_backward_gives_the_same_gradients_and_statistics() {
+/// A step of `recomputed` changes the same variables by the same amounts as one that keeps
+/// every activation, and reaches the V2V and the encoder.
+fn assert_same_step_as_keeping_activations(recomputed: &ModelConfig) {
     let kept = config(Bottleneck::Edge);
-    let mut recomputed = kept.clone();
-    recomputed.v2v.recompute = true;
-    let (a, b) = (step_state(&kept), step_state(&recomputed));
+    let (a, b) = (step_state(&kept), step_state(recomputed));
     assert_eq!(a.len(), b.len());
     let mut v2v_gradients = 0;
     for ((name, value_a, grad_a), (_, value_b, grad_b)) in a.iter().zip(&b) {
@@ -196,11 +196,35 @@ fn recomputing_v2v_in_backward_gives_the_same_gradients_and_statistics() {
         v2v_gradients > 10,
         "{v2v_gradients} V2V gradients are non-zero"
     );
-    let encoder = a
-        .iter()
-        .find(|(n, ..)| n == "encoder.stem.conv.weight")
-        .unwrap();
-    assert!(encoder.2.abs().sum(Kind::Float).double_value(&[]) > 0.0);
+    for encoder_variable in ["encoder.stem.conv.weight", "head.out.weight"] {
+        let (_, _, grad) = b.iter().find(|(n, ..)| n == encoder_variable).unwrap();
+        assert!(
+            grad.abs().sum(Kind::Float).double_value(&[]) > 0.0,
+            "{encoder_variable}"
+        );
+    }
+}
+
+#[test]
+fn recomputing_v2v_in_backward_gives_the_same_gradients_and_statistics() {
+    let mut recomputed = config(Bottleneck::Edge);
+    recomputed.v2v.recompute = true;
+    assert_same_step_as_keeping_activations(&recomputed);
+}
+
+#[test]
+fn recomputing_the_encoder_in_backward_gives_the_same_gradients_and_statistics() {
+    let mut recomputed = config(Bottleneck::Edge);
+    recomputed.recompute_encoder = true;
+    assert_same_step_as_keeping_activations(&recomputed);
+}
+
+#[test]
+fn recomputing_the_encoder_and_v2v_gives_the_same_gradients_and_statistics() {
+    let mut recomputed = config(Bottleneck::Edge);
+    recomputed.recompute_encoder = true;
+    recomputed.v2v.recompute = true;
+    assert_same_step_as_keeping_activations(&recomputed);
 }
 
 #[test]

@@ -191,6 +191,11 @@ pub struct ModelConfig {
     pub input_size: u32,
     /// The appearance encoder.
     pub encoder: EncoderConfig,
+    /// Training keeps no activations of the encoder and the geometry head: they run without
+    /// autograd and again, last, in the backward pass (one more forward of both per step, so
+    /// that the step's peak holds the decoder's and the loss's activations but not theirs).
+    #[serde(default)]
+    pub recompute_encoder: bool,
     /// The geometry head's layout (absent: `fpn`).
     #[serde(default)]
     pub head: HeadKind,

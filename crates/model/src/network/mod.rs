@@ -8,6 +8,7 @@ pub mod edge_floor;
 pub mod encoder;
 pub mod head;
 pub mod memory;
+mod recompute;
 pub mod v2v;
 
 use crate::network::config::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, ModelConfig};
@@ -15,6 +16,7 @@ use crate::network::decoder::Decoder;
 use crate::network::edge_floor::raise_strongest_edges;
 use crate::network::encoder::Encoder;
 use crate::network::head::{GeometryHead, HeadOptions};
+use crate::network::recompute::{EncoderCut, Recompute, VolumetricCut};
 use crate::network::v2v::V2v;
 use crate::volume::cameras::CameraTensors;
 use crate::volume::edges::{edge_maps, keypoint_pairs, point_maps};
@@ -73,32 +75,8 @@ pub struct TrainOutput {
     pub pairs: Vec<(usize, usize)>,
     /// Set when the V2V activations were not kept (`v2v.recompute`).
     recompute: Option<Recompute>,
-}
-
-/// What [`Bkind3d::backward`] needs to recompute the volumetric stages that training did
-/// not keep (`v2v.recompute`). The graph is cut at the V2V output, at its input and at the
-/// decoder's encoder features, so backward runs as three passes that each hold one stage's
-/// activations: the loss down to the cuts; V2V again, down to its input; the unprojection
-/// again, into the head and the encoder (which the last two cuts lead back to) once.
-#[derive(Debug)]
-struct Recompute {
-    volumetric: VolumetricCut,
-    /// The encoder's deepest features with their graph, and the leaf the decoder read.
-    features: Tensor,
-    features_leaf: Tensor,
-}
-
-/// The volumetric stages run without autograd.
-#[derive(Debug)]
-struct VolumetricCut {
-    /// Heatmaps `[M, V, C, h, w]` with their graph back to the encoder, and the grid they
-    /// were unprojected with.
-    heatmaps: Tensor,
-    grid: VoxelGrid,
-    /// The aggregated volumes: a leaf that collects the V2V input's gradient.
-    volumes: Tensor,
-    /// The V2V output: a leaf that collects the loss gradient.
-    keypoint_volumes: Tensor,
+    /// Set when the encoder's and head's activations were not kept (`recompute_encoder`).
+    encoder_cut: Option<EncoderCut>,
 }
 
 /// The encoder's deepest features and the keypoints of a batch of frame sets.
@@ -107,6 +85,8 @@ struct Encoded {
     keypoints: KeypointOutput,
     /// Set when the volumetric stages ran without autograd.
     volumetric_cut: Option<VolumetricCut>,
+    /// Set when the encoder and the head ran without autograd.
+    encoder_cut: Option<EncoderCut>,
 }
 
 /// The BKinD-3D network. [`Bkind3d::keypoints`] maps N frame sets `[N, V, 3, H, W]` (floats
@@ -271,7 +251,7 @@ impl Bkind3d {
 
     /// 3D keypoints of frames `[N, V, 3, H, W]` (float in [0, 1]); see [`KeypointOutput`].
     pub fn keypoints(&self, frames: &Tensor, cams: &CameraTensors, train: bool) -> KeypointOutput {
-        self.encode(frames, cams, train).keypoints
+        self.encode(frames, cams, train, false).keypoints
     }
 
     /// One training forward pass: the frames at t and t+k of `pair` go through the encoder
@@ -290,7 +270,7 @@ impl Bkind3d {
             ])?;
             &both_cams
         };
-        let encoded = self.encode(&Tensor::cat(&[pair.t, pair.tk], 0), cams, true);
+        let encoded = self.encode(&Tensor::cat(&[pair.t, pair.tk], 0), cams, true, true);
         let both = encoded.keypoints;
         let features_t = encoded.features.narrow(0, 0, n * v);
         let (features_t, recompute) = match encoded.volumetric_cut {
@@ -367,57 +347,65 @@ impl Bkind3d {
             edge_weights: weights,
             pairs: self.pairs.clone(),
             recompute,
+            encoder_cut: encoded.encoder_cut,
         })
     }
 
     /// Back-propagates `loss`, a function of `out`, into every parameter (recomputing the
-    /// volumetric stages on the way when their activations were not kept).
+    /// stages whose activations were not kept on the way, see `recompute`).
     pub fn backward(&self, out: &TrainOutput, loss: &Tensor) {
         loss.backward();
-        let Some(cut) = &out.recompute else {
-            return;
-        };
-        let pull = |with_graph: &Tensor, leaf: &Tensor| {
-            let gradient = leaf.grad();
-            gradient
-                .defined()
-                .then(|| (with_graph * gradient).sum(with_graph.kind()))
-        };
-        let volumetric = &cut.volumetric;
-        let statistics = self.v2v.running_statistics();
-        let again = self.v2v.forward_t(&volumetric.volumes, true);
-        if let Some(surrogate) = pull(&again, &volumetric.keypoint_volumes) {
-            surrogate.backward();
+        if let Some(cut) = &out.recompute {
+            self.backward_volumetric(cut);
         }
-        drop(again);
-        self.v2v.restore_running_statistics(&statistics);
-        let volumes = aggregate_views(&unproject(&volumetric.heatmaps, &volumetric.grid));
-        let surrogate = [
-            pull(&volumes, &volumetric.volumes),
-            pull(&cut.features, &cut.features_leaf),
-        ]
-        .into_iter()
-        .flatten()
-        .reduce(|a, b| a + b);
-        if let Some(surrogate) = surrogate {
-            surrogate.backward();
+        if let Some(cut) = &out.encoder_cut {
+            self.backward_encoder(cut);
         }
     }
 
+    /// Images `[M V, 3, H, W]` -> heatmaps `[M V, C, h, w]` and the encoder's deepest
+    /// features `[M V, F, H/32, W/32]`.
+    fn encode_images(&self, images: &Tensor, train: bool) -> (Tensor, Tensor) {
+        let mut pyramid = self.encoder.forward_t(images, train);
+        let heatmaps = self.head.forward_t(&pyramid, train);
+        let deepest = pyramid.pop().expect("the encoder returns four levels");
+        (heatmaps, deepest)
+    }
+
     /// Frames `[M, V, 3, H, W]` -> deepest encoder features `[M V, F, H/32, W/32]` and
-    /// keypoints of the M samples.
-    fn encode(&self, frames: &Tensor, cams: &CameraTensors, train: bool) -> Encoded {
+    /// keypoints of the M samples. With `recompute` (a training pass that
+    /// [`Bkind3d::backward`] completes), the stages the configuration says to recompute run
+    /// without autograd.
+    fn encode(
+        &self,
+        frames: &Tensor,
+        cams: &CameraTensors,
+        train: bool,
+        recompute: bool,
+    ) -> Encoded {
         let size = frames.size();
         let (m, v) = (size[0], size[1]);
         let images = frames.reshape([m * v, size[2], size[3], size[4]]);
-        let mut pyramid = self.encoder.forward_t(&images, train);
-        let heatmaps = self.head.forward_t(&pyramid, train);
-        let deepest = pyramid.pop().expect("the encoder returns four levels");
-        drop(pyramid);
+        let (heatmaps, deepest, encoder_cut) = if recompute && self.config.recompute_encoder {
+            let (heatmaps, deepest) = tch::no_grad(|| self.encode_images(&images, train));
+            let cut = EncoderCut {
+                images,
+                heatmaps: heatmaps.set_requires_grad(true),
+                deepest: deepest.set_requires_grad(true),
+            };
+            (
+                cut.heatmaps.shallow_clone(),
+                cut.deepest.shallow_clone(),
+                Some(cut),
+            )
+        } else {
+            let (heatmaps, deepest) = self.encode_images(&images, train);
+            (heatmaps, deepest, None)
+        };
         let hs = heatmaps.size();
         let heatmaps = heatmaps.view([m, v, hs[1], hs[2], hs[3]]);
         let grid = VoxelGrid::new(cams, self.config.volume_side);
-        let cut = train && self.config.v2v.recompute && heatmaps.requires_grad();
+        let cut = recompute && train && self.config.v2v.recompute && heatmaps.requires_grad();
         let (keypoint_volumes, volumetric_cut) = if cut {
             let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid)))
                 .set_requires_grad(true);
@@ -452,6 +440,7 @@ impl Bkind3d {
             features: deepest,
             keypoints: output,
             volumetric_cut,
+            encoder_cut,
         }
     }
 }

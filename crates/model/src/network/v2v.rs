@@ -265,25 +265,6 @@ impl V2v {
         norms
     }
 
-    /// Copies of every batch norm's running mean and variance.
-    pub fn running_statistics(&self) -> Vec<(Tensor, Tensor)> {
-        self.batch_norms()
-            .iter()
-            .map(|bn| (bn.running_mean.copy(), bn.running_var.copy()))
-            .collect()
-    }
-
-    /// Puts back statistics from [`Self::running_statistics`], after a recomputed pass
-    /// (whose backward pass has run: batch norm keeps the statistics for it) moved them.
-    pub fn restore_running_statistics(&self, saved: &[(Tensor, Tensor)]) {
-        tch::no_grad(|| {
-            for (bn, (mean, var)) in self.batch_norms().iter().zip(saved) {
-                bn.running_mean.shallow_clone().copy_(mean);
-                bn.running_var.shallow_clone().copy_(var);
-            }
-        });
-    }
-
     /// Encoder-decoder from level `i` (input at that level's resolution and width).
     fn level(&self, i: usize, x: &Tensor, train: bool) -> Tensor {
         let Some(level) = self.levels.get(i) else {
