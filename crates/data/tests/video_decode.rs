@@ -129,6 +129,30 @@ fn the_cache_stays_within_its_budget_and_serves_repeats() {
 }
 
 #[test]
+fn two_interleaved_positions_are_read_by_two_decoders_without_seeking() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("clip.mp4");
+    encode(&path, &pattern_frames(FRAMES, [64, 48]), 30.0);
+    let info = probe(&path).unwrap();
+    let sequential: Vec<_> = FrameReader::open(&info, 0, None)
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    let stream = VideoStream::open(&[path]).unwrap();
+    let cache = FrameCache::new(0);
+    // A training pair's frames t and t + 12, as the frame store reads them.
+    for t in 0..30 {
+        for n in [t, t + 12] {
+            assert!(
+                stream.frame(n, None, &cache).unwrap() == sequential[n],
+                "frame {n}"
+            );
+        }
+    }
+    assert_eq!(stream.decoders_opened(), 2);
+}
+
+#[test]
 fn broken_videos_give_errors_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let good = dir.path().join("good.mp4");

@@ -1,7 +1,9 @@
 //! One camera's recording as a single frame sequence: a video file, or chunk files played one
 //! after the other (Rat7M's 3500-frame pieces). Frames are served from the shared cache, else
-//! from a decoder kept open at the last position (so reading in order, or a little ahead,
-//! never seeks), else from a fresh decoder seeking to the frame.
+//! from one of a few decoders kept open where their last reads left them (so reading in
+//! order, or a little ahead, never seeks, even when two positions are read in turn, as a
+//! training pair's frames t and t + k are, or by two threads), else from a fresh decoder
+//! seeking to the frame.
 
 use crate::error::DataError;
 use crate::video::cache::FrameCache;
@@ -10,16 +12,21 @@ use crate::video::probe::{probe, VideoInfo};
 use image::RgbImage;
 use rayon::prelude::*;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 
 /// Reading forward past at most this many frames is preferred to seeking.
 const MAX_SKIP: usize = 48;
 
+/// Decoders a stream keeps open: two interleaved positions (a pair's frames t and t + k)
+/// read by two threads. Each is an ffmpeg process holding a few frames (about 100 MB at
+/// 1080p).
+const OPEN_DECODERS: usize = 4;
+
 static NEXT_ID: AtomicU64 = AtomicU64::new(0);
 
-/// The open decoder of a stream: the chunk it reads and the reader.
-type Cursor = Option<(usize, FrameReader)>;
+/// An open decoder of a stream: the chunk it reads and the reader.
+type Cursor = (usize, FrameReader);
 
 /// A camera's frames `0 .. frame_count()` over one or more files.
 #[derive(Clone)]
@@ -29,7 +36,10 @@ pub struct VideoStream {
     /// First frame of every chunk in the whole sequence.
     starts: Vec<usize>,
     frame_count: usize,
-    cursor: Arc<Mutex<Cursor>>,
+    /// The decoders not in use, least recently used first.
+    cursors: Arc<Mutex<Vec<Cursor>>>,
+    /// Decoders opened so far (each one a seek or a start).
+    opened: Arc<AtomicUsize>,
 }
 
 impl VideoStream {
@@ -78,7 +88,8 @@ impl VideoStream {
             chunks,
             starts,
             frame_count,
-            cursor: Arc::new(Mutex::new(None)),
+            cursors: Arc::new(Mutex::new(Vec::new())),
+            opened: Arc::new(AtomicUsize::new(0)),
         })
     }
 
@@ -125,27 +136,59 @@ impl VideoStream {
         }
         let chunk = self.starts.partition_point(|&s| s <= n) - 1;
         let local = n - self.starts[chunk];
-        let mut cursor = self.cursor.lock().unwrap_or_else(PoisonError::into_inner);
-        let reusable = matches!(&*cursor, Some((c, reader))
-            if *c == chunk && reader.size() == out_size
-                && reader.next_index() <= local && local - reader.next_index() <= MAX_SKIP);
-        if !reusable {
-            *cursor = None;
-            *cursor = Some((chunk, FrameReader::open(&self.chunks[chunk], local, size)?));
-        }
-        let result = read_until(cursor.as_mut().map(|(_, r)| r), local, &self.chunks[chunk]);
-        if result.is_err() {
-            *cursor = None;
-        }
-        let image = result?;
+        let mut reader = match self.take_cursor(chunk, local, out_size) {
+            Some(reader) => reader,
+            None => {
+                self.opened.fetch_add(1, Ordering::Relaxed);
+                FrameReader::open(&self.chunks[chunk], local, size)?
+            }
+        };
+        let image = read_until(&mut reader, local, &self.chunks[chunk])?;
+        self.put_back((chunk, reader));
         cache.insert(key, image.clone());
         Ok(image)
     }
+
+    /// Decoders this stream (and its clones) opened so far: one per seek.
+    pub fn decoders_opened(&self) -> usize {
+        self.opened.load(Ordering::Relaxed)
+    }
+
+    /// The open decoder of `chunk` at `out_size` that reaches frame `local` with the fewest
+    /// frames skipped (at most [`MAX_SKIP`]), taken out of the pool.
+    fn take_cursor(&self, chunk: usize, local: usize, out_size: [u32; 2]) -> Option<FrameReader> {
+        let mut cursors = self.lock_cursors();
+        let best = cursors
+            .iter()
+            .enumerate()
+            .filter(|(_, (c, reader))| {
+                *c == chunk
+                    && reader.size() == out_size
+                    && reader.next_index() <= local
+                    && local - reader.next_index() <= MAX_SKIP
+            })
+            .min_by_key(|(_, (_, reader))| local - reader.next_index())
+            .map(|(i, _)| i)?;
+        Some(cursors.remove(best).1)
+    }
+
+    /// Returns a decoder to the pool, closing the least recently used one beyond
+    /// [`OPEN_DECODERS`].
+    fn put_back(&self, cursor: Cursor) {
+        let mut cursors = self.lock_cursors();
+        cursors.push(cursor);
+        if cursors.len() > OPEN_DECODERS {
+            cursors.remove(0);
+        }
+    }
+
+    fn lock_cursors(&self) -> std::sync::MutexGuard<'_, Vec<Cursor>> {
+        self.cursors.lock().unwrap_or_else(PoisonError::into_inner)
+    }
 }
 
-/// Reads `reader` up to and including frame `local`.
 fn read_until(
-    reader: Option<&mut FrameReader>,
+    reader: &mut FrameReader,
     local: usize,
     chunk: &VideoInfo,
 ) -> Result<RgbImage, DataError> {
@@ -153,7 +196,6 @@ fn read_until(
         path: chunk.path.clone(),
         message: format!("frame {local} could not be decoded"),
     };
-    let reader = reader.ok_or_else(missing)?;
     loop {
         let index = reader.next_index();
         let frame = reader.read_next()?.ok_or_else(missing)?;
