@@ -36,8 +36,8 @@ fn time_stage<F: Fn() -> Tensor>(name: &str, f: F) {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    process::use_passive_openmp_wait();
-    process::return_freed_memory_to_os();
+    process::reexecute_with_runtime_settings();
+    process::set_allocator_thresholds();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().map_or("paper", String::as_str);
     let preset = Preset::resolve(name, None, &args[1.min(args.len())..])?;

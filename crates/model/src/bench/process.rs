@@ -1,40 +1,70 @@
 //! Facts about this process for the benchmarks: resident memory (now and peak, with a
-//! reset) and CPU time, from Linux `/proc/self`; giving freed tensor memory back; and the
-//! OpenMP wait policy that keeps a shared machine from slowing libtorch down 5x.
+//! reset) and CPU time, from Linux `/proc/self`; and the runtime settings that keep a
+//! training step out of the kernel: the OpenMP wait policy that keeps a shared machine from
+//! slowing libtorch down 5x, huge pages and heap trimming for glibc's allocator.
 
-/// Set in the environment of a process [`use_passive_openmp_wait`] re-executed.
-pub const PASSIVE_OPENMP_MARKER: &str = "BKIND3D_OPENMP_PASSIVE";
+/// Set in the environment of a process [`reexecute_with_runtime_settings`] re-executed.
+pub const REEXECUTED_MARKER: &str = "BKIND3D_RUNTIME_SETTINGS";
 
-/// The environment that [`use_passive_openmp_wait`] adds, or `None` when the process must
-/// run as it is: the user chose a policy (`OMP_WAIT_POLICY`, `GOMP_SPINCOUNT`), or this is
-/// already the re-executed process.
-pub fn passive_openmp_environment(
+/// The glibc tunable that makes malloc ask for transparent huge pages.
+const HUGE_PAGES_TUNABLE: &str = "glibc.malloc.hugetlb=1";
+
+/// The environment that [`reexecute_with_runtime_settings`] adds, or `None` when the process
+/// must run as it is: this is already the re-executed process, or the user chose both
+/// settings (an OpenMP policy with `OMP_WAIT_POLICY` or `GOMP_SPINCOUNT`, and malloc's huge
+/// pages in `GLIBC_TUNABLES`, whose other tunables are kept).
+pub fn runtime_environment(
     get: impl Fn(&str) -> Option<std::ffi::OsString>,
-) -> Option<[(&'static str, &'static str); 2]> {
-    let chosen = ["OMP_WAIT_POLICY", "GOMP_SPINCOUNT", PASSIVE_OPENMP_MARKER]
-        .iter()
-        .any(|key| get(key).is_some());
-    (!chosen).then_some([("OMP_WAIT_POLICY", "PASSIVE"), (PASSIVE_OPENMP_MARKER, "1")])
+) -> Option<Vec<(&'static str, std::ffi::OsString)>> {
+    if get(REEXECUTED_MARKER).is_some() {
+        return None;
+    }
+    let mut added = Vec::new();
+    if get("OMP_WAIT_POLICY").is_none() && get("GOMP_SPINCOUNT").is_none() {
+        added.push(("OMP_WAIT_POLICY", "PASSIVE".into()));
+    }
+    let tunables = get("GLIBC_TUNABLES").unwrap_or_default();
+    if !tunables.to_string_lossy().contains("glibc.malloc.hugetlb") {
+        let mut value = tunables;
+        if !value.is_empty() {
+            value.push(":");
+        }
+        value.push(HUGE_PAGES_TUNABLE);
+        added.push(("GLIBC_TUNABLES", value));
+    }
+    if added.is_empty() {
+        return None;
+    }
+    added.push((REEXECUTED_MARKER, "1".into()));
+    Some(added)
 }
 
-/// libtorch's OpenMP runtime (GNU libgomp, bundled with the PyPI wheel, also driving MKL
-/// and oneDNN) lets a thread that has finished its share of a parallel region spin for
-/// 300,000 iterations before sleeping. On a machine where another job runs, the spinning
-/// threads take the cores the other job's threads (and this process's own late thread, which
-/// the region waits for) need: measured on this 2-core machine with two other 2-thread
-/// trainings running, `bkind3d bench --preset cpu-small` took 6.7-8.9 s per step by default
-/// and 1.5-2.0 s with `OMP_WAIT_POLICY=PASSIVE` (threads sleep at once), inference 2-9
-/// against 42-89 frame sets per second. libgomp reads its environment when the library
-/// loads, before `main`, so the policy cannot be set from inside the process: this
-/// re-executes the current program with `OMP_WAIT_POLICY=PASSIVE` (and a marker) when
-/// neither it nor `GOMP_SPINCOUNT` is set, and returns when it did not re-execute (already
-/// done, the user chose a policy, or the re-execution failed: then it runs unchanged).
-/// Call it first in `main`, before anything reads the arguments.
-pub fn use_passive_openmp_wait() {
+/// Two settings that libraries read from the environment when they load, before `main`, so
+/// that they cannot be set from inside the process: this re-executes the current program
+/// with them (and a marker) where the user has not chosen them, and returns when it did not
+/// re-execute (already done, the user chose both, or the re-execution failed: then it runs
+/// unchanged). Call it first in `main`, before anything reads the arguments.
+///
+/// - `OMP_WAIT_POLICY=PASSIVE`. libtorch's OpenMP runtime (GNU libgomp, bundled with the
+///   PyPI wheel, also driving MKL and oneDNN) lets a thread that has finished its share of a
+///   parallel region spin for 300,000 iterations before sleeping. On a machine where another
+///   job runs, the spinning threads take the cores the other job's threads (and this
+///   process's own late thread, which the region waits for) need: measured on this 2-core
+///   machine with two other 2-thread trainings running, `bkind3d bench --preset cpu-small`
+///   took 6.7-8.9 s per step by default and 1.5-2.0 s with `OMP_WAIT_POLICY=PASSIVE`
+///   (threads sleep at once), inference 2-9 against 42-89 frame sets per second.
+/// - `GLIBC_TUNABLES=glibc.malloc.hugetlb=1`: malloc asks for transparent huge pages
+///   (`madvise`; where the kernel's THP mode is `madvise`, as on this machine, nothing else
+///   gets them), so the activations that every step maps afresh fault in 2 MiB pages
+///   instead of 4 KiB ones. Measured with `bkind3d bench --threads 2` on this machine on
+///   2026-12-24: the `paper` preset at 128 px took 12.2 M page faults and 47 s of system
+///   time over its run by default, 1.9 M and 17 s with huge pages; see the README for the
+///   step times.
+pub fn reexecute_with_runtime_settings() {
     #[cfg(unix)]
     {
         use std::os::unix::process::CommandExt;
-        let Some(environment) = passive_openmp_environment(|key| std::env::var_os(key)) else {
+        let Some(environment) = runtime_environment(|key| std::env::var_os(key)) else {
             return;
         };
         let Ok(program) = std::env::current_exe() else {
@@ -57,13 +87,21 @@ pub fn use_passive_openmp_wait() {
 /// preset's step (then with a 32-channel V2V front) peaked at 6.1 GiB by default and at
 /// 5.0 GiB with a 256 KiB threshold, but 256 KiB made cpu-small's steps 1.7x slower from
 /// the page faults of re-mapping its many mid-sized blocks; 4 MiB keeps cpu-small at its
-/// default speed (0.21 s/step) and the paper preset (16-channel front, no recompute) at
-/// 5.2 GiB.
-pub fn return_freed_memory_to_os() {
+/// default speed and the paper preset (16-channel front, no recompute) at 5.2 GiB.
+///
+/// Fixing the mmap threshold also leaves glibc's trim threshold at 128 KiB: whatever a step
+/// freed at the top of a heap went back to the kernel and was faulted in again by the next
+/// step (cpu-small: 2.2 M page faults and 7.5 s of system time in 22 steps). Keeping up to
+/// 256 MiB free at a heap's top (and growing it 32 MiB at a time) took that to 0.1 M faults
+/// and 0.7 s, for 30 MiB more resident memory (`bkind3d bench --preset cpu-small --threads
+/// 2`, 2026-12-24, with huge pages on in both).
+pub fn set_allocator_thresholds() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only changes an allocator parameter.
+    // SAFETY: mallopt only changes allocator parameters.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 4 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
+        libc::mallopt(libc::M_TOP_PAD, 32 << 20);
     }
 }
 
@@ -103,15 +141,45 @@ fn status_mib(key: &str) -> Option<f64> {
 mod tests {
     use super::*;
 
+    /// The environment `runtime_environment` adds, given the variables that are set.
+    fn added(set: &[(&str, &str)]) -> Option<Vec<(&'static str, String)>> {
+        let get = |key: &str| {
+            set.iter()
+                .find(|(k, _)| *k == key)
+                .map(|(_, v)| std::ffi::OsString::from(v))
+        };
+        runtime_environment(get).map(|vars| {
+            vars.into_iter()
+                .map(|(k, v)| (k, v.to_string_lossy().into_owned()))
+                .collect()
+        })
+    }
+
     #[test]
-    fn passive_openmp_is_added_only_where_nobody_chose_a_policy() {
-        let none = |_: &str| None;
-        let added = passive_openmp_environment(none).unwrap();
-        assert!(added.contains(&("OMP_WAIT_POLICY", "PASSIVE")));
-        for key in ["OMP_WAIT_POLICY", "GOMP_SPINCOUNT", PASSIVE_OPENMP_MARKER] {
-            let set = |k: &str| (k == key).then(|| std::ffi::OsString::from("1"));
-            assert!(passive_openmp_environment(set).is_none(), "{key}");
+    fn each_setting_is_added_only_where_nobody_chose_it() {
+        let all = added(&[]).unwrap();
+        assert!(all.contains(&("OMP_WAIT_POLICY", "PASSIVE".into())));
+        assert!(all.contains(&("GLIBC_TUNABLES", HUGE_PAGES_TUNABLE.into())));
+        assert!(all.contains(&(REEXECUTED_MARKER, "1".into())));
+        for policy in ["OMP_WAIT_POLICY", "GOMP_SPINCOUNT"] {
+            let vars = added(&[(policy, "ACTIVE")]).unwrap();
+            assert!(
+                vars.iter().all(|(k, _)| *k != "OMP_WAIT_POLICY"),
+                "{policy}"
+            );
+            assert!(vars.iter().any(|(k, _)| *k == "GLIBC_TUNABLES"), "{policy}");
         }
+        let kept = added(&[("GLIBC_TUNABLES", "glibc.malloc.arena_max=2")]).unwrap();
+        assert!(kept.contains(&(
+            "GLIBC_TUNABLES",
+            format!("glibc.malloc.arena_max=2:{HUGE_PAGES_TUNABLE}")
+        )));
+        let chosen = [
+            ("OMP_WAIT_POLICY", "ACTIVE"),
+            ("GLIBC_TUNABLES", "glibc.malloc.hugetlb=0"),
+        ];
+        assert_eq!(added(&chosen), None);
+        assert_eq!(added(&[(REEXECUTED_MARKER, "1")]), None);
     }
 
     #[test]
