@@ -187,6 +187,7 @@ impl VideoStream {
     }
 }
 
+/// Reads `reader` up to and including frame `local`.
 fn read_until(
     reader: &mut FrameReader,
     local: usize,

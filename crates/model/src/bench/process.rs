@@ -91,10 +91,11 @@ pub fn reexecute_with_runtime_settings() {
 ///
 /// Fixing the mmap threshold also leaves glibc's trim threshold at 128 KiB: whatever a step
 /// freed at the top of a heap went back to the kernel and was faulted in again by the next
-/// step (cpu-small: 2.2 M page faults and 7.5 s of system time in 22 steps). Keeping up to
-/// 256 MiB free at a heap's top (and growing it 32 MiB at a time) took that to 0.1 M faults
-/// and 0.7 s, for 30 MiB more resident memory (`bkind3d bench --preset cpu-small --threads
-/// 2`, 2026-12-24, with huge pages on in both).
+/// step (cpu-small: 2.2 M page faults and 7.5 s of system time in 22 steps; 0.63 M and
+/// 4.2 s with malloc's huge pages on). Keeping up to 256 MiB free at a heap's top (and
+/// growing it 32 MiB at a time), with huge pages on, took that to 0.1 M faults and 0.7 s,
+/// for 35 MiB more resident memory than huge pages alone (`bkind3d bench --preset cpu-small
+/// --threads 2`, 2026-12-24).
 pub fn set_allocator_thresholds() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only changes allocator parameters.
