@@ -13,7 +13,15 @@ use model::network::config::{
 use model::network::{Bkind3d, FramePair};
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::edge_maps;
+use std::sync::{Mutex, MutexGuard};
 use tch::{nn, Device, Kind, Tensor};
+
+/// libtorch's random generator is one for the process: the tests here, which seed it or draw
+/// from it, take this lock so that a test running beside them cannot change their numbers.
+fn serial_rng() -> MutexGuard<'static, ()> {
+    static RNG: Mutex<()> = Mutex::new(());
+    RNG.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 
 fn config(bottleneck: Bottleneck) -> ModelConfig {
     ModelConfig {
@@ -83,6 +91,7 @@ fn pair<'a>(t: &'a Tensor, tk: &'a Tensor, cams: &'a CameraTensors) -> FramePair
 
 #[test]
 fn forward_train_shapes_and_gradients() {
+    let _rng = serial_rng();
     for bottleneck in [Bottleneck::Edge, Bottleneck::Point] {
         let config = config(bottleneck);
         config.validate().unwrap();
@@ -172,7 +181,9 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
 /// A step of `recomputed` changes the same variables by the same amounts as one that keeps
 /// every activation, and reaches the V2V and the encoder.
 fn assert_same_step_as_keeping_activations(recomputed: &ModelConfig) {
-    let kept = config(Bottleneck::Edge);
+    let mut kept = recomputed.clone();
+    kept.v2v.recompute = false;
+    kept.recompute_encoder = false;
     let (a, b) = (step_state(&kept), step_state(recomputed));
     assert_eq!(a.len(), b.len());
     let mut v2v_gradients = 0;
@@ -207,13 +218,35 @@ fn assert_same_step_as_keeping_activations(recomputed: &ModelConfig) {
 
 #[test]
 fn recomputing_v2v_in_backward_gives_the_same_gradients_and_statistics() {
+    let _rng = serial_rng();
     let mut recomputed = config(Bottleneck::Edge);
     recomputed.v2v.recompute = true;
     assert_same_step_as_keeping_activations(&recomputed);
 }
 
 #[test]
+fn recomputing_a_deep_v2v_piece_by_piece_gives_the_same_gradients_and_statistics() {
+    let _rng = serial_rng();
+    let mut recomputed = config(Bottleneck::Edge);
+    // Every kind of piece: a front layer, two front blocks, a finest level with two coarser
+    // levels below it, two back layers. (A 7^3 front layer runs as a 3D convolution without
+    // autograd and depth-unfolded with it; that float difference alone moves this tiny
+    // network's edge gradients, so the pieces' unit test covers it, on V2V alone.)
+    recomputed.v2v = V2vConfig {
+        front_kernel: 3,
+        front_width: Some(2),
+        front_blocks: 2,
+        widths: vec![4, 8, 8],
+        middle_blocks: 1,
+        back_layers: 2,
+        recompute: true,
+    };
+    assert_same_step_as_keeping_activations(&recomputed);
+}
+
+#[test]
 fn recomputing_the_encoder_in_backward_gives_the_same_gradients_and_statistics() {
+    let _rng = serial_rng();
     let mut recomputed = config(Bottleneck::Edge);
     recomputed.recompute_encoder = true;
     assert_same_step_as_keeping_activations(&recomputed);
@@ -221,6 +254,7 @@ fn recomputing_the_encoder_in_backward_gives_the_same_gradients_and_statistics()
 
 #[test]
 fn recomputing_the_encoder_and_v2v_gives_the_same_gradients_and_statistics() {
+    let _rng = serial_rng();
     let mut recomputed = config(Bottleneck::Edge);
     recomputed.recompute_encoder = true;
     recomputed.v2v.recompute = true;
@@ -229,6 +263,7 @@ fn recomputing_the_encoder_and_v2v_gives_the_same_gradients_and_statistics() {
 
 #[test]
 fn length_loss_uses_the_previous_average_then_updates_it() {
+    let _rng = serial_rng();
     let config = config(Bottleneck::Edge);
     let vs = nn::VarStore::new(Device::Cpu);
     let net = Bkind3d::new(&vs.root(), &config);
@@ -274,6 +309,7 @@ fn l_mean(points: &Tensor, m: usize, n: usize) -> Tensor {
 
 #[test]
 fn vgg16_matches_the_numpy_fixture() {
+    let _rng = serial_rng();
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/fixtures/vgg16_features.json"
@@ -337,6 +373,7 @@ fn vgg16_matches_the_numpy_fixture() {
 
 #[test]
 fn vgg16_is_frozen_but_passes_input_gradients() {
+    let _rng = serial_rng();
     let vgg = Vgg16::load(Device::Cpu).unwrap();
     let input = Tensor::rand([1, 1, 16, 16], (Kind::Float, Device::Cpu)).set_requires_grad(true);
     let features = vgg.features(&input, &[tap_index("relu2_2").unwrap()]);
@@ -346,6 +383,7 @@ fn vgg16_is_frozen_but_passes_input_gradients() {
 
 #[test]
 fn edge_maps_memory_grows_as_pairs_h_w() {
+    let _rng = serial_rng();
     // One pair on a 2048 x 2048 grid: a pairs x H x W x H tensor would be 8.6e9 floats
     // (34 GB); the closed form needs a few pairs x H x W = 4.2e6-float tensors.
     let keypoints = Tensor::from_slice(&[-0.5f32, -0.5, 0.5, 0.25]).view([1, 1, 2, 2]);
