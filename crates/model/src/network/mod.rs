@@ -407,14 +407,14 @@ impl Bkind3d {
         let grid = VoxelGrid::new(cams, self.config.volume_side);
         let cut = recompute && train && self.config.v2v.recompute && heatmaps.requires_grad();
         let (keypoint_volumes, volumetric_cut) = if cut {
-            let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid)))
-                .set_requires_grad(true);
-            let output =
-                tch::no_grad(|| self.v2v.forward_t(&volumes, true)).set_requires_grad(true);
+            let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid)));
+            let (output, pieces) = self.v2v.forward_in_pieces(&volumes);
+            let output = output.set_requires_grad(true);
             let cut = VolumetricCut {
                 heatmaps,
                 grid,
                 volumes,
+                pieces,
                 keypoint_volumes: output.shallow_clone(),
             };
             (output, Some(cut))

@@ -3,15 +3,17 @@
 //! outputs become leaves that collect the later stages' gradients, and the backward pass runs
 //! them again, one stage at a time, so that it holds one stage's activations at once.
 
+use super::v2v::Pieces;
 use super::Bkind3d;
 use crate::volume::unproject::{aggregate_views, unproject, VoxelGrid};
 use tch::{nn, Tensor};
 
 /// What [`Bkind3d::backward`] needs to recompute the volumetric stages that training did
-/// not keep (`v2v.recompute`). The graph is cut at the V2V output, at its input and at the
-/// decoder's encoder features, so backward runs as three passes that each hold one stage's
-/// activations: the loss down to the cuts; V2V again, down to its input; the unprojection
-/// again, into the head and the encoder (which the last two cuts lead back to) once.
+/// not keep (`v2v.recompute`). The graph is cut at the V2V output and at the decoder's
+/// encoder features, so that backward runs as passes that each hold one stage's (or one V2V
+/// piece's) activations: the loss down to the cuts; V2V again, piece by piece, down to its
+/// input; the unprojection again, into the head and the encoder (which the cuts lead back to)
+/// once.
 #[derive(Debug)]
 pub(super) struct Recompute {
     pub volumetric: VolumetricCut,
@@ -27,8 +29,9 @@ pub(super) struct VolumetricCut {
     /// an [`EncoderCut`]), and the grid they were unprojected with.
     pub heatmaps: Tensor,
     pub grid: VoxelGrid,
-    /// The aggregated volumes: a leaf that collects the V2V input's gradient.
+    /// The aggregated volumes, V2V's input, and the tensors between V2V's pieces.
     pub volumes: Tensor,
+    pub pieces: Pieces,
     /// The V2V output: a leaf that collects the loss gradient.
     pub keypoint_volumes: Tensor,
 }
@@ -50,10 +53,13 @@ pub(super) struct EncoderCut {
 /// collected into `with_graph`'s graph (`with_graph` holds the leaf's value, recomputed with
 /// autograd). `None` when no gradient reached the leaf.
 fn pull(with_graph: &Tensor, leaf: &Tensor) -> Option<Tensor> {
+    collected(leaf).map(|gradient| (with_graph * gradient).sum(with_graph.kind()))
+}
+
+/// The gradient that reached `leaf`, if any did.
+fn collected(leaf: &Tensor) -> Option<Tensor> {
     let gradient = leaf.grad();
-    gradient
-        .defined()
-        .then(|| (with_graph * gradient).sum(with_graph.kind()))
+    gradient.defined().then_some(gradient)
 }
 
 /// Back-propagates the sum of the terms that are there.
@@ -65,31 +71,35 @@ fn backward_sum(terms: impl IntoIterator<Item = Option<Tensor>>) {
 
 /// Runs `pass` (a recomputed forward pass and its backward pass) and puts the running
 /// statistics of `norms` back as they were: the first, autograd-free pass moved them already.
-fn keeping_statistics(norms: &[&nn::BatchNorm], pass: impl FnOnce()) {
+fn keeping_statistics<T>(norms: &[&nn::BatchNorm], pass: impl FnOnce() -> T) -> T {
     let saved: Vec<(Tensor, Tensor)> = norms
         .iter()
         .map(|bn| (bn.running_mean.copy(), bn.running_var.copy()))
         .collect();
-    pass();
+    let result = pass();
     tch::no_grad(|| {
         for (bn, (mean, var)) in norms.iter().zip(&saved) {
             bn.running_mean.shallow_clone().copy_(mean);
             bn.running_var.shallow_clone().copy_(var);
         }
     });
+    result
 }
 
 impl Bkind3d {
-    /// The V2V pass, then the unprojection pass of a [`Recompute`], after the loss's.
+    /// The V2V passes, then the unprojection pass of a [`Recompute`], after the loss's.
     pub(super) fn backward_volumetric(&self, cut: &Recompute) {
         let volumetric = &cut.volumetric;
-        keeping_statistics(&self.v2v.batch_norms(), || {
-            let again = self.v2v.forward_t(&volumetric.volumes, true);
-            backward_sum([pull(&again, &volumetric.keypoint_volumes)]);
+        let volumes_gradient = collected(&volumetric.keypoint_volumes).map(|gradient| {
+            keeping_statistics(&self.v2v.batch_norms(), || {
+                let pieces = &volumetric.pieces;
+                self.v2v
+                    .backward_in_pieces(&volumetric.volumes, pieces, &gradient)
+            })
         });
         let volumes = aggregate_views(&unproject(&volumetric.heatmaps, &volumetric.grid));
         backward_sum([
-            pull(&volumes, &volumetric.volumes),
+            volumes_gradient.map(|gradient| (&volumes * gradient).sum(volumes.kind())),
             pull(&cut.features, &cut.features_leaf),
         ]);
     }

@@ -7,6 +7,9 @@ use crate::network::encoder::{batch_norm_config, ConvBnOf};
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 
+mod pieces;
+pub(crate) use pieces::Pieces;
+
 /// 3D convolution + batch norm + optional in-place ReLU ("same" padding).
 type ConvBn3 = ConvBnOf<nn::Conv3D>;
 
@@ -71,11 +74,12 @@ pub fn conv3d_depth_unfolded(x: &Tensor, weight: &Tensor) -> Tensor {
     let ws = weight.size();
     let (o, k) = (ws[0], ws[2]);
     let p = k / 2;
-    let padded = x.constant_pad_nd([0, 0, 0, 0, p, p]);
-    let slices: Vec<Tensor> = (0..k).map(|i| padded.narrow(2, i, d)).collect();
-    // [N, C, k, D, H, W] -> [N, D, C, k, H, W] -> [N D, C k, H, W]
-    let columns = Tensor::stack(&slices, 2)
-        .permute([0, 3, 1, 2, 4, 5])
+    // [N, C, D + 2p, H, W] -> (a view) [N, C, D, H, W, k] -> [N, D, C, k, H, W] -> one
+    // copy, [N D, C k, H, W].
+    let columns = x
+        .constant_pad_nd([0, 0, 0, 0, p, p])
+        .unfold(2, k, 1)
+        .permute([0, 2, 1, 5, 3, 4])
         .reshape([n * d, c * k, h, w]);
     let flat_weight = weight.reshape([o, c * k, k, k]);
     let y = columns.conv2d(&flat_weight, None::<Tensor>, [1, 1], [p, p], [1, 1], 1);
@@ -222,11 +226,15 @@ impl V2v {
             .front_res
             .iter()
             .fold(x, |x, block| block.forward_t(&x, train));
-        let x = self.level(0, &x, train);
+        self.back_and_out(&self.level(0, &x, train), train)
+    }
+
+    /// The 1x1x1 back layers and the output convolution.
+    fn back_and_out(&self, x: &Tensor, train: bool) -> Tensor {
         let x = self
             .back
             .iter()
-            .fold(x, |x, layer| layer.forward_t(&x, train));
+            .fold(x.shallow_clone(), |x, layer| layer.forward_t(&x, train));
         flops::apply(&x, &self.out)
     }
 
@@ -274,11 +282,36 @@ impl V2v {
                 .fold(x.shallow_clone(), |x, block| block.forward_t(&x, train));
         };
         let skip = level.skip.forward_t(x, train);
+        level
+            .merge
+            .forward_t(&(self.descend(i, x, train) + skip), train)
+    }
+
+    /// Level `i`'s path through the coarser levels: pool, residual block in, (deeper levels),
+    /// upsample back to level `i`'s resolution and width.
+    fn descend(&self, i: usize, x: &Tensor, train: bool) -> Tensor {
+        let level = &self.levels[i];
         let pooled = x.max_pool3d([2, 2, 2], [2, 2, 2], [0, 0, 0], [1, 1, 1], false);
         let deeper = self.level(i + 1, &level.down.forward_t(&pooled, train), train);
-        let up = flops::apply_transposed(&deeper, &level.up)
+        flops::apply_transposed(&deeper, &level.up)
             .apply_t(&level.up_bn, train)
-            .relu_();
-        level.merge.forward_t(&(up + skip), train)
+            .relu_()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::{Device, Kind};
+
+    #[test]
+    fn the_depth_unfolded_convolution_is_the_3d_convolution() {
+        tch::manual_seed(3);
+        let x = Tensor::randn([2, 3, 5, 6, 7], (Kind::Double, Device::Cpu));
+        let weight = Tensor::randn([4, 3, 5, 5, 5], (Kind::Double, Device::Cpu));
+        let expected = x.conv3d(&weight, None::<Tensor>, [1, 1, 1], [2, 2, 2], [1, 1, 1], 1);
+        let unfolded = conv3d_depth_unfolded(&x, &weight);
+        assert_eq!(unfolded.size(), expected.size());
+        assert!(unfolded.allclose(&expected, 1e-10, 1e-10, false));
     }
 }
