@@ -65,9 +65,12 @@ pub struct V2vConfig {
     /// authors: 2; absent: 1).
     #[serde(default = "one")]
     pub back_layers: usize,
-    /// Training keeps no activations of the unprojection, view aggregation and V2V: they
-    /// are recomputed stage by stage in the backward pass (one more forward of those
-    /// stages per step, for about 1.5 GB less at the paper's 64^3 cube).
+    /// Training keeps no activations of the unprojection, view aggregation and V2V: the
+    /// forward pass keeps only the tensors between V2V's pieces (its front layer, each
+    /// front block, the finest level's skip, coarser path and merge, the back layers), and
+    /// backward runs the stages again, V2V one piece at a time (one more forward of those
+    /// stages per step: at the paper's 256 px and 64^3, 3.7 GiB peak memory against 6.3
+    /// when they are kept, for 17 % more FLOPs).
     #[serde(default)]
     pub recompute: bool,
 }
