@@ -232,15 +232,10 @@ fn recomputing_a_deep_v2v_piece_by_piece_gives_the_same_gradients_and_statistics
     // levels below it, two back layers. (A 7^3 front layer runs as a 3D convolution without
     // autograd and depth-unfolded with it; that float difference alone moves this tiny
     // network's edge gradients, so the pieces' unit test covers it, on V2V alone.)
-    recomputed.v2v = V2vConfig {
-        front_kernel: 3,
-        front_width: Some(2),
-        front_blocks: 2,
-        widths: vec![4, 8, 8],
-        middle_blocks: 1,
-        back_layers: 2,
-        recompute: true,
-    };
+    let v2v = &mut recomputed.v2v;
+    (v2v.front_width, v2v.front_blocks, v2v.back_layers) = (Some(2), 2, 2);
+    v2v.widths = vec![4, 8, 8];
+    v2v.recompute = true;
     assert_same_step_as_keeping_activations(&recomputed);
 }
 
