@@ -53,7 +53,13 @@ pub(super) struct EncoderCut {
 /// collected into `with_graph`'s graph (`with_graph` holds the leaf's value, recomputed with
 /// autograd). `None` when no gradient reached the leaf.
 fn pull(with_graph: &Tensor, leaf: &Tensor) -> Option<Tensor> {
-    collected(leaf).map(|gradient| (with_graph * gradient).sum(with_graph.kind()))
+    collected(leaf).map(|gradient| weighted_sum(with_graph, &gradient))
+}
+
+/// `(with_graph * gradient).sum()`: its backward pass sends `gradient` into `with_graph`'s
+/// graph.
+fn weighted_sum(with_graph: &Tensor, gradient: &Tensor) -> Tensor {
+    (with_graph * gradient).sum(with_graph.kind())
 }
 
 /// The gradient that reached `leaf`, if any did.
@@ -99,7 +105,7 @@ impl Bkind3d {
         });
         let volumes = aggregate_views(&unproject(&volumetric.heatmaps, &volumetric.grid));
         backward_sum([
-            volumes_gradient.map(|gradient| (&volumes * gradient).sum(volumes.kind())),
+            volumes_gradient.map(|gradient| weighted_sum(&volumes, &gradient)),
             pull(&cut.features, &cut.features_leaf),
         ]);
     }
