@@ -4,6 +4,7 @@
 //! renamed into place, sidecar last, so a checkpoint whose sidecar exists is complete; the
 //! length and checksum catch a tensor file damaged afterwards.
 
+use crate::loss::forward::ForwardAverages;
 use crate::loss::LengthAverages;
 use crate::preset::Preset;
 use serde::{Deserialize, Serialize};
@@ -122,6 +123,10 @@ pub struct Sidecar {
     pub optimizer_steps: [u64; 2],
     /// Running average of each edge's normalized 3D length.
     pub length_averages: LengthAverages,
+    /// The forward-motion loss's running convention (empty in checkpoints written before it
+    /// existed).
+    #[serde(default)]
+    pub forward_averages: ForwardAverages,
     /// The run's resolved preset (the network the tensors belong to).
     pub preset: Preset,
     /// The tensor file: the var-store variables by name, then the optimizer buffers under

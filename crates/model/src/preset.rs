@@ -548,32 +548,33 @@ mod tests {
     }
 
     #[test]
-    fn the_silhouette_loss_is_off_by_default_and_its_weight_checked() {
-        for name in ["paper", "fast", "cpu-small", "cpu-small-vgg", "smoke"] {
-            let preset = Preset::resolve(name, None, &[]).unwrap();
-            assert_eq!(preset.loss.w_silhouette, 0.0, "{name}");
-        }
-        let on = ["loss.w_silhouette=100.0".to_string()];
-        assert_eq!(
-            Preset::resolve("cpu-small", None, &on)
+    fn our_losses_are_off_by_default_and_their_weights_checked() {
+        let weights: [(&str, fn(&LossConfig) -> f64); 2] = [
+            ("w_silhouette", |l| l.w_silhouette),
+            ("w_forward", |l| l.w_forward),
+        ];
+        for (field, weight) in weights {
+            for name in ["paper", "fast", "cpu-small", "cpu-small-vgg", "smoke"] {
+                let preset = Preset::resolve(name, None, &[]).unwrap();
+                assert_eq!(weight(&preset.loss), 0.0, "{name} {field}");
+            }
+            let on = [format!("loss.{field}=100.0")];
+            let resolved = Preset::resolve("cpu-small", None, &on).unwrap();
+            assert_eq!(weight(&resolved.loss), 100.0, "{field}");
+            let subject = [on[0].clone(), "model.cube=\"subject\"".into()];
+            assert!(Preset::resolve("cpu-small", None, &subject).is_ok());
+            let negative = Preset::resolve("cpu-small", None, &[format!("loss.{field}=-1.0")]);
+            assert!(negative.unwrap_err().to_string().contains(field));
+            let old: toml::Table = Preset::resolve("cpu-small", None, &[])
                 .unwrap()
-                .loss
-                .w_silhouette,
-            100.0
-        );
-        let subject = [on[0].clone(), "model.cube=\"subject\"".into()];
-        assert!(Preset::resolve("cpu-small", None, &subject).is_ok());
-        let negative = Preset::resolve("cpu-small", None, &["loss.w_silhouette=-1.0".into()]);
-        assert!(negative.unwrap_err().to_string().contains("w_silhouette"));
-        let old: toml::Table = Preset::resolve("cpu-small", None, &[])
-            .unwrap()
-            .to_toml()
-            .unwrap()
-            .parse()
-            .unwrap();
-        let mut old_loss = old["loss"].as_table().unwrap().clone();
-        old_loss.remove("w_silhouette");
-        let old_loss: LossConfig = toml::Value::Table(old_loss).try_into().unwrap();
-        assert_eq!(old_loss.w_silhouette, 0.0);
+                .to_toml()
+                .unwrap()
+                .parse()
+                .unwrap();
+            let mut old_loss = old["loss"].as_table().unwrap().clone();
+            old_loss.remove(field);
+            let old_loss: LossConfig = toml::Value::Table(old_loss).try_into().unwrap();
+            assert_eq!(weight(&old_loss), 0.0, "{field}");
+        }
     }
 }

@@ -6,7 +6,7 @@
 
 use geometry::nalgebra::{Point3, Vector3};
 use geometry::{intrinsics, Camera, Distortion, Rig};
-use model::loss::{LengthAverages, Losses};
+use model::loss::{LossState, Losses};
 use model::network::{Bkind3d, FramePair};
 use model::preset::Preset;
 use model::volume::cameras::CameraTensors;
@@ -253,8 +253,8 @@ fn a_training_step_with_a_camera_inside_the_cube_has_finite_gradients() {
         "the keypoints start behind the inside camera: {inside_view:?}"
     );
     let losses = Losses::new(&preset.loss, Device::Cpu).unwrap();
-    let mut lengths = LengthAverages::new(config.pairs());
-    let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut lengths);
+    let mut state = LossState::new(config.pairs(), config.keypoints);
+    let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut state);
     assert!(terms.total.double_value(&[]).is_finite());
     net.backward(&out, &terms.total);
     for (name, variable) in vs.trainable_variables().iter().enumerate() {

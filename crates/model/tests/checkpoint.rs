@@ -2,6 +2,7 @@
 //! file (truncated, or a flipped byte) is refused with an error naming the file.
 
 use model::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
+use model::loss::forward::ForwardAverages;
 use model::loss::LengthAverages;
 use model::preset::Preset;
 use std::path::Path;
@@ -16,6 +17,10 @@ fn sidecar() -> Sidecar {
         length_averages: LengthAverages {
             values: vec![0.25, 0.5],
             seen: vec![true, false],
+        },
+        forward_averages: ForwardAverages {
+            values: vec![0.5, -0.25],
+            seen: true,
         },
         preset: Preset::resolve("cpu-small", None, &[]).expect("cpu-small resolves"),
         tensors: TensorFile {
@@ -52,6 +57,7 @@ fn round_trip_keeps_tensors_and_state() {
     assert_eq!(loaded.sidecar.step, 42);
     assert_eq!(loaded.sidecar.optimizer_steps, [42, 41]);
     assert_eq!(loaded.sidecar.length_averages, sidecar().length_averages);
+    assert_eq!(loaded.sidecar.forward_averages, sidecar().forward_averages);
     assert_eq!(loaded.sidecar.preset.name, "cpu-small");
     for (name, tensor) in tensors() {
         let got = &loaded.tensors[&name];
@@ -64,6 +70,23 @@ fn round_trip_keeps_tensors_and_state() {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty());
+}
+
+#[test]
+fn a_sidecar_from_before_the_forward_loss_loads_with_no_convention() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = save(dir.path());
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert!(json
+        .as_object_mut()
+        .unwrap()
+        .remove("forward_averages")
+        .is_some());
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+    let loaded = checkpoint::load(&path).expect("load");
+    assert!(loaded.sidecar.forward_averages.values.is_empty());
+    assert!(!loaded.sidecar.forward_averages.seen);
 }
 
 #[test]

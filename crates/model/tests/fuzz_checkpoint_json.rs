@@ -5,6 +5,7 @@
 //! by default).
 
 use model::checkpoint::{self, Sidecar, TensorFile, FORMAT_VERSION};
+use model::loss::forward::ForwardAverages;
 use model::loss::LengthAverages;
 use model::preset::Preset;
 use mutate::{config, mutate, mutation};
@@ -46,6 +47,10 @@ fn sidecar() -> Sidecar {
         length_averages: LengthAverages {
             values: vec![0.25, 0.5, 0.0],
             seen: vec![true, true, false],
+        },
+        forward_averages: ForwardAverages {
+            values: vec![0.5, -0.25],
+            seen: true,
         },
         preset: Preset::resolve("smoke", None, &[]).expect("smoke resolves"),
         tensors: TensorFile {

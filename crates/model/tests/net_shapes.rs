@@ -5,7 +5,7 @@
 use model::bench::ring_rig;
 use model::loss::config::{LossConfig, VggInput};
 use model::loss::perceptual::{tap_index, Vgg16};
-use model::loss::{LengthAverages, Losses};
+use model::loss::{LossState, Losses};
 use model::network::config::{
     BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
     HeadKind, ModelConfig, V2vConfig,
@@ -67,6 +67,7 @@ fn loss_config() -> LossConfig {
         sigma_sep: 0.08,
         w_len: 1.0,
         w_silhouette: 0.0,
+        w_forward: 0.0,
         length_momentum: 0.99,
         ssim_window: 11,
         ssim_sigma: 1.5,
@@ -117,9 +118,12 @@ fn forward_train_shapes_and_gradients() {
         assert_eq!(inside, 1, "soft-argmax leaves the cube");
 
         let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
-        let mut lengths = LengthAverages::new(6);
-        let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut lengths);
-        assert!(lengths.seen.iter().all(|&s| s), "every pair starts active");
+        let mut state = LossState::new(6, 4);
+        let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut state);
+        assert!(
+            state.lengths.seen.iter().all(|&s| s),
+            "every pair starts active"
+        );
         for value in [
             &terms.total,
             &terms.perceptual,
@@ -151,7 +155,7 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
     let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
     let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
     let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
-    let mut lengths = LengthAverages::new(config.pairs());
+    let mut loss_state = LossState::new(config.pairs(), config.keypoints);
     losses
         .backpropagate(
             &net,
@@ -159,7 +163,7 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
             None,
             true,
             1.0,
-            &mut lengths,
+            &mut loss_state,
         )
         .unwrap();
     let mut state: Vec<(String, Tensor, Tensor)> = vs
@@ -269,10 +273,10 @@ fn length_loss_uses_the_previous_average_then_updates_it() {
         Tensor::rand([1, 2, 3, 64, 64], (Kind::Float, Device::Cpu))
     };
     let (a, b) = (frames(1), frames(2));
-    let mut state = LengthAverages::new(6);
+    let mut state = LossState::new(6, 4);
     let first = net.forward_train(&pair(&a, &b, &cams)).unwrap();
     let _ = losses.compute(&first, &a, &b, None, false, 1.0, &mut state);
-    let after_first = state.clone();
+    let after_first = state.lengths.clone();
     let second = net.forward_train(&pair(&b, &a, &cams)).unwrap();
     let terms = losses.compute(&second, &b, &a, None, false, 1.0, &mut state);
     let points = Tensor::cat(&[&second.t.normalized, &second.tk.normalized], 0);
@@ -287,7 +291,7 @@ fn length_loss_uses_the_previous_average_then_updates_it() {
         expected += diff.square().mean(Kind::Double).double_value(&[]);
         let mean = Vec::<f64>::try_from(l_mean(&points, m, n)).unwrap()[0];
         let updated = 0.99 * after_first.values[p] + 0.01 * mean;
-        assert!((state.values[p] - updated).abs() < 1e-9);
+        assert!((state.lengths.values[p] - updated).abs() < 1e-9);
     }
     assert!((terms.length.double_value(&[]) - expected).abs() < 1e-5 * (1.0 + expected));
     // Constraints off: the total is the reconstruction alone.

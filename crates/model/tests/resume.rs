@@ -1,6 +1,7 @@
 //! Exact resume: N steps straight and N/2 + resume + N/2 end with bitwise identical weights
 //! and optimizer state on CPU with a fixed seed (with colour augmentation on, whose draws
-//! must follow the step, not the process); a run killed with SIGKILL after its first
+//! must follow the step, not the process, and the forward-motion loss, whose running
+//! convention the checkpoint must carry); a run killed with SIGKILL after its first
 //! checkpoint resumes from its last checkpoint and completes; a run started with a relative
 //! dataset path reuses its frame store when resumed.
 //!
@@ -29,9 +30,10 @@ static TRAINING: Mutex<()> = Mutex::new(());
 
 const STEPS: u64 = 6;
 
-/// The tiny preset of `steps` with colour augmentation on.
+/// The tiny preset of `steps` with colour augmentation and the forward-motion loss on.
 fn jittered_preset(steps: u64) -> model::preset::Preset {
     let mut preset = tiny_preset(steps, 2);
+    preset.loss.w_forward = 1.0;
     preset.train.colour_jitter = model::train::colour::ColourJitter {
         brightness: 0.3,
         contrast: 0.3,
@@ -121,6 +123,9 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     let sidecar_b = checkpoint::load(&split.join("final.json")).unwrap().sidecar;
     assert_eq!(sidecar_a.length_averages, sidecar_b.length_averages);
     assert!(sidecar_a.length_averages.seen.iter().any(|&s| s));
+    assert_eq!(sidecar_a.forward_averages, sidecar_b.forward_averages);
+    assert!(sidecar_a.forward_averages.seen);
+    assert!(log_a.iter().any(|m| m.constraints && m.forward > 0.0));
     assert_eq!(sidecar_a.optimizer_steps, [STEPS, STEPS]);
 }
 

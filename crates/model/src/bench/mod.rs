@@ -6,7 +6,7 @@
 pub mod flops;
 pub mod process;
 
-use crate::loss::{LengthAverages, Losses};
+use crate::loss::{LossState, Losses};
 use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
 use crate::train::optim::{clip_grad_norm, Optimizer};
@@ -114,7 +114,7 @@ pub fn run(
     let vs = nn::VarStore::new(device);
     let net = Bkind3d::new(&vs.root(), model);
     let losses = Losses::new(&preset.loss, device)?;
-    let mut lengths = LengthAverages::new(net.edge_pairs().len());
+    let mut loss_state = LossState::new(net.edge_pairs().len(), model.keypoints);
     let (network, edges) = parameter_groups(&vs);
     let mut network_optimizer = Optimizer::new(preset.train.optimizer.clone(), network);
     let mut edge_optimizer = Optimizer::new(preset.train.edge_optimizer.clone(), edges);
@@ -135,7 +135,7 @@ pub fn run(
             cams_t: &cams,
             cams_tk: &cams,
         };
-        losses.backpropagate(&net, &pair, None, true, 1.0, &mut lengths)?;
+        losses.backpropagate(&net, &pair, None, true, 1.0, &mut loss_state)?;
         let edges = edge_optimizer.params().filter(|_| preset.train.clip_edges);
         clip_grad_norm(
             network_optimizer.params().chain(edges),

@@ -41,6 +41,11 @@ pub struct LossConfig {
     /// 0).
     #[serde(default)]
     pub w_silhouette: f64,
+    /// Weight of the forward-motion loss (ours; 0: off, as in the paper): the keypoints that
+    /// lead the subject's travel should lead it whichever way the subject faces, on with the
+    /// constraints (absent: 0).
+    #[serde(default)]
+    pub w_forward: f64,
     /// Momentum of the running average of edge lengths (0.99).
     pub length_momentum: f64,
     /// SSIM Gaussian window side in pixels (11; odd).
@@ -71,11 +76,13 @@ impl LossConfig {
         {
             return bad("ssim_window must be odd and the sigmas positive".into());
         }
-        if !(self.w_silhouette >= 0.0 && self.w_silhouette.is_finite()) {
-            return bad(format!(
-                "w_silhouette must be a finite number >= 0, got {}",
-                self.w_silhouette
-            ));
+        for (name, weight) in [
+            ("w_silhouette", self.w_silhouette),
+            ("w_forward", self.w_forward),
+        ] {
+            if !(weight >= 0.0 && weight.is_finite()) {
+                return bad(format!("{name} must be a finite number >= 0, got {weight}"));
+            }
         }
         if !positive(self.sigma_sep) || !(0.0..1.0).contains(&self.length_momentum) {
             return bad("sigma_sep must be > 0 and length_momentum in [0, 1)".into());

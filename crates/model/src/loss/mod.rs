@@ -1,14 +1,16 @@
 //! Training losses: perceptual (frozen VGG16) + pixel reconstruction of the SSIM structure
 //! target summed over views, separation and learned-length constraints in cube-normalized
 //! units, the curriculum that switches the constraints on, and (ours, optional) the
-//! silhouette loss.
+//! silhouette and forward-motion losses.
 
 pub mod config;
+pub mod forward;
 pub mod perceptual;
 pub mod silhouette;
 pub mod ssim;
 
 use crate::loss::config::{LossConfig, VggInput};
+use crate::loss::forward::{forward_loss, ForwardAverages};
 use crate::loss::perceptual::{tap_index, Vgg16};
 use crate::loss::silhouette::silhouette_loss;
 use crate::loss::ssim::frame_pair_target;
@@ -53,11 +55,34 @@ impl LengthAverages {
     }
 }
 
+/// Momentum of the forward-motion loss's running convention (as the lengths' 0.99 in every
+/// preset).
+const FORWARD_MOMENTUM: f64 = 0.99;
+
+/// What the losses carry from step to step: plain numbers the trainer checkpoints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LossState {
+    /// Running average of each pair's length.
+    pub lengths: LengthAverages,
+    /// Running convention of the forward-motion loss.
+    pub forward: ForwardAverages,
+}
+
+impl LossState {
+    /// No sample yet, for `pairs` keypoint pairs and `keypoints` keypoints.
+    pub fn new(pairs: usize, keypoints: usize) -> Self {
+        LossState {
+            lengths: LengthAverages::new(pairs),
+            forward: ForwardAverages::new(keypoints),
+        }
+    }
+}
+
 /// The loss terms of one step, each a scalar tensor (`total` carries the gradient).
 #[derive(Debug)]
 pub struct LossTerms {
     /// What is minimized: `recon` plus `w_silhouette silhouette`, plus `w_len length +
-    /// w_sep separation` when the constraints are on.
+    /// w_sep separation + w_forward forward` when the constraints are on.
     pub total: Tensor,
     /// perceptual + pixel.
     pub recon: Tensor,
@@ -74,6 +99,9 @@ pub struct LossTerms {
     /// Mean distance of the drawn keypoints to the subject's silhouette, frames t and t + k
     /// averaged (0 without silhouettes).
     pub silhouette: Tensor,
+    /// Forward-motion loss (see [`forward`]; 0 until the run has a convention). Computed
+    /// every step, in `total` only when the constraints are on and `w_forward` > 0.
+    pub forward: Tensor,
 }
 
 /// The losses with their frozen VGG16.
@@ -105,8 +133,8 @@ impl Losses {
     /// Loss terms of `out` for frames `[N, V, 3, H, W]` at t and t+k, with the silhouette
     /// term when `silhouettes` are given. The separation and length terms measure the
     /// keypoints in units of the unshrunk cube: `cube_zoom` is the factor the batch's cube was
-    /// shrunk by (the zoom augmentation; 1: none). Updates `length_state` (active pairs, after
-    /// the loss has used the previous average).
+    /// shrunk by (the zoom augmentation; 1: none). Updates `state` (the lengths of active
+    /// pairs and the forward convention, after the losses have used the previous values).
     #[allow(clippy::too_many_arguments)]
     pub fn compute(
         &self,
@@ -116,7 +144,7 @@ impl Losses {
         silhouettes: Option<&PairSilhouettes>,
         constraints_on: bool,
         cube_zoom: f64,
-        length_state: &mut LengthAverages,
+        state: &mut LossState,
     ) -> LossTerms {
         let c = &self.config;
         let target = frame_pair_target(
@@ -134,8 +162,12 @@ impl Losses {
             Vec::<f64>::try_from(out.raw_edge_weights.detach().to_kind(Kind::Double))
                 .map(|raw| raw.iter().map(|&r| r > 0.0).collect())
                 .unwrap_or_else(|_| vec![false; out.pairs.len()]);
-        let (length, batch_means) = length_loss(&points, &out.pairs, &active, length_state);
-        length_state.update(&batch_means, &active, c.length_momentum);
+        let (length, batch_means) = length_loss(&points, &out.pairs, &active, &state.lengths);
+        state
+            .lengths
+            .update(&batch_means, &active, c.length_momentum);
+        let (forward, leads) = forward_loss(&out.t.keypoints, &out.tk.keypoints, &state.forward);
+        state.forward.update(&leads, FORWARD_MOMENTUM);
         let silhouette = match silhouettes {
             Some(maps) => {
                 (silhouette_loss(&out.t.keypoints_2d, &out.t.drawn, &maps.t)
@@ -146,7 +178,7 @@ impl Losses {
         };
         let data_terms = &recon + &silhouette * c.w_silhouette;
         let total = if constraints_on {
-            &data_terms + &length * c.w_len + &separation * c.w_sep
+            &data_terms + &length * c.w_len + &separation * c.w_sep + &forward * c.w_forward
         } else {
             data_terms
         };
@@ -158,6 +190,7 @@ impl Losses {
             separation,
             length,
             silhouette,
+            forward,
         }
     }
 
@@ -170,7 +203,7 @@ impl Losses {
         silhouettes: Option<&PairSilhouettes>,
         constraints_on: bool,
         cube_zoom: f64,
-        length_state: &mut LengthAverages,
+        state: &mut LossState,
     ) -> Result<LossTerms, ModelError> {
         let out = net.forward_train(pair)?;
         let terms = self.compute(
@@ -180,7 +213,7 @@ impl Losses {
             silhouettes,
             constraints_on,
             cube_zoom,
-            length_state,
+            state,
         );
         net.backward(&out, &terms.total);
         Ok(terms)

@@ -26,6 +26,9 @@ pub struct StepMetrics {
     /// Silhouette loss, unweighted (0 when off, and in logs written before it existed).
     #[serde(default)]
     pub silhouette: f64,
+    /// Forward-motion loss, unweighted (0 in logs written before it existed).
+    #[serde(default)]
+    pub forward: f64,
     /// Joint gradient norm before clipping.
     pub grad_norm: f64,
     /// Seconds of the step spent reading its frames from the frame store (0 in logs written

@@ -316,6 +316,7 @@ impl Trainer {
             separation: value(&terms.separation),
             length: value(&terms.length),
             silhouette: value(&terms.silhouette),
+            forward: value(&terms.forward),
             grad_norm,
             data_seconds,
             constraints,
@@ -375,7 +376,8 @@ impl Trainer {
             step: self.step,
             seed: self.setup.preset.train.seed,
             optimizer_steps: [self.network_optimizer.steps(), self.edge_optimizer.steps()],
-            length_averages: self.setup.lengths.clone(),
+            length_averages: self.setup.loss_state.lengths.clone(),
+            forward_averages: self.setup.loss_state.forward.clone(),
             preset: self.setup.preset.clone(),
             tensors: TensorFile {
                 file: String::new(),

@@ -11,7 +11,7 @@ use super::TrainError;
 use super::{colour, zoom};
 use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::frames::{pixels_tensor, FrameStore, StoreStatus};
-use crate::loss::{LengthAverages, LossTerms, Losses};
+use crate::loss::{LossState, LossTerms, Losses};
 use crate::network::config::CubeMode;
 use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
@@ -53,7 +53,7 @@ pub struct Setup {
     /// The losses with their frozen VGG16.
     pub losses: Losses,
     /// Running average of each keypoint pair's 3D length (checkpointed).
-    pub lengths: LengthAverages,
+    pub loss_state: LossState,
     /// Where each batch's cubes and cameras come from.
     pub volumes: Volumes,
     /// The training frames on disk.
@@ -164,14 +164,14 @@ impl Setup {
         let vs = nn::VarStore::new(device);
         let net = Bkind3d::new(&vs.root(), &preset.model);
         let losses = Losses::new(&preset.loss, device)?;
-        let lengths = LengthAverages::new(net.edge_pairs().len());
+        let loss_state = LossState::new(net.edge_pairs().len(), preset.model.keypoints);
         Ok(Setup {
             preset,
             device,
             vs,
             net,
             losses,
-            lengths,
+            loss_state,
             volumes,
             frames,
             frames_status: status,
@@ -264,7 +264,7 @@ impl Setup {
             silhouettes.as_ref(),
             constraints,
             zoom,
-            &mut self.lengths,
+            &mut self.loss_state,
         )?;
         Ok((terms, data_seconds))
     }
@@ -287,22 +287,36 @@ impl Setup {
         variables
     }
 
-    /// Loads weights and length averages from a checkpoint.
+    /// Loads weights, length averages and the forward convention from a checkpoint (one
+    /// written before the forward loss existed starts its convention afresh).
     pub fn restore(&mut self, saved: &Checkpoint) -> Result<(), TrainError> {
         crate::checkpoint::load_weights(&mut self.vs, saved)?;
+        let mismatch = |message: String| CheckpointError::Sidecar {
+            path: saved.path.clone(),
+            message,
+        };
         let lengths = &saved.sidecar.length_averages;
-        let pairs = self.lengths.values.len();
+        let pairs = self.loss_state.lengths.values.len();
         if lengths.values.len() != pairs || lengths.seen.len() != pairs {
-            return Err(CheckpointError::Sidecar {
-                path: saved.path.clone(),
-                message: format!(
-                    "length averages for {} pairs, the network has {pairs}",
-                    lengths.values.len()
-                ),
-            }
+            return Err(mismatch(format!(
+                "length averages for {} pairs, the network has {pairs}",
+                lengths.values.len()
+            ))
             .into());
         }
-        self.lengths = lengths.clone();
+        self.loss_state.lengths = lengths.clone();
+        let forward = &saved.sidecar.forward_averages;
+        let keypoints = self.loss_state.forward.values.len();
+        match forward.values.len() {
+            0 => {}
+            n if n == keypoints => self.loss_state.forward = forward.clone(),
+            n => {
+                return Err(mismatch(format!(
+                    "a forward-motion convention for {n} keypoints, the network has {keypoints}"
+                ))
+                .into())
+            }
+        }
         Ok(())
     }
 }
