@@ -549,7 +549,8 @@ mod tests {
 
     #[test]
     fn our_losses_are_off_by_default_and_their_weights_checked() {
-        let weights: [(&str, fn(&LossConfig) -> f64); 2] = [
+        type Weight = fn(&LossConfig) -> f64;
+        let weights: [(&str, Weight); 2] = [
             ("w_silhouette", |l| l.w_silhouette),
             ("w_forward", |l| l.w_forward),
         ];

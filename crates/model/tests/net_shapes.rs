@@ -4,6 +4,7 @@
 
 use model::bench::ring_rig;
 use model::loss::config::{LossConfig, VggInput};
+use model::loss::forward::ForwardAverages;
 use model::loss::perceptual::{tap_index, Vgg16};
 use model::loss::{LossState, Losses};
 use model::network::config::{
@@ -146,7 +147,7 @@ fn forward_train_shapes_and_gradients() {
 }
 
 /// Gradients of every trainable variable and every variable's value after one training
-/// step's forward and backward passes, by name.
+/// step's forward and backward passes (every loss on, the forward-motion loss too), by name.
 fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
     tch::manual_seed(0);
     let vs = nn::VarStore::new(Device::Cpu);
@@ -154,8 +155,23 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
     let cams = cams(3);
     let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
     let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
-    let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
+    let losses = Losses::new(
+        &LossConfig {
+            w_forward: 1.0,
+            ..loss_config()
+        },
+        Device::Cpu,
+    )
+    .unwrap();
     let mut loss_state = LossState::new(config.pairs(), config.keypoints);
+    // A convention from an earlier step, so that the forward-motion loss's gradient is in the
+    // compared state (it is 0 until the run has one).
+    loss_state.forward = ForwardAverages {
+        values: (0..config.keypoints)
+            .map(|j| if j % 2 == 0 { 1.0 } else { -0.5 })
+            .collect(),
+        seen: true,
+    };
     losses
         .backpropagate(
             &net,
