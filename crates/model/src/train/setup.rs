@@ -52,7 +52,8 @@ pub struct Setup {
     pub net: Bkind3d,
     /// The losses with their frozen VGG16.
     pub losses: Losses,
-    /// Running average of each keypoint pair's 3D length (checkpointed).
+    /// What the losses carry between steps: each pair's running length and the
+    /// forward-motion convention (checkpointed).
     pub loss_state: LossState,
     /// Where each batch's cubes and cameras come from.
     pub volumes: Volumes,
