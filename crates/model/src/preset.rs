@@ -1,6 +1,7 @@
-//! Presets as data: named TOML files (`paper`, `cpu-small`, `smoke`) embedded in the binary, merged
-//! with an optional user TOML file and `--set key.path=value` overrides, then resolved into
-//! typed configurations for the network, the losses and the training loop.
+//! Presets as data: named TOML files (`paper`, `cpu-small`, `cpu-subject`, `smoke`, ...; one
+//! may extend another) embedded in the binary, merged with an optional user TOML file and
+//! `--set key.path=value` overrides, then resolved into typed configurations for the network,
+//! the losses and the training loop.
 
 use crate::loss::config::LossConfig;
 use crate::network::config::ModelConfig;
@@ -13,6 +14,7 @@ const PRESETS: &[(&str, &str)] = &[
     ("fast", include_str!("presets/fast.toml")),
     ("cpu-small", include_str!("presets/cpu-small.toml")),
     ("cpu-small-vgg", include_str!("presets/cpu-small-vgg.toml")),
+    ("cpu-subject", include_str!("presets/cpu-subject.toml")),
     ("smoke", include_str!("presets/smoke.toml")),
 ];
 
@@ -245,7 +247,7 @@ impl Preset {
         config: Option<&Path>,
         overrides: &[String],
     ) -> Result<Preset, PresetError> {
-        let mut table = parse_table(preset_text(name)?, &format!("preset '{name}'"))?;
+        let mut table = embedded_table(name)?;
         if let Some(path) = config {
             let text = std::fs::read_to_string(path).map_err(|source| PresetError::Read {
                 path: path.to_path_buf(),
@@ -316,6 +318,32 @@ impl Preset {
             Some((_, message)) => Err(PresetError::Invalid(message.to_string())),
             None => Ok(()),
         }
+    }
+}
+
+/// The embedded preset `name` as a table: its own keys merged over the preset it names in
+/// `extends = "..."`, if any (so a variant lists only what it changes).
+fn embedded_table(name: &str) -> Result<toml::Table, PresetError> {
+    extended_table(name, &preset_text)
+}
+
+/// [`embedded_table`] with the presets' texts from `text_of`.
+fn extended_table(
+    name: &str,
+    text_of: &dyn Fn(&str) -> Result<&'static str, PresetError>,
+) -> Result<toml::Table, PresetError> {
+    let origin = format!("preset '{name}'");
+    let mut own = parse_table(text_of(name)?, &origin)?;
+    match own.remove("extends") {
+        None => Ok(own),
+        Some(toml::Value::String(base)) => {
+            let mut table = extended_table(&base, text_of)?;
+            merge(&mut table, own, "", &origin)?;
+            Ok(table)
+        }
+        Some(other) => Err(PresetError::Invalid(format!(
+            "{origin}: extends must be a preset name, not {other}"
+        ))),
     }
 }
 
@@ -555,7 +583,7 @@ mod tests {
             ("w_forward", |l| l.w_forward),
         ];
         for (field, weight) in weights {
-            for name in ["paper", "fast", "cpu-small", "cpu-small-vgg", "smoke"] {
+            for name in preset_names().into_iter().filter(|n| *n != "cpu-subject") {
                 let preset = Preset::resolve(name, None, &[]).unwrap();
                 assert_eq!(weight(&preset.loss), 0.0, "{name} {field}");
             }
@@ -577,5 +605,55 @@ mod tests {
             let old_loss: LossConfig = toml::Value::Table(old_loss).try_into().unwrap();
             assert_eq!(weight(&old_loss), 0.0, "{field}");
         }
+    }
+
+    #[test]
+    fn cpu_subject_is_cpu_small_with_the_subject_cube_and_our_losses() {
+        let subject = Preset::resolve("cpu-subject", None, &[]).unwrap();
+        let sets = [
+            "model.cube=\"subject\"".to_string(),
+            "loss.w_silhouette=100.0".into(),
+            "loss.w_forward=10.0".into(),
+            "train.steps=3000".into(),
+        ];
+        let small = Preset::resolve("cpu-small", None, &sets).unwrap();
+        assert_eq!(subject.name, "cpu-subject");
+        assert_eq!(subject.model, small.model);
+        assert_eq!(subject.loss, small.loss);
+        assert_eq!(subject.train, small.train);
+        assert_eq!(
+            subject.model.cube,
+            crate::network::config::CubeMode::Subject
+        );
+        let own: toml::Table = preset_text("cpu-subject").unwrap().parse().unwrap();
+        assert_eq!(own["extends"].as_str(), Some("cpu-small"));
+        let seeded = Preset::resolve("cpu-subject", None, &["train.seed=4".into()]).unwrap();
+        assert_eq!(seeded.train.seed, 4);
+        assert_eq!(seeded.loss.w_forward, 10.0);
+        let typo = Preset::resolve("cpu-subject", None, &["loss.w_fowrard=1".into()]);
+        assert!(typo.unwrap_err().to_string().contains("w_fowrard"));
+    }
+
+    #[test]
+    fn a_variant_may_change_only_keys_its_base_has() {
+        let texts = |name: &str| match name {
+            "base" => Ok("[train]\nsteps = 5\nseed = 1\n"),
+            "shorter" => Ok("extends = \"base\"\n[train]\nsteps = 2\n"),
+            "typo" => Ok("extends = \"base\"\n[train]\nstpes = 2\n"),
+            "numbered" => Ok("extends = 3\n"),
+            "orphan" => Ok("extends = \"nowhere\"\n"),
+            other => preset_text(other),
+        };
+        let shorter = extended_table("shorter", &texts).unwrap();
+        assert_eq!(shorter["train"]["steps"].as_integer(), Some(2));
+        assert_eq!(shorter["train"]["seed"].as_integer(), Some(1));
+        assert!(!shorter.contains_key("extends"));
+        let typo = extended_table("typo", &texts).unwrap_err();
+        assert!(typo.to_string().contains("train.stpes"), "{typo}");
+        assert!(typo.to_string().contains("preset 'typo'"), "{typo}");
+        let numbered = extended_table("numbered", &texts).unwrap_err();
+        assert!(numbered.to_string().contains("extends"), "{numbered}");
+        let orphan = extended_table("orphan", &texts).unwrap_err();
+        assert!(matches!(orphan, PresetError::Unknown { .. }), "{orphan}");
     }
 }

@@ -39,7 +39,7 @@ fn uniform_draws_every_scale_from_u01_and_the_presets_start_them_at_one() {
     assert!((mean - 0.5).abs() < 0.05, "mean scale {mean}");
     let (vs, _) = cpu_small(&[]);
     assert!(scales(&vs).iter().all(|&s| s == 1.0));
-    for name in ["paper", "fast", "cpu-small", "cpu-small-vgg", "smoke"] {
+    for name in model::preset_names() {
         let preset = Preset::resolve(name, None, &[]).unwrap();
         assert_eq!(
             preset.model.batch_norm_scale,
