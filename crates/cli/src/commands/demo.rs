@@ -1,7 +1,8 @@
-//! `bkind3d demo`: the whole pipeline on the synthetic rodent benchmark (in a 500 mm arena):
-//! generate it (if absent), train `cpu-small`, predict every frame, evaluate with the paper's
-//! protocol, print the metrics table and write the HTML report; an interrupted demo continues
-//! where it stopped. `--quick` is a minute-long smoke run.
+//! `bkind3d demo`: the whole pipeline on the synthetic rodent benchmark (the default 1000 mm
+//! arena): generate it (if absent), locate the subject, train `cpu-subject`, predict every
+//! frame, evaluate with the paper's protocol, print the metrics table and write the HTML
+//! report; an interrupted demo continues where it stopped. `--quick` is a minute-long smoke
+//! run of the same path (the `smoke` network).
 
 use crate::args::{Device, FrameStoreArgs};
 use crate::progress;
@@ -9,16 +10,13 @@ use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
 use data::{OpenOptions, SynthConfig};
 use eval::EvaluationOptions;
+use model::network::config::CubeMode;
 use model::{predict_run, PredictRun, Preset, RunPaths, Trainer};
 use report::{score_dataset, write_run_report, RunReportOptions};
 use std::path::PathBuf;
 
 /// Steps timed before the duration estimate (the first one also warms libtorch up).
 const TIMED_STEPS: u64 = 3;
-
-/// Arena side of the demo's rodent benchmark, mm: half the default 1000 mm, so that the rat
-/// spans twice the pixels of cpu-small's 64 px input.
-const DEMO_ARENA_MM: f64 = 500.0;
 
 /// Arguments of `bkind3d demo`.
 #[derive(clap::Args)]
@@ -36,14 +34,17 @@ pub struct Args {
     frame_store: FrameStoreArgs,
 }
 
-/// The dataset and the preset of the full demo and of `--quick`.
-fn plan(quick: bool) -> (SynthConfig, &'static str) {
+/// The smoke preset on the full demo's path: subject-centred volumes and our two losses.
+const QUICK_OVERRIDES: &[&str] = &[
+    "model.cube=\"subject\"",
+    "loss.w_silhouette=100.0",
+    "loss.w_forward=10.0",
+];
+
+/// The dataset, the preset and its overrides of the full demo and of `--quick`.
+fn plan(quick: bool) -> (SynthConfig, &'static str, &'static [&'static str]) {
     if !quick {
-        let synth = SynthConfig {
-            arena: Some(DEMO_ARENA_MM),
-            ..SynthConfig::default()
-        };
-        return (synth, "cpu-small");
+        return (SynthConfig::default(), "cpu-subject", &[]);
     }
     let synth = SynthConfig {
         sessions: 2,
@@ -53,13 +54,13 @@ fn plan(quick: bool) -> (SynthConfig, &'static str) {
         size: [64, 64],
         ..SynthConfig::default()
     };
-    (synth, "smoke")
+    (synth, "smoke", QUICK_OVERRIDES)
 }
 
 /// Runs `bkind3d demo`.
 pub fn run(args: Args) -> Result<()> {
     let device = args.device.resolve()?;
-    let (synth, preset) = plan(args.quick);
+    let (synth, preset, overrides) = plan(args.quick);
     let data = args.out.join("data");
     let paths = RunPaths::new(&args.out.join("run"));
     if !data.join(data::project::CONFIG).exists() {
@@ -84,8 +85,12 @@ pub fn run(args: Args) -> Result<()> {
             &mut loading,
         )?)
     } else {
-        let preset = Preset::resolve(preset, None, &[])?;
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let preset = Preset::resolve(preset, None, &overrides)?;
         let options = OpenOptions::default();
+        if preset.model.cube == CubeMode::Subject {
+            progress::locate_missing(&data, &options)?;
+        }
         Some(Trainer::start(
             &data,
             &options,
