@@ -1,6 +1,6 @@
-//! `bkind3d demo --quick` end to end: synthesizes a tiny benchmark, locates the subject,
-//! trains on subject-centred volumes, predicts, evaluates, and leaves the tracks, the run, the
-//! predictions and the metrics table behind.
+//! `bkind3d demo --quick` end to end: synthesizes a tiny benchmark, trains with the full
+//! demo's losses, predicts, evaluates, and leaves the run, the predictions and the metrics
+//! table behind.
 
 use std::process::Command;
 
@@ -52,13 +52,7 @@ fn quick_demo_runs_the_whole_pipeline() {
     assert!(run.join("report/index.html").exists(), "no report");
     let log = std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
     assert_eq!(log.lines().count(), 12);
-    let tracks = std::fs::read_dir(out.join("data/bkind3d-locate"))
-        .expect("no subject tracks")
-        .filter_map(|e| e.ok())
-        .filter(|e| e.path().extension().is_some_and(|x| x == "csv"))
-        .count();
-    assert_eq!(tracks, 2, "one subject track per session");
     let config = std::fs::read_to_string(run.join("config.toml")).unwrap();
-    assert!(config.contains("cube = \"subject\""), "{config}");
+    assert!(config.contains("w_silhouette = 100.0"), "{config}");
     assert!(config.contains("w_forward = 10.0"), "{config}");
 }

@@ -1,4 +1,4 @@
-//! Presets as data: named TOML files (`paper`, `cpu-small`, `cpu-subject`, `smoke`, ...; one
+//! Presets as data: named TOML files (`paper`, `cpu-small`, `cpu-room`, `smoke`, ...; one
 //! may extend another) embedded in the binary, merged with an optional user TOML file and
 //! `--set key.path=value` overrides, then resolved into typed configurations for the network,
 //! the losses and the training loop.
@@ -14,6 +14,7 @@ const PRESETS: &[(&str, &str)] = &[
     ("fast", include_str!("presets/fast.toml")),
     ("cpu-small", include_str!("presets/cpu-small.toml")),
     ("cpu-small-vgg", include_str!("presets/cpu-small-vgg.toml")),
+    ("cpu-room", include_str!("presets/cpu-room.toml")),
     ("cpu-subject", include_str!("presets/cpu-subject.toml")),
     ("smoke", include_str!("presets/smoke.toml")),
 ];
@@ -583,7 +584,11 @@ mod tests {
             ("w_forward", |l| l.w_forward),
         ];
         for (field, weight) in weights {
-            for name in preset_names().into_iter().filter(|n| *n != "cpu-subject") {
+            let with_ours = ["cpu-room", "cpu-subject"];
+            for name in preset_names()
+                .into_iter()
+                .filter(|n| !with_ours.contains(n))
+            {
                 let preset = Preset::resolve(name, None, &[]).unwrap();
                 assert_eq!(weight(&preset.loss), 0.0, "{name} {field}");
             }
@@ -608,25 +613,31 @@ mod tests {
     }
 
     #[test]
-    fn cpu_subject_is_cpu_small_with_the_subject_cube_and_our_losses() {
-        let subject = Preset::resolve("cpu-subject", None, &[]).unwrap();
-        let sets = [
-            "model.cube=\"subject\"".to_string(),
-            "loss.w_silhouette=100.0".into(),
+    fn cpu_room_and_cpu_subject_are_cpu_small_with_our_losses_in_either_cube() {
+        let losses = [
+            "loss.w_silhouette=100.0".to_string(),
             "loss.w_forward=10.0".into(),
             "train.steps=3000".into(),
         ];
-        let small = Preset::resolve("cpu-small", None, &sets).unwrap();
-        assert_eq!(subject.name, "cpu-subject");
-        assert_eq!(subject.model, small.model);
-        assert_eq!(subject.loss, small.loss);
-        assert_eq!(subject.train, small.train);
+        let subject_cube = "model.cube=\"subject\"".to_string();
+        let subject_sets = [&losses[..], &[subject_cube]].concat();
+        for (name, sets) in [("cpu-room", &losses[..]), ("cpu-subject", &subject_sets)] {
+            let variant = Preset::resolve(name, None, &[]).unwrap();
+            let small = Preset::resolve("cpu-small", None, sets).unwrap();
+            assert_eq!(variant.name, name);
+            assert_eq!(variant.model, small.model, "{name}");
+            assert_eq!(variant.loss, small.loss, "{name}");
+            assert_eq!(variant.train, small.train, "{name}");
+        }
+        let room = Preset::resolve("cpu-room", None, &[]).unwrap();
+        assert_eq!(room.model.cube, crate::network::config::CubeMode::Room);
+        let subject = Preset::resolve("cpu-subject", None, &[]).unwrap();
         assert_eq!(
             subject.model.cube,
             crate::network::config::CubeMode::Subject
         );
         let own: toml::Table = preset_text("cpu-subject").unwrap().parse().unwrap();
-        assert_eq!(own["extends"].as_str(), Some("cpu-small"));
+        assert_eq!(own["extends"].as_str(), Some("cpu-room"));
         let seeded = Preset::resolve("cpu-subject", None, &["train.seed=4".into()]).unwrap();
         assert_eq!(seeded.train.seed, 4);
         assert_eq!(seeded.loss.w_forward, 10.0);

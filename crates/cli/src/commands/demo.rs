@@ -1,8 +1,8 @@
-//! `bkind3d demo`: the whole pipeline on the synthetic rodent benchmark (the default 1000 mm
-//! arena): generate it (if absent), locate the subject, train `cpu-subject`, predict every
-//! frame, evaluate with the paper's protocol, print the metrics table and write the HTML
-//! report; an interrupted demo continues where it stopped. `--quick` is a minute-long smoke
-//! run of the same path (the `smoke` network).
+//! `bkind3d demo`: the whole pipeline on the synthetic rodent benchmark (in a 500 mm arena):
+//! generate it (if absent), train `cpu-room`, predict every frame, evaluate with the paper's
+//! protocol, print the metrics table and write the HTML report; an interrupted demo continues
+//! where it stopped. `--quick` is a minute-long smoke run of the same path (the `smoke`
+//! network with the same losses).
 
 use crate::args::{Device, FrameStoreArgs};
 use crate::progress;
@@ -10,13 +10,16 @@ use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
 use data::{OpenOptions, SynthConfig};
 use eval::EvaluationOptions;
-use model::network::config::CubeMode;
 use model::{predict_run, PredictRun, Preset, RunPaths, Trainer};
 use report::{score_dataset, write_run_report, RunReportOptions};
 use std::path::PathBuf;
 
 /// Steps timed before the duration estimate (the first one also warms libtorch up).
 const TIMED_STEPS: u64 = 3;
+
+/// Arena side of the demo's rodent benchmark, mm: half the default 1000 mm, so that the rat
+/// spans twice the pixels of cpu-small's 64 px input (where the room cube measured best).
+const DEMO_ARENA_MM: f64 = 500.0;
 
 /// Arguments of `bkind3d demo`.
 #[derive(clap::Args)]
@@ -34,17 +37,17 @@ pub struct Args {
     frame_store: FrameStoreArgs,
 }
 
-/// The smoke preset on the full demo's path: subject-centred volumes and our two losses.
-const QUICK_OVERRIDES: &[&str] = &[
-    "model.cube=\"subject\"",
-    "loss.w_silhouette=100.0",
-    "loss.w_forward=10.0",
-];
+/// The smoke network with the full demo's losses (those `cpu-room` turns on).
+const QUICK_OVERRIDES: &[&str] = &["loss.w_silhouette=100.0", "loss.w_forward=10.0"];
 
 /// The dataset, the preset and its overrides of the full demo and of `--quick`.
 fn plan(quick: bool) -> (SynthConfig, &'static str, &'static [&'static str]) {
     if !quick {
-        return (SynthConfig::default(), "cpu-subject", &[]);
+        let synth = SynthConfig {
+            arena: Some(DEMO_ARENA_MM),
+            ..SynthConfig::default()
+        };
+        return (synth, "cpu-room", &[]);
     }
     let synth = SynthConfig {
         sessions: 2,
@@ -88,9 +91,6 @@ pub fn run(args: Args) -> Result<()> {
         let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
         let preset = Preset::resolve(preset, None, &overrides)?;
         let options = OpenOptions::default();
-        if preset.model.cube == CubeMode::Subject {
-            progress::locate_missing(&data, &options)?;
-        }
         Some(Trainer::start(
             &data,
             &options,

@@ -16,7 +16,7 @@ pub struct Args {
     /// Dataset folder (as written by `bkind3d synth` or a supported layout).
     #[arg(long, required_unless_present = "resume")]
     data: Option<PathBuf>,
-    /// Named preset: cpu-small, cpu-subject, cpu-small-vgg, fast, paper or smoke.
+    /// Named preset: cpu-small, cpu-room, cpu-subject, cpu-small-vgg, fast, paper or smoke.
     #[arg(long, default_value = "cpu-small")]
     preset: String,
     /// TOML file merged over the preset (same tables: [model], [loss], [train]).
