@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
 export PROPTEST_CASES=${1:-100000}
-for target in geometry:fuzz_calibration geometry:fuzz_matv5 data:fuzz_dataset_toml \
+for target in geometry:fuzz_calibration geometry:fuzz_matv5 synth:fuzz_dataset_toml \
     pose:fuzz_pose_csv pose:fuzz_split_skeleton model:fuzz_checkpoint_json; do
     crate=bkind3d-${target%%:*}
     test=${target#*:}

@@ -1,20 +1,20 @@
 //! Datasets for bkind3d: the readers of the layouts users have (synthetic, anipose, Rat7M,
-//! Human3.6M) into one in-memory [`Dataset`], video decoding and encoding through ffmpeg, and
-//! the synthetic multi-view behavioural benchmark (skeletons, motion, arena, cameras, CPU
-//! renderer, Anipose-like project).
+//! Human3.6M) into one in-memory [`Dataset`], the on-disk project they share (file names,
+//! `config.toml`, `split.toml`), and video decoding and encoding through ffmpeg. The synthetic
+//! benchmark that writes the synthetic layout is the `synth` crate.
 //!
 //! - [`Dataset::open`] / [`Dataset::open_with`]: any layout ([`detect`]ed or forced with
 //!   [`OpenOptions`]) read into sessions of synchronized frames with their cameras, ground
 //!   truth, [`Split`] and [`Scene`]; the calibration's unit of length is checked against the
 //!   scene's on the way (a calibration in metres against a scene in millimetres is an error);
-//! - [`generate`] / [`synth::Generator`]: the synthetic benchmark, written whole or not at all;
 //! - [`video`]: ffmpeg decoding (with a frame cache) and encoding;
 //! - [`info::inspect`]: what a folder holds and every problem found while reading it.
 //!
-//! A tiny synthetic dataset, generated into a temporary folder and opened again:
+//! A tiny synthetic dataset (written by the `synth` crate) opened:
 //!
 //! ```
-//! use data::{Dataset, Layout, SynthConfig};
+//! use data::{Dataset, Layout};
+//! use synth::SynthConfig;
 //!
 //! let dir = tempfile::tempdir().unwrap();
 //! let root = dir.path().join("rodent");
@@ -26,7 +26,7 @@
 //!     size: [32, 32],
 //!     ..SynthConfig::default()
 //! };
-//! data::generate(&config, &root, false, &|_done, _total| {}).unwrap();
+//! synth::generate(&config, &root, false, &|_done, _total| {}).unwrap();
 //!
 //! let dataset = Dataset::open(&root).unwrap();
 //! assert_eq!(dataset.layout, Layout::Synthetic);
@@ -39,26 +39,17 @@
 
 #![warn(missing_docs)]
 
-pub mod arena;
-pub mod contact_sheet;
 pub mod cube;
 pub mod dataset;
 pub mod error;
 mod frame_source;
 pub mod info;
-pub mod kinematics;
 pub mod locate;
-pub mod motion;
 pub mod options;
 pub mod picture;
 pub mod project;
 mod readers;
-pub mod render;
-pub mod rig_builder;
 pub mod rng;
-pub mod skeleton;
-pub mod subject;
-pub mod synth;
 pub mod video;
 pub mod window;
 
@@ -67,4 +58,3 @@ pub use error::DataError;
 pub use options::{Layout, OpenOptions};
 pub use project::Split;
 pub use readers::detect;
-pub use synth::{generate, SynthConfig, SynthSummary};

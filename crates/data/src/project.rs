@@ -156,25 +156,3 @@ pub fn write_png(image: &image::RgbImage, path: &Path) -> Result<(), DataError> 
         )
         .map_err(|e| DataError::image(path, e))
 }
-
-/// The bones of the true skeleton (pairs of indices into `joint_names`, parent first) from the
-/// dataset's `skeleton.toml` (what `synth` writes), matched to the ground truth's joints by
-/// name; `None` without the file or when a bone's joint is not among `joint_names`.
-pub fn read_bones(root: &Path, joint_names: &[String]) -> Option<Vec<(usize, usize)>> {
-    let path = root.join(SKELETON);
-    let text = std::fs::read_to_string(&path).ok()?;
-    let skeleton = crate::skeleton::Skeleton::parse(&text, &path.display().to_string()).ok()?;
-    let index = |name: &str| joint_names.iter().position(|n| n == name);
-    skeleton
-        .parents
-        .iter()
-        .enumerate()
-        .filter_map(|(j, parent)| parent.map(|p| (p, j)))
-        .map(|(p, j)| {
-            Some((
-                index(&skeleton.joints[p].name)?,
-                index(&skeleton.joints[j].name)?,
-            ))
-        })
-        .collect()
-}

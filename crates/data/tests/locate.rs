@@ -7,9 +7,10 @@ use data::locate::{
     self, draw_track, estimate_backgrounds, locate_dataset, locate_session, measure_frame,
     LocateOptions, SubjectTrack,
 };
-use data::{Dataset, Session, SynthConfig};
+use data::{Dataset, Session};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use synth::SynthConfig;
 
 /// A synthetic rodent dataset: 2 sessions of `frames` frames, 4 cameras.
 fn synth(dir: &Path, arena: f64, frames: usize, size: [u32; 2], video: bool) -> Dataset {
@@ -23,7 +24,7 @@ fn synth(dir: &Path, arena: f64, frames: usize, size: [u32; 2], video: bool) -> 
         video,
         ..SynthConfig::default()
     };
-    data::generate(&config, &out, false, &|_, _| {}).expect("generate");
+    synth::generate(&config, &out, false, &|_, _| {}).expect("generate");
     Dataset::open(&out).expect("open")
 }
 
@@ -287,7 +288,7 @@ fn a_person_in_a_room_is_localised_too() {
         frames: Some(100),
         ..SynthConfig::default()
     };
-    data::generate(&config, &out, false, &|_, _| {}).expect("generate");
+    synth::generate(&config, &out, false, &|_, _| {}).expect("generate");
     let dataset = Dataset::open(&out).expect("open");
     let side = dataset.scene.cube_side;
     let tracks =

@@ -20,16 +20,16 @@ use std::path::{Path, PathBuf};
 /// 120 frames, 3 cameras, 64 px), with its tracks written where datasets look for them.
 fn located_dataset(dir: &Path) -> PathBuf {
     let root = dir.join("data");
-    let config = data::SynthConfig {
+    let config = synth::SynthConfig {
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(120),
         cameras: 3,
         size: [64, 64],
         seed: 5,
-        ..data::SynthConfig::default()
+        ..synth::SynthConfig::default()
     };
-    data::generate(&config, &root, false, &|_, _| {}).unwrap();
+    synth::generate(&config, &root, false, &|_, _| {}).unwrap();
     let dataset = Dataset::open(&root).unwrap();
     let tracks = root.join(data::project::TRACKS);
     std::fs::create_dir_all(&tracks).unwrap();

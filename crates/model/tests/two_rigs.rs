@@ -18,7 +18,7 @@ use std::path::Path;
 /// ground truth at `project/ground-truth/<day>/walk.csv`.
 fn add_day(scratch: &Path, project: &Path, day: &str, seed: u64, size: [u32; 2]) {
     let source = scratch.join(format!("synth-{day}"));
-    let config = data::SynthConfig {
+    let config = synth::SynthConfig {
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(120),
@@ -27,9 +27,9 @@ fn add_day(scratch: &Path, project: &Path, day: &str, seed: u64, size: [u32; 2])
         seed,
         png: false,
         video: true,
-        ..data::SynthConfig::default()
+        ..synth::SynthConfig::default()
     };
-    data::generate(&config, &source, false, &|_, _| {}).unwrap();
+    synth::generate(&config, &source, false, &|_, _| {}).unwrap();
     let videos = project.join(day).join("videos-raw");
     let calibration = project.join(day).join("calibration");
     let truth = project.join("ground-truth").join(day);

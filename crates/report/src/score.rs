@@ -51,7 +51,7 @@ pub fn score_dataset(
     if options.bones.is_none() {
         options.bones = test
             .first()
-            .and_then(|s| data::project::read_bones(&dataset.root, &s.truth.joint_names));
+            .and_then(|s| synth::skeleton::read_bones(&dataset.root, &s.truth.joint_names));
     }
     evaluate(&sessions(&split.train)?, &test, &options).map_err(|source| ReportError::Eval {
         dataset: root.clone(),

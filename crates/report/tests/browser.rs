@@ -9,7 +9,6 @@
 //! `BKIND3D_CHROMIUM` to use another browser binary, `BKIND3D_BROWSER_SCREENSHOT=FILE.png` to
 //! keep the screenshot.
 
-use data::SynthConfig;
 use eval::EvaluationOptions;
 use image::RgbImage;
 use pose::PoseSequence;
@@ -20,6 +19,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+use synth::SynthConfig;
 
 /// Where Chromium may be: `$BKIND3D_CHROMIUM`, else Debian's and the usual names.
 fn chromium() -> Option<PathBuf> {
@@ -187,7 +187,7 @@ fn demo_like_report(out: &Path) -> PathBuf {
         arena: Some(500.0),
         ..SynthConfig::default()
     };
-    data::generate(&config, &root, false, &|_, _| {}).unwrap();
+    synth::generate(&config, &root, false, &|_, _| {}).unwrap();
     let dataset = data::Dataset::open(&root).unwrap();
     let keypoints = [0usize, 2, 4, 7, 9, 12];
     let poses: Vec<(String, PoseSequence)> = dataset

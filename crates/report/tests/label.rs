@@ -5,7 +5,7 @@
 //! each bad input refused with an error naming it, before anything is written.
 
 use data::video::{decode_range, probe};
-use data::{Dataset, SynthConfig};
+use data::Dataset;
 use geometry::nalgebra::Point3;
 use geometry::pixel::rescale_pixel;
 use image::RgbImage;
@@ -14,6 +14,7 @@ use report::label::draw::{keypoint_colour, mix};
 use report::label::turn::BACKGROUND;
 use report::label::{write_labelled_videos, LabelError, LabelOptions, LabelStyle};
 use std::path::{Path, PathBuf};
+use synth::SynthConfig;
 
 /// Joints of the synthetic rodent used as keypoints (far apart in every view).
 const JOINTS: [usize; 3] = [0, 4, 9];
@@ -45,7 +46,7 @@ fn fixture() -> Fixture {
         arena: Some(500.0),
         ..SynthConfig::default()
     };
-    data::generate(&config, &root, false, &|_, _| {}).unwrap();
+    synth::generate(&config, &root, false, &|_, _| {}).unwrap();
     let dataset = Dataset::open(&root).unwrap();
     assert!(dataset.sessions[0].is_video(), "frames decoded from mp4");
     let predictions = dir.path().join("predictions");

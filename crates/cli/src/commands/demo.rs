@@ -8,11 +8,12 @@ use crate::args::{Device, FrameStoreArgs};
 use crate::progress;
 use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
-use data::{OpenOptions, SynthConfig};
+use data::OpenOptions;
 use eval::EvaluationOptions;
 use model::{predict_run, PredictRun, Preset, RunPaths, Trainer};
 use report::{score_dataset, write_run_report, RunReportOptions};
 use std::path::PathBuf;
+use synth::SynthConfig;
 
 /// Steps timed before the duration estimate (the first one also warms libtorch up).
 const TIMED_STEPS: u64 = 3;
@@ -71,7 +72,7 @@ pub fn run(args: Args) -> Result<()> {
             "generating the synthetic rodent benchmark in {}",
             data.display()
         );
-        data::generate(&synth, &data, false, &|_, _| {}).context("generating the benchmark")?;
+        synth::generate(&synth, &data, false, &|_, _| {}).context("generating the benchmark")?;
     }
     let frames = args.frame_store.dir();
     let mut loading = progress::callback("storing frames", "frame sets");

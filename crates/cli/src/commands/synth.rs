@@ -6,12 +6,12 @@
 use crate::args::{parse_count, parse_seed, parse_size};
 use crate::interrupt::{stop_flag, Interrupted};
 use anyhow::{bail, Context};
-use data::synth::human_bytes;
-use data::SynthConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
+use synth::human_bytes;
+use synth::SynthConfig;
 
 /// Which frame outputs to write.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -91,7 +91,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map_or("custom".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from(format!("synth-{stem}"))
     });
-    let estimate = data::synth::estimate(&config)?;
+    let estimate = synth::estimate(&config)?;
     if let Some(free) = files::free_disk_bytes(&out) {
         // An existing folder replaced with --force frees its space only at the end.
         if estimate.disk_bytes > free {
@@ -113,7 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     eprintln!("generating {}: {}", out.display(), estimate.describe());
     let started = Instant::now();
-    let generator = data::synth::Generator::new(&config)?;
+    let generator = synth::Generator::new(&config)?;
     let stop = stop_flag();
     let bar = ProgressBar::new((config.sessions * generator.frames) as u64);
     bar.set_style(

@@ -66,8 +66,8 @@ pub fn mean_abs_diff(a: &RgbImage, b: &RgbImage) -> f64 {
 
 /// A synthetic benchmark (3 cameras, 64x64, `frames` per session, 2 sessions) written to
 /// `out` with PNG frames and/or videos.
-pub fn synth(out: &Path, frames: usize, png: bool, video: bool) -> data::synth::Generator {
-    let config = data::SynthConfig {
+pub fn synth(out: &Path, frames: usize, png: bool, video: bool) -> synth::Generator {
+    let config = synth::SynthConfig {
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(frames),
@@ -75,9 +75,9 @@ pub fn synth(out: &Path, frames: usize, png: bool, video: bool) -> data::synth::
         size: [64, 64],
         png,
         video,
-        ..data::SynthConfig::default()
+        ..synth::SynthConfig::default()
     };
-    let generator = data::synth::Generator::new(&config).unwrap();
+    let generator = synth::Generator::new(&config).unwrap();
     generator.write(out, false, &|_, _| {}).unwrap();
     generator
 }

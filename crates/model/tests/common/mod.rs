@@ -19,16 +19,16 @@ pub fn tiny_dataset(dir: &Path) -> PathBuf {
 /// A tiny dataset with `cameras` cameras of `size` pixels.
 pub fn tiny_dataset_with(dir: &Path, cameras: usize, size: [u32; 2]) -> PathBuf {
     let root = dir.join("data");
-    let config = data::SynthConfig {
+    let config = synth::SynthConfig {
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(12),
         cameras,
         size,
         seed: 3,
-        ..data::SynthConfig::default()
+        ..synth::SynthConfig::default()
     };
-    data::generate(&config, &root, false, &|_, _| {}).expect("tiny dataset");
+    synth::generate(&config, &root, false, &|_, _| {}).expect("tiny dataset");
     root
 }
 

@@ -2,7 +2,7 @@
 //! out. It is written from a plain [`Description`] that the generator fills in, and knows
 //! nothing of the generator itself.
 
-use crate::project::Split;
+use data::project::Split;
 use geometry::units::LengthUnit;
 use std::fmt::Write as _;
 

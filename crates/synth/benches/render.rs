@@ -2,9 +2,9 @@
 //! 128x128), rendering only (no PNG encoding), and with PNG encoding to memory.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use data::render::body::build_body;
-use data::synth::{Generator, SynthConfig};
 use std::hint::black_box;
+use synth::render::body::build_body;
+use synth::{Generator, SynthConfig};
 
 fn frame_sets(c: &mut Criterion) {
     let generator = Generator::new(&SynthConfig::default()).expect("default rodent scene");

@@ -1,7 +1,7 @@
 //! Contact sheet: a grid of every view (columns) for a few frames (rows), with the ground-truth
 //! joints drawn on a last row, so a person can check a dataset at a glance.
 
-use crate::picture::{draw_line, put};
+use data::picture::{draw_line, put};
 use geometry::Rig;
 use image::{Rgb, RgbImage};
 use nalgebra::Point3;

@@ -4,11 +4,11 @@
 use super::readme::{readme, Description};
 use super::{session_name, sheet_frames, Generator, SynthSummary};
 use crate::contact_sheet::{contact_sheet, Overlay};
-use crate::error::DataError;
 use crate::motion::Motion;
-use crate::project::{self, Split};
 use crate::subject::Subject;
-use crate::video::{OddSize, VideoWriter};
+use data::project::{self, Split};
+use data::video::{OddSize, VideoWriter};
+use data::DataError;
 use pose::{write_pose_csv, PoseSequence};
 use rayon::prelude::*;
 use std::collections::BTreeMap;

@@ -3,9 +3,9 @@
 //! generator did. The digests were recorded from it; the README and the split, which
 //! describe the newer options and the validation sessions, are left out.
 
-use data::synth::SynthConfig;
 use sha2::{Digest, Sha256};
 use std::path::Path;
+use synth::SynthConfig;
 
 fn digest_of(root: &Path) -> String {
     let mut files = Vec::new();
@@ -63,7 +63,7 @@ fn the_clean_benchmark_writes_what_the_generator_wrote_before_realism() {
         ),
     ] {
         let root = dir.path().join(skeleton);
-        data::generate(&clean(skeleton, frames), &root, false, &|_, _| {}).unwrap();
+        synth::generate(&clean(skeleton, frames), &root, false, &|_, _| {}).unwrap();
         assert_eq!(digest_of(&root), expected, "{skeleton}");
     }
 }

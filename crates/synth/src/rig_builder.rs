@@ -2,8 +2,8 @@
 //! fills the image, with realistic intrinsics and optional lens distortion.
 
 use crate::arena::Arena;
-use crate::error::DataError;
-use crate::rng::Rng;
+use data::rng::Rng;
+use data::DataError;
 use geometry::{intrinsics, Camera, Distortion, Rig};
 use nalgebra::{Point3, Vector3};
 use std::f64::consts::TAU;

@@ -1,7 +1,7 @@
 //! The generated motion looks like behaviour: it covers the arena, is smooth, respects the
 //! joint limits and keeps the feet on the floor.
 
-use data::synth::{Generator, SynthConfig};
+use synth::{Generator, SynthConfig};
 
 fn generator(preset: &str) -> Generator {
     Generator::new(&SynthConfig {

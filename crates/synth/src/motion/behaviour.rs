@@ -1,8 +1,8 @@
 //! The behaviour layer: a sequence of behaviours (walk, pause, rear, explore) driving smooth
 //! signals: root path through waypoints covering the arena, speed, gait phase, rearing, gaze.
 
-use crate::rng::Rng;
 use crate::skeleton::MotionParams;
+use data::rng::Rng;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// What the agent is doing.

@@ -5,14 +5,14 @@
 //! the skeleton), never panic. `PROPTEST_CASES` sets the number of inputs (256 by default).
 
 use data::project;
-use data::skeleton::Skeleton;
-use data::synth::Generator;
-use data::SynthConfig;
 use mutate::{config, mutate, mutation};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
+use synth::skeleton::Skeleton;
+use synth::Generator;
+use synth::SynthConfig;
 
 /// What `Token` mutations insert: TOML delimiters, keys and extreme values.
 const TOKENS: &[&[u8]] = &[
@@ -84,7 +84,7 @@ fn dataset_seeds() -> &'static (PathBuf, Vec<u8>, Vec<u8>) {
             size: [16, 16],
             ..SynthConfig::default()
         };
-        data::generate(&config, &root, false, &|_, _| {}).unwrap();
+        synth::generate(&config, &root, false, &|_, _| {}).unwrap();
         let config = std::fs::read(root.join(project::CONFIG)).unwrap();
         let split = std::fs::read(root.join(project::SPLIT)).unwrap();
         (root, config, split)

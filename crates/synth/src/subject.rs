@@ -1,8 +1,8 @@
 //! Subjects: per-session variations of one skeleton (body proportions, coat colour), drawn
 //! reproducibly from the session's random stream.
 
-use crate::rng::Rng;
 use crate::skeleton::{Part, Skeleton, Texture};
+use data::rng::Rng;
 
 /// Coat colours a subject's fur-textured parts blend towards: agouti, grey, albino, black, fawn.
 const COATS: [[f64; 3]; 5] = [

@@ -2,16 +2,16 @@
 //! a temporary folder next to the target, renamed into place only when complete).
 
 use crate::arena::Arena;
-use crate::error::DataError;
 use crate::motion::{self, Motion};
-use crate::project::{SceneSection, Split};
 use crate::render::body::build_body;
 use crate::render::Renderer;
 use crate::rig_builder::{build_rig, RigSpec};
-use crate::rng::Rng;
 use crate::skeleton::Skeleton;
 use crate::subject::Subject;
-use crate::video::ffmpeg_available;
+use data::project::{SceneSection, Split};
+use data::rng::Rng;
+use data::video::ffmpeg_available;
+use data::DataError;
 use geometry::Rig;
 use image::RgbImage;
 use std::path::{Path, PathBuf};

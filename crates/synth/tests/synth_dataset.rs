@@ -2,10 +2,10 @@
 //! with the rendered pixels, output is deterministic, bad input leaves nothing behind.
 
 use data::dataset::Dataset;
-use data::render::body::build_body;
-use data::synth::{Generator, SynthConfig};
 use geometry::nalgebra::Point3;
 use std::path::Path;
+use synth::render::body::build_body;
+use synth::{Generator, SynthConfig};
 
 fn small_config(preset: &str, frames: usize, size: [u32; 2]) -> SynthConfig {
     SynthConfig {
@@ -103,9 +103,9 @@ fn same_seed_gives_byte_identical_datasets() {
         dir.path().join("b"),
         dir.path().join("c"),
     );
-    data::generate(&config, &a, false, &no_progress).unwrap();
-    data::generate(&config, &b, false, &no_progress).unwrap();
-    data::generate(&SynthConfig { seed: 1, ..config }, &c, false, &no_progress).unwrap();
+    synth::generate(&config, &a, false, &no_progress).unwrap();
+    synth::generate(&config, &b, false, &no_progress).unwrap();
+    synth::generate(&SynthConfig { seed: 1, ..config }, &c, false, &no_progress).unwrap();
     let (fa, fb, fc) = (files_under(&a), files_under(&b), files_under(&c));
     assert!(fa.len() > 2 * 4 * 6);
     assert!(fa == fb, "same seed, different files");
@@ -133,7 +133,7 @@ fn bad_input_gives_clear_errors_and_writes_nothing() {
     let out = dir.path().join("ds");
     let base = small_config("rodent", 4, [32, 32]);
     let error = |config: SynthConfig, out: &Path| {
-        data::generate(&config, out, false, &no_progress)
+        synth::generate(&config, out, false, &no_progress)
             .unwrap_err()
             .to_string()
     };
@@ -162,7 +162,7 @@ fn bad_input_gives_clear_errors_and_writes_nothing() {
     )
     .contains("size"));
     let cyclic = dir.path().join("cyclic.toml");
-    let rodent = data::skeleton::BUILTIN[0].1.replace(
+    let rodent = synth::skeleton::BUILTIN[0].1.replace(
         "parent = \"spine_front\"\noffset = [40.0",
         "parent = \"head\"\noffset = [40.0",
     );
@@ -191,7 +191,7 @@ fn bad_input_gives_clear_errors_and_writes_nothing() {
         2,
         "only the test's own files remain: {names:?}"
     );
-    data::generate(&base, &out, false, &no_progress).unwrap();
+    synth::generate(&base, &out, false, &no_progress).unwrap();
     assert!(error(base.clone(), &out).contains("already exists"));
 }
 
@@ -199,7 +199,7 @@ fn bad_input_gives_clear_errors_and_writes_nothing() {
 fn dataset_open_names_the_session_and_camera_that_is_wrong() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ds");
-    data::generate(
+    synth::generate(
         &small_config("rodent", 5, [32, 32]),
         &out,
         false,
@@ -247,7 +247,7 @@ fn video_output_is_written_with_ffmpeg_or_refused_clearly() {
         ..small_config("rodent", 8, [48, 32])
     };
     if data::video::ffmpeg_available() {
-        data::generate(&config, &out, false, &no_progress).unwrap();
+        synth::generate(&config, &out, false, &no_progress).unwrap();
         for camera in ["cam_1", "cam_4"] {
             let video = out.join(format!("videos-raw/s02-d1/{camera}.mp4"));
             let bytes = std::fs::read(&video).unwrap();
@@ -259,7 +259,7 @@ fn video_output_is_written_with_ffmpeg_or_refused_clearly() {
         }
         assert!(!out.join("frames").exists());
     } else {
-        let message = data::generate(&config, &out, false, &no_progress)
+        let message = synth::generate(&config, &out, false, &no_progress)
             .unwrap_err()
             .to_string();
         assert!(message.contains("ffmpeg"), "{message}");
@@ -276,7 +276,7 @@ fn train_and_test_sessions_come_from_the_split_or_all_train_without_one() {
         test_sessions: Some(1),
         ..small_config("rodent", 2, [16, 16])
     };
-    data::generate(&config, &out, false, &no_progress).unwrap();
+    synth::generate(&config, &out, false, &no_progress).unwrap();
     let dataset = Dataset::open(&out).unwrap();
     assert_eq!(dataset.train_indices(), vec![0, 1]);
     assert_eq!(dataset.test_indices(), vec![2]);

@@ -6,10 +6,10 @@ pub mod behaviour;
 
 use crate::arena::Arena;
 use crate::kinematics::{forward_kinematics, Pose};
-use crate::rng::Rng;
 use crate::skeleton::Skeleton;
 use crate::subject::Subject;
 use behaviour::Signals;
+use data::rng::Rng;
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
 

@@ -1,7 +1,8 @@
 //! Articulated skeleton descriptions (TOML): joints, parents, rest offsets, body-part shapes,
 //! joint limits, colours, behaviour channels, plus the scene and motion defaults of the agent.
 
-use crate::error::DataError;
+use data::project;
+use data::DataError;
 use geometry::units::LengthUnit;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -282,6 +283,28 @@ impl Skeleton {
     pub fn is_empty(&self) -> bool {
         self.joints.is_empty()
     }
+}
+
+/// The bones of the true skeleton (pairs of indices into `joint_names`, parent first) from the
+/// dataset's `skeleton.toml` (what `synth` writes), matched to the ground truth's joints by
+/// name; `None` without the file or when a bone's joint is not among `joint_names`.
+pub fn read_bones(root: &Path, joint_names: &[String]) -> Option<Vec<(usize, usize)>> {
+    let path = root.join(project::SKELETON);
+    let text = std::fs::read_to_string(&path).ok()?;
+    let skeleton = Skeleton::parse(&text, &path.display().to_string()).ok()?;
+    let index = |name: &str| joint_names.iter().position(|n| n == name);
+    skeleton
+        .parents
+        .iter()
+        .enumerate()
+        .filter_map(|(j, parent)| parent.map(|p| (p, j)))
+        .map(|(p, j)| {
+            Some((
+                index(&skeleton.joints[p].name)?,
+                index(&skeleton.joints[j].name)?,
+            ))
+        })
+        .collect()
 }
 
 #[cfg(test)]
