@@ -42,10 +42,10 @@ pub fn announce_prediction(predictor: &model::Predictor, cameras: &[String], war
 pub fn locate_missing(data: &std::path::Path, options: &data::OpenOptions) -> anyhow::Result<()> {
     let mut current = String::new();
     let mut bar: Box<dyn FnMut(usize, usize)> = Box::new(|_, _| {});
-    let located = data::locate::locate_missing(
+    let located = locate::locate_missing(
         data,
         options,
-        &data::locate::LocateOptions::default(),
+        &locate::LocateOptions::default(),
         &mut |session, done, total| {
             if session != current {
                 current = session.to_string();

@@ -57,7 +57,7 @@ pub struct Session {
     pub rig: Rig,
     /// The subject's centre per frame found by the label-free localiser (`bkind3d locate`),
     /// when the dataset has a track of this session.
-    pub track: Option<crate::locate::SubjectTrack>,
+    pub track: Option<crate::track::SubjectTrack>,
     /// The calibration file [`Session::rig`] was read from.
     pub(crate) calibration: PathBuf,
     pub(crate) source: FrameSource,

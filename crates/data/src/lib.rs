@@ -1,12 +1,14 @@
 //! Datasets for bkind3d: the readers of the layouts users have (synthetic, anipose, Rat7M,
 //! Human3.6M) into one in-memory [`Dataset`], the on-disk project they share (file names,
-//! `config.toml`, `split.toml`), and video decoding and encoding through ffmpeg. The synthetic
-//! benchmark that writes the synthetic layout is the `synth` crate.
+//! `config.toml`, `split.toml`, the subject tracks), and video decoding and encoding through
+//! ffmpeg. The synthetic benchmark that writes the synthetic layout is the `synth` crate; the
+//! label-free localiser that writes the subject tracks is the `locate` crate.
 //!
 //! - [`Dataset::open`] / [`Dataset::open_with`]: any layout ([`detect`]ed or forced with
 //!   [`OpenOptions`]) read into sessions of synchronized frames with their cameras, ground
 //!   truth, [`Split`] and [`Scene`]; the calibration's unit of length is checked against the
 //!   scene's on the way (a calibration in metres against a scene in millimetres is an error);
+//! - [`track::SubjectTrack`]: a session's subject track, as the localiser writes it;
 //! - [`video`]: ffmpeg decoding (with a frame cache) and encoding;
 //! - [`info::inspect`]: what a folder holds and every problem found while reading it.
 //!
@@ -44,12 +46,13 @@ pub mod dataset;
 pub mod error;
 mod frame_source;
 pub mod info;
-pub mod locate;
 pub mod options;
 pub mod picture;
 pub mod project;
 mod readers;
+pub mod resample;
 pub mod rng;
+pub mod track;
 pub mod video;
 pub mod window;
 

@@ -3,7 +3,7 @@
 //! a cube projected through the full camera model, and atomic PNG output.
 
 use crate::error::DataError;
-use crate::locate::resample::{downscale, work_dimensions};
+use crate::resample::{downscale, work_dimensions};
 use geometry::Camera;
 use image::{Rgb, RgbImage};
 use nalgebra::Point3;

@@ -295,7 +295,7 @@ impl Predictor {
 /// Where a session's subject-centred cubes go: its track and the cube side.
 struct SubjectPlacement<'a> {
     name: &'a str,
-    track: &'a data::locate::SubjectTrack,
+    track: &'a data::track::SubjectTrack,
     side: f64,
 }
 

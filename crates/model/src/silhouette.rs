@@ -8,12 +8,12 @@
 //! truth.
 
 use crate::frames::{windowed, BatchError, FrameStore};
-use data::locate::background::sample_frames;
-use data::locate::foreground::foreground_masks;
-use data::locate::{estimate_backgrounds, Background, LocateOptions};
 use data::window::Window;
 use data::{DataError, Dataset};
 use image::RgbImage;
+use locate::background::sample_frames;
+use locate::foreground::foreground_masks;
+use locate::{estimate_backgrounds, Background, LocateOptions};
 use std::borrow::Cow;
 use tch::{Device, Tensor};
 

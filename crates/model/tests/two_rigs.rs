@@ -7,8 +7,9 @@
 mod common;
 
 use common::train_and_predict_subject;
-use data::locate::{locate_session, track_path, LocateOptions};
+use data::track::track_path;
 use data::Dataset;
+use locate::{locate_session, LocateOptions};
 
 use std::path::Path;
 

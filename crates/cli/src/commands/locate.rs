@@ -1,4 +1,4 @@
-//! `bkind3d locate --data DIR`: the label-free subject localiser (`data::locate`) on every
+//! `bkind3d locate --data DIR`: the label-free subject localiser (the `locate` crate) on every
 //! session: the subject's 3D centre per frame from where the images move, triangulated across
 //! the views, with its confidence, written as `DIR/bkind3d-locate/<session>.csv` (or `--out`),
 //! and a picture of each track over the views. Datasets then place their reconstruction cube
@@ -7,8 +7,9 @@
 use crate::args::DataArgs;
 use crate::progress;
 use anyhow::{Context, Result};
-use data::locate::{draw_track, locate_session, track_path, LocateOptions};
+use data::track::track_path;
 use data::{Dataset, OpenOptions};
+use locate::{draw_track, locate_session, LocateOptions};
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d locate`.

@@ -191,7 +191,7 @@ fn load_tracks(
         return Ok(());
     }
     for session in sessions {
-        let path = crate::locate::track_path(&dir, &session.name);
+        let path = crate::track::track_path(&dir, &session.name);
         if !path.is_file() {
             warnings.push(format!(
                 "{}: no subject track of session {}; run `bkind3d locate`",
@@ -200,7 +200,7 @@ fn load_tracks(
             ));
             continue;
         }
-        let track = crate::locate::SubjectTrack::read_csv(&path)?;
+        let track = crate::track::SubjectTrack::read_csv(&path)?;
         if track.len() != session.frame_count {
             return Err(DataError::layout(
                 &path,
@@ -219,9 +219,9 @@ fn load_tracks(
 
 /// The box the subject's centre moved in over the sessions' tracks, when there are tracks.
 fn motion_box(sessions: &[Session]) -> Option<MotionBox> {
-    let tracks: Vec<crate::locate::SubjectTrack> =
+    let tracks: Vec<crate::track::SubjectTrack> =
         sessions.iter().filter_map(|s| s.track.clone()).collect();
-    crate::locate::motion_extent(&tracks).map(|(min, max, body_side)| MotionBox {
+    crate::track::motion_extent(&tracks).map(|(min, max, body_side)| MotionBox {
         min,
         max,
         body_side,

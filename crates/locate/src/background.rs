@@ -4,10 +4,10 @@
 
 use super::foreground::difference;
 use super::options::LocateOptions;
-use super::resample::{downscale, work_dimensions};
 use super::threshold::Histogram;
-use crate::dataset::Session;
-use crate::error::DataError;
+use data::dataset::Session;
+use data::resample::{downscale, work_dimensions};
+use data::DataError;
 use image::RgbImage;
 use rayon::prelude::*;
 

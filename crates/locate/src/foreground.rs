@@ -7,7 +7,7 @@ use super::background::Background;
 use super::components::{label, Component};
 use super::morphology::Mask;
 use super::options::{CentreMethod, LocateOptions, ShadowModel};
-use super::resample::downscale;
+use data::resample::downscale;
 use geometry::pixel::rescale_pixel;
 use image::RgbImage;
 

@@ -2,12 +2,12 @@
 //! projected 3D track as a polyline, the current centre as a disc and the suggested cube
 //! around it.
 
-use super::track::SubjectTrack;
-use crate::dataset::Session;
-use crate::error::DataError;
-use crate::picture::{
+use data::dataset::Session;
+use data::picture::{
     draw_cube, draw_disc, draw_line, pixel_of, save_png, side_by_side, view_panel,
 };
+use data::track::SubjectTrack;
+use data::DataError;
 use geometry::Camera;
 use image::{Rgb, RgbImage};
 use std::path::Path;

@@ -1,13 +1,13 @@
-//! Label-free subject localisation (`data::locate`) on synthetic benchmarks with exact
+//! Label-free subject localisation (`locate`) on synthetic benchmarks with exact
 //! ground truth: the localised centre against the true centroid of the joints (read by the
 //! tests only) in arenas of 500, 1000 and 2000 mm, a view without motion, a still session,
 //! `frame_step`, video input, the suggested cube, the CSV file and the picture.
 
-use data::locate::{
-    self, draw_track, estimate_backgrounds, locate_dataset, locate_session, measure_frame,
-    LocateOptions, SubjectTrack,
-};
+use data::track::SubjectTrack;
 use data::{Dataset, Session};
+use locate::{
+    draw_track, estimate_backgrounds, locate_dataset, locate_session, measure_frame, LocateOptions,
+};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use synth::SynthConfig;
@@ -588,7 +588,7 @@ fn speed_at_1328x1048() {
 #[test]
 #[ignore]
 fn compare_variants() {
-    use data::locate::{CentreMethod, ShadowModel, ThresholdMethod};
+    use locate::{CentreMethod, ShadowModel, ThresholdMethod};
     let base = LocateOptions::default();
     let variants: Vec<(&str, LocateOptions)> = vec![
         ("default", base.clone()),

@@ -1,7 +1,7 @@
 //! Settings of the label-free subject localiser ([`LocateOptions`]), their defaults and their
 //! validation.
 
-use crate::error::DataError;
+use data::DataError;
 
 /// How the foreground threshold of a view is chosen from the statistics of its differences
 /// to the background (pooled over the frames sampled for the background).
@@ -76,7 +76,7 @@ impl Default for ShadowModel {
     }
 }
 
-/// Settings of [`crate::locate::locate_session`].
+/// Settings of [`crate::locate_session`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct LocateOptions {
     /// Frames sampled evenly over the session for the per-pixel median background.

@@ -10,7 +10,7 @@
 //! foreground ([`triangulation`]); the per-frame centres are median-filtered, averaged and
 //! interpolated over gaps ([`smooth`]); the bounding boxes back-projected at the subject's
 //! depth give its size and the suggested cube ([`size`]). The result is a [`SubjectTrack`]
-//! ([`track`], CSV on disk) and a picture of it ([`draw`]).
+//! (`data::track`, CSV on disk, where datasets read it back) and a picture of it ([`draw`]).
 //!
 //! Measured on the synthetic rodent (`tests/locate.rs`: 2 sessions x 120 frames, 4 cameras,
 //! 128 px), the median distance to the mean of the true joints is 8.2 / 7.4 / 16.5 mm in
@@ -28,32 +28,56 @@
 //! enough that every pixel shows the empty scene in more than half of the sampled frames.
 //! A subject that stays in one place for most of the session leaves a ghost in the
 //! background and is found only when it leaves that place.
+//!
+//! The subject of a tiny synthetic recording, found in every frame without labels:
+//!
+//! ```
+//! use locate::{locate_session, LocateOptions};
+//!
+//! let dir = tempfile::tempdir().unwrap();
+//! let root = dir.path().join("rodent");
+//! let config = synth::SynthConfig {
+//!     sessions: 2,
+//!     frames: Some(30),
+//!     cameras: 3,
+//!     size: [64, 64],
+//!     arena: Some(500.0),
+//!     ..synth::SynthConfig::default()
+//! };
+//! synth::generate(&config, &root, false, &|_, _| {}).unwrap();
+//! let dataset = data::Dataset::open(&root).unwrap();
+//!
+//! let track = locate_session(&dataset.sessions[0], &LocateOptions::default(), &mut |_, _| {})
+//!     .unwrap();
+//! assert_eq!((track.len(), track.processed), (30, 30));
+//! assert!(track.measured > 20);
+//! // The centre stays inside the 500 mm arena, above its floor.
+//! assert!(track.centres.iter().all(|c| c[0].abs() < 250.0 && c[1].abs() < 250.0 && c[2] > 0.0));
+//! ```
+
+#![warn(missing_docs)]
 
 pub mod background;
 pub mod components;
 pub mod distance;
 pub mod draw;
-pub mod extent;
 pub mod foreground;
 pub mod morphology;
 pub mod options;
-pub mod resample;
 pub mod size;
 pub mod smooth;
 pub mod threshold;
-pub mod track;
 pub mod triangulation;
 
 pub use background::{estimate_backgrounds, Background};
 pub use draw::{draw_track, track_picture};
-pub use extent::{motion_extent, track_path};
 pub use foreground::{detect, ViewDetection};
 pub use options::{CentreMethod, LocateOptions, ShadowModel, ThresholdMethod};
-pub use track::SubjectTrack;
 pub use triangulation::{triangulate_frame, Triangulated};
 
-use crate::dataset::{Dataset, Session};
-use crate::error::DataError;
+use data::dataset::{Dataset, Session};
+use data::track::{track_path, SubjectTrack};
+use data::DataError;
 use rayon::prelude::*;
 
 /// Frames of an image-folder session measured in parallel at a time.
@@ -226,7 +250,7 @@ pub fn locate_dataset(
 /// total)` reports each session's frame sets.
 pub fn locate_missing(
     root: &std::path::Path,
-    options: &crate::OpenOptions,
+    options: &data::OpenOptions,
     locate: &LocateOptions,
     progress: &mut dyn FnMut(&str, usize, usize),
 ) -> Result<Vec<String>, DataError> {
@@ -234,7 +258,7 @@ pub fn locate_missing(
     let dir = options
         .tracks
         .clone()
-        .unwrap_or_else(|| root.join(crate::project::TRACKS));
+        .unwrap_or_else(|| root.join(data::project::TRACKS));
     let mut located = Vec::new();
     for session in dataset.sessions.iter().filter(|s| s.track.is_none()) {
         let track = locate_session(session, locate, &mut |done, total| {

@@ -1,7 +1,7 @@
 //! Where tracks live on disk and what a dataset's tracks say about the room: the box the
 //! subject's centre covered, for a reconstruction cube placed without labels.
 
-use super::track::SubjectTrack;
+use super::SubjectTrack;
 use std::path::{Path, PathBuf};
 
 /// The track file of `session` in the folder `dir`: `<session>.csv`, with the `/` of nested

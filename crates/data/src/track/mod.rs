@@ -17,6 +17,12 @@
 //! frame,x,y,z,confidence
 //! 0,12.5,-40.25,38.0,0.91
 //! ```
+//!
+//! Where track files live and what a dataset's tracks say about the room: [`extent`].
+
+pub mod extent;
+
+pub use extent::{motion_extent, track_path};
 
 use crate::error::DataError;
 use std::io::Write;
@@ -40,10 +46,10 @@ pub struct SubjectTrack {
     /// summed over the number of views); 0 where the centre was filled in (no usable
     /// measurement, or a frame skipped by `frame_step`).
     pub confidence: Vec<f64>,
-    /// Median subject size, world units (see [`crate::locate::triangulation::Triangulated::size`]).
+    /// Median subject size, world units (see `locate::triangulation::Triangulated::size`).
     pub size: f64,
     /// Side of a cube centred on the subject that holds its whole body, world units
-    /// (see [`crate::locate::LocateOptions::side_factor`]).
+    /// (see `locate::LocateOptions::side_factor`).
     pub suggested_side: f64,
     /// Lower corner of the box the centre moves in.
     pub extent_min: [f64; 3],

@@ -1,5 +1,6 @@
-//! Box downscaling of frames to the localiser's work size, consistent with the project's
-//! half-pixel-centre convention (`geometry::pixel::rescale_pixel`).
+//! Box downscaling of frames (to the localiser's work size, to the size of a picture's
+//! panels), consistent with the project's half-pixel-centre convention
+//! (`geometry::pixel::rescale_pixel`).
 
 use image::RgbImage;
 
