@@ -35,11 +35,13 @@ pub mod metrics;
 pub mod on_body;
 pub mod protocol;
 pub mod regress;
+pub mod session;
 
 pub use error::EvalError;
 pub use evaluation::Evaluation;
 pub use metrics::{ErrorTable, Metrics};
 pub use on_body::{on_body, OnBody};
 pub use pose::PoseSequence;
-pub use protocol::{evaluate, EvaluationOptions, SessionPoses};
+pub use protocol::{evaluate, EvaluationOptions};
 pub use regress::{MlpOptions, Regressor};
+pub use session::SessionPoses;

@@ -3,7 +3,7 @@
 //! nearest bone segment. Discovered keypoints that float off the body are ones the decoder
 //! does not use; this says how many there are, with no regressor in between.
 
-use crate::protocol::SessionPoses;
+use crate::session::SessionPoses;
 use serde::{Deserialize, Serialize};
 
 /// The tolerance as a fraction of the body length.

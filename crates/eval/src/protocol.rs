@@ -10,20 +10,10 @@ use crate::evaluation::{
 use crate::metrics::score;
 use crate::on_body::{on_body, ON_BODY_FRACTION};
 use crate::regress::Regressor;
+use crate::session::SessionPoses;
 use nalgebra::DMatrix;
 use pose::{PoseSequence, ShapeError};
 use std::collections::HashSet;
-
-/// One recording: what a method predicted and the ground truth.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SessionPoses {
-    /// Session name (as in `split.toml`).
-    pub name: String,
-    /// Predicted keypoints, any number of joints (the same in every session).
-    pub prediction: PoseSequence,
-    /// Ground-truth joints; NaN marks a missing joint.
-    pub truth: PoseSequence,
-}
 
 /// Settings of [`evaluate`].
 #[derive(Clone, Debug, Default, PartialEq)]

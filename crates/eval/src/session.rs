@@ -1,0 +1,14 @@
+//! The input of an evaluation: one recording's predicted keypoints beside its ground truth.
+
+use pose::PoseSequence;
+
+/// One recording: what a method predicted and the ground truth.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionPoses {
+    /// Session name (as in `split.toml`).
+    pub name: String,
+    /// Predicted keypoints, any number of joints (the same in every session).
+    pub prediction: PoseSequence,
+    /// Ground-truth joints; NaN marks a missing joint.
+    pub truth: PoseSequence,
+}
