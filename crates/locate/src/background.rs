@@ -2,7 +2,6 @@
 //! evenly over the session at the work size, and each view's foreground threshold from the
 //! differences of those same frames to it.
 
-use super::foreground::difference;
 use super::options::LocateOptions;
 use super::threshold::Histogram;
 use data::dataset::Session;
@@ -25,6 +24,23 @@ pub struct Background {
     pub noise_median: f64,
     /// Their median absolute deviation.
     pub noise_mad: f64,
+}
+
+/// Per pixel, the largest absolute difference over the three channels of two images of the
+/// same size.
+pub fn difference(frame: &RgbImage, background: &RgbImage) -> Vec<u8> {
+    frame
+        .as_raw()
+        .chunks_exact(3)
+        .zip(background.as_raw().chunks_exact(3))
+        .map(|(a, b)| {
+            a.iter()
+                .zip(b)
+                .map(|(&x, &y)| x.abs_diff(y))
+                .max()
+                .unwrap_or(0)
+        })
+        .collect()
 }
 
 /// `count` frame indices spread evenly from the first to the last frame of a session of

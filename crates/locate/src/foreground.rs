@@ -3,7 +3,7 @@
 //! parts of the surviving blobs restored (reconstruction), and the largest connected
 //! component (or the whole mask), reported in full-resolution pixels with a confidence.
 
-use super::background::Background;
+use super::background::{difference, Background};
 use super::components::{label, Component};
 use super::morphology::Mask;
 use super::options::{CentreMethod, LocateOptions, ShadowModel};
@@ -41,23 +41,6 @@ impl ViewDetection {
     pub fn extent(&self) -> [f64; 2] {
         [self.bbox[2] - self.bbox[0], self.bbox[3] - self.bbox[1]]
     }
-}
-
-/// Per pixel, the largest absolute difference over the three channels of two images of the
-/// same size.
-pub fn difference(frame: &RgbImage, background: &RgbImage) -> Vec<u8> {
-    frame
-        .as_raw()
-        .chunks_exact(3)
-        .zip(background.as_raw().chunks_exact(3))
-        .map(|(a, b)| {
-            a.iter()
-                .zip(b)
-                .map(|(&x, &y)| x.abs_diff(y))
-                .max()
-                .unwrap_or(0)
-        })
-        .collect()
 }
 
 /// The foreground of a work-size frame, mask by mask.
