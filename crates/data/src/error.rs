@@ -1,5 +1,6 @@
-//! The one error type of the data crate: every variant names the file or input that was wrong,
-//! and keeps the error it comes from (`std::error::Error::source`) where there is one.
+//! The one error type of the data crate (and of the `synth` and `locate` crates built on it):
+//! every variant names the file or input that was wrong, and keeps the error it comes from
+//! (`std::error::Error::source`) where there is one.
 
 use geometry::units::UnitMismatch;
 use geometry::CalibError;

@@ -566,7 +566,7 @@ fn speed(size: [u32; 2], frames: usize) {
 }
 
 /// Frame sets per second at the benchmark's 128 px: run with
-/// `cargo test -p bkind3d-data --test locate -- --ignored speed_at --nocapture`.
+/// `cargo test -p bkind3d-locate --test locate -- --ignored speed_at --nocapture`.
 #[test]
 #[ignore]
 fn speed_at_128_px() {
@@ -584,7 +584,7 @@ fn speed_at_1328x1048() {
 /// The design choices measured against each other, per arena: median and 90th-percentile
 /// errors of the track, how many views each frame was triangulated from, and the cube side
 /// (in subject sizes) that would hold every joint. Run with
-/// `cargo test -p bkind3d-data --test locate -- --ignored compare_variants --nocapture`.
+/// `cargo test -p bkind3d-locate --test locate -- --ignored compare_variants --nocapture`.
 #[test]
 #[ignore]
 fn compare_variants() {

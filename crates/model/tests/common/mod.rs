@@ -1,4 +1,4 @@
-//! Shared by the training tests: a tiny synthetic dataset from the data crate's generator
+//! Shared by the training tests: a tiny synthetic dataset from the synth crate's generator
 //! and a tiny preset (32 px, J = 4, B = 8) so that a step takes well under a second on CPU.
 
 #![allow(dead_code)]
