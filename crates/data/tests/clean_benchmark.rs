@@ -1,9 +1,10 @@
 //! The clean benchmark is the generator as it was before the realism options came: the same
-//! seed writes the same bytes (ground truth, frames, calibration, config, skeleton) as that
-//! generator did. The digests were recorded from it; the README and the split, which
-//! describe the newer options and the validation sessions, are left out.
+//! seed writes the same bytes (ground truth, frames, calibration, config) as that generator
+//! did. The digests were recorded from it; the README, the split and the skeleton file, which
+//! describe the newer options, the validation sessions and the newer behaviour channels, are
+//! left out.
 
-use data::synth::SynthConfig;
+use data::synth::{Realism, SynthConfig};
 use sha2::{Digest, Sha256};
 use std::path::Path;
 
@@ -17,7 +18,7 @@ fn digest_of(root: &Path) -> String {
                 stack.push(path);
             } else {
                 let name = path.strip_prefix(root).unwrap().display().to_string();
-                if name != "README.md" && name != "split.toml" {
+                if !["README.md", "split.toml", "skeleton.toml"].contains(&name.as_str()) {
                     files.push((name, std::fs::read(&path).unwrap()));
                 }
             }
@@ -43,6 +44,7 @@ fn clean(skeleton: &str, frames: usize) -> SynthConfig {
         size: [40, 32],
         seed: 11,
         distortion: true,
+        realism: Realism::clean(),
         ..SynthConfig::default()
     }
 }
@@ -54,12 +56,12 @@ fn the_clean_benchmark_writes_what_the_generator_wrote_before_realism() {
         (
             "rodent",
             240,
-            "dd7df5754049fd9475177ee2360c0977becfea4261fa97ed8ee7b956eed2ab7a",
+            "d4bb3f1eb7da9d99187c128c0660e293ad5ee5b39e485a49701c7a32273c955d",
         ),
         (
             "human",
             120,
-            "a1f8dc4aaf01723fcaeb349d229a292ce2c46f72acf63cd663b40d45599dbcb2",
+            "396f47f5aca5312383d56b81c8da8e39f3ee1398e60f6ebd525b1cb53c0c7d2d",
         ),
     ] {
         let root = dir.path().join(skeleton);

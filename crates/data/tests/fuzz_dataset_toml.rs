@@ -134,9 +134,9 @@ fn check_skeleton(bytes: Vec<u8>) -> Result<(), TestCaseError> {
                 ..SynthConfig::default()
             };
             let generator = Generator::new(&config).map_err(|e| e.to_string())?;
-            let (subject, motion) = generator.session(0);
+            let recording = generator.recording(0);
             for t in 0..3 {
-                let views = generator.render_frame(&subject, &motion, t);
+                let views = generator.render_frame(&recording, t);
                 assert_eq!(views.len(), 2);
             }
             Ok(())

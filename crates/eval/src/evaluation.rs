@@ -1,7 +1,10 @@
-//! The outcome of an evaluation: metric rows (model, centroid baseline, truth -> truth), per-joint
-//! tables and frame counts; serializable (`--json`, the `report` command) and printable.
+//! The outcome of an evaluation: metric rows (model, centroid and heading-aware baselines,
+//! truth -> truth) on the test split and, where there is one, on the validation split,
+//! per-joint tables and frame counts; serializable (`--json`, the `report` command) and
+//! printable.
 
 use crate::metrics::{ErrorTable, Metrics};
+use crate::on_body::OnBody;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -9,6 +12,9 @@ use std::fmt;
 pub const MODEL_ROW: &str = "model";
 /// Name of the reference row: the mean training pose placed at the true centroid.
 pub const CENTROID_ROW: &str = "centroid baseline";
+/// Name of the reference row that knows position and heading: the body-frame mean training
+/// pose turned to the true heading and placed at the true centroid.
+pub const HEADING_ROW: &str = "heading-aware baseline";
 /// Name of the sanity row: the regressor fitted from the ground truth to itself.
 pub const TRUTH_ROW: &str = "truth -> truth";
 /// Label of the model's errors on the train split (the regressor's own fit), printed under
@@ -30,12 +36,20 @@ pub struct Evaluation {
     pub train: SplitSummary,
     /// Frames of the test split (every metric is computed on these only).
     pub test: SplitSummary,
-    /// One row per method: [`MODEL_ROW`], [`CENTROID_ROW`], [`TRUTH_ROW`].
+    /// One row per method on the test split: [`MODEL_ROW`], [`CENTROID_ROW`], [`HEADING_ROW`]
+    /// (absent from evaluations written before it existed), [`TRUTH_ROW`].
     pub rows: Vec<MethodResult>,
-    /// The share of discovered keypoints on the true skeleton's body (test split), when the
-    /// skeleton's bones are known.
+    /// The share of discovered keypoints on the true skeleton's body (test split, within 15 %
+    /// of the body length), when the skeleton's bones are known.
     #[serde(default)]
-    pub on_body: Option<crate::on_body::OnBody>,
+    pub on_body: Option<OnBody>,
+    /// The same within 5 % of the body length.
+    #[serde(default)]
+    pub on_body_tight: Option<OnBody>,
+    /// The same rows and shares on the validation split, when the split has one: the split
+    /// that settings are chosen on.
+    #[serde(default)]
+    pub validation: Option<SplitScores>,
     /// The model row's mean errors on the train split, the regressor's own fitting data.
     /// Far below the test row, it says the regressor leans on correlations of the train
     /// sessions (for example heading against position) that the keypoints do not carry.
@@ -69,10 +83,30 @@ pub struct SplitSummary {
     pub unmatched_prediction_frames: usize,
 }
 
-/// The errors of one method on the test split.
+/// The rows and on-body shares of one scored split.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SplitScores {
+    /// Its frames.
+    pub summary: SplitSummary,
+    /// One row per method, as [`Evaluation::rows`].
+    pub rows: Vec<MethodResult>,
+    /// Keypoints on the body within 15 % of the body length.
+    pub on_body: Option<OnBody>,
+    /// Keypoints on the body within 5 % of the body length.
+    pub on_body_tight: Option<OnBody>,
+}
+
+impl SplitScores {
+    /// The row of the given name.
+    pub fn row(&self, name: &str) -> Option<&MethodResult> {
+        self.rows.iter().find(|r| r.name == name)
+    }
+}
+
+/// The errors of one method on a scored split.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MethodResult {
-    /// [`MODEL_ROW`], [`CENTROID_ROW`] or [`TRUTH_ROW`].
+    /// [`MODEL_ROW`], [`CENTROID_ROW`], [`HEADING_ROW`] or [`TRUTH_ROW`].
     pub name: String,
     /// Errors in world units, per joint and averaged.
     pub errors: ErrorTable,
@@ -137,10 +171,38 @@ fn write_header(f: &mut fmt::Formatter<'_>, first: &str) -> fmt::Result {
     writeln!(f)
 }
 
+fn write_on_body(
+    f: &mut fmt::Formatter<'_>,
+    shares: [&Option<OnBody>; 2],
+    body: f64,
+) -> fmt::Result {
+    for on_body in shares.into_iter().flatten() {
+        writeln!(
+            f,
+            "keypoints on the body: {:.1} % (within {:.1} world units = {:.0} % of the body \
+             length of a true bone, {} frames); per keypoint: {}",
+            100.0 * on_body.share,
+            on_body.tolerance,
+            100.0 * on_body.tolerance / body,
+            on_body.frames,
+            on_body
+                .per_keypoint
+                .iter()
+                .map(|s| format!("{:.0}%", 100.0 * s))
+                .collect::<Vec<_>>()
+                .join(" ")
+        )?;
+    }
+    Ok(())
+}
+
 impl fmt::Display for Evaluation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "regressor: {}", self.regressor)?;
         write_split(f, "train", &self.train)?;
+        if let Some(validation) = &self.validation {
+            write_split(f, "validation", &validation.summary)?;
+        }
         write_split(f, "test", &self.test)?;
         writeln!(
             f,
@@ -150,11 +212,22 @@ impl fmt::Display for Evaluation {
         writeln!(
             f,
             "MPJPE-ms: MPJPE after removing the mean shift (the paper's MPJPE); PMPJPE: after \
-             similarity alignment without reflection; N-MPJPE: after the optimal scale\n"
+             similarity alignment without reflection; N-MPJPE: after the optimal scale"
         )?;
-        writeln!(f, "test split, world units | % of body length")?;
-        write_header(f, "method")?;
         let body = self.body_length.value;
+        if let Some(validation) = &self.validation {
+            writeln!(
+                f,
+                "\nvalidation split (choose settings here), world units | % of body length"
+            )?;
+            write_header(f, "method")?;
+            for row in &validation.rows {
+                write_row(f, &row.name, &row.errors.mean, body)?;
+            }
+            write_on_body(f, [&validation.on_body, &validation.on_body_tight], body)?;
+        }
+        writeln!(f, "\ntest split, world units | % of body length")?;
+        write_header(f, "method")?;
         for row in &self.rows {
             write_row(f, &row.name, &row.errors.mean, body)?;
         }
@@ -166,27 +239,11 @@ impl fmt::Display for Evaluation {
                  regressor leans on correlations of the train sessions)"
             )?;
         }
-        if let Some(on_body) = &self.on_body {
-            writeln!(
-                f,
-                "\nkeypoints on the body: {:.1} % (within {:.1} world units = {:.0} % of the body \
-                 length of a true bone, {} test frames); per keypoint: {}",
-                100.0 * on_body.share,
-                on_body.tolerance,
-                100.0 * crate::on_body::ON_BODY_FRACTION,
-                on_body.frames,
-                on_body
-                    .per_keypoint
-                    .iter()
-                    .map(|s| format!("{:.0}%", 100.0 * s))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            )?;
-        }
+        write_on_body(f, [&self.on_body, &self.on_body_tight], body)?;
         if let Some(model) = self.row(MODEL_ROW) {
             writeln!(
                 f,
-                "\nper joint ({MODEL_ROW}), world units | % of body length"
+                "\nper joint ({MODEL_ROW}, test split), world units | % of body length"
             )?;
             write_header(f, "joint")?;
             for (name, m) in self.joint_names.iter().zip(&model.errors.per_joint) {

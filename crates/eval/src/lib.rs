@@ -1,6 +1,7 @@
 //! Evaluation of discovered 3D keypoints with the paper's protocol: regressors fitted on the
-//! train sessions (least squares, ridge, MLP), MPJPE / PMPJPE / N-MPJPE on the test sessions,
-//! per-joint tables, and the lookup of per-session prediction and ground-truth files. No torch.
+//! train sessions (least squares, ridge, MLP), MPJPE / PMPJPE / N-MPJPE on the validation and
+//! test sessions beside the centroid and heading-aware baselines, per-joint tables, and the
+//! lookup of per-session prediction and ground-truth files. No torch.
 //!
 //! ```
 //! use eval::{evaluate, EvaluationOptions, PoseSequence, SessionPoses};
@@ -27,6 +28,7 @@
 
 #![warn(missing_docs)]
 
+pub mod baselines;
 pub mod body;
 pub mod error;
 pub mod evaluation;
@@ -35,11 +37,13 @@ pub mod metrics;
 pub mod on_body;
 pub mod protocol;
 pub mod regress;
+pub mod sessions;
 
 pub use error::EvalError;
 pub use evaluation::Evaluation;
 pub use metrics::{ErrorTable, Metrics};
 pub use on_body::{on_body, OnBody};
 pub use pose::PoseSequence;
-pub use protocol::{evaluate, EvaluationOptions, SessionPoses};
+pub use protocol::{evaluate, evaluate_with_validation, EvaluationOptions};
+pub use sessions::SessionPoses;
 pub use regress::{MlpOptions, Regressor};

@@ -1,13 +1,15 @@
-//! Whether discovered keypoints sit on the body: the share of keypoints, over the test
-//! frames, that lie within a tolerance (15 % of the body length) of the true skeleton's
-//! nearest bone segment. Discovered keypoints that float off the body are ones the decoder
-//! does not use; this says how many there are, with no regressor in between.
+//! Whether discovered keypoints sit on the body: the share of keypoints, over the scored
+//! frames, that lie within a tolerance (15 % of the body length, and a tight 5 %) of the true
+//! skeleton's nearest bone segment. Discovered keypoints that float off the body are ones the
+//! decoder does not use; this says how many there are, with no regressor in between.
 
-use crate::protocol::SessionPoses;
+use crate::sessions::SessionPoses;
 use serde::{Deserialize, Serialize};
 
 /// The tolerance as a fraction of the body length.
 pub const ON_BODY_FRACTION: f64 = 0.15;
+/// The tight tolerance as a fraction of the body length (about a rodent trunk's radius).
+pub const ON_BODY_TIGHT_FRACTION: f64 = 0.05;
 
 /// The keypoints on the body.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,29 +1,22 @@
 //! The paper's evaluation protocol: match predicted and true frames by number, drop incomplete
-//! frames, fit the regressor on the train sessions, score the test sessions, and compute the
-//! reference rows (centroid baseline, truth -> truth) the same way.
+//! frames, fit the regressor on the train sessions, score the validation and the test
+//! sessions, and compute the reference rows (centroid and heading-aware baselines, truth ->
+//! truth) the same way.
 
+use crate::baselines::{centroid_baseline, heading_baseline};
 use crate::body::{body_extent, BODY_LENGTH_DEFINITION};
 use crate::error::EvalError;
 use crate::evaluation::{
-    BodyLength, Evaluation, MethodResult, SplitSummary, CENTROID_ROW, MODEL_ROW, TRUTH_ROW,
+    BodyLength, Evaluation, MethodResult, SplitScores, SplitSummary, CENTROID_ROW, HEADING_ROW,
+    MODEL_ROW, TRUTH_ROW,
 };
 use crate::metrics::score;
-use crate::on_body::{on_body, ON_BODY_FRACTION};
-use crate::regress::Regressor;
+use crate::on_body::{on_body, ON_BODY_FRACTION, ON_BODY_TIGHT_FRACTION};
+use crate::regress::{Fitted, Regressor};
+use crate::sessions::SessionPoses;
 use nalgebra::DMatrix;
 use pose::{PoseSequence, ShapeError};
 use std::collections::HashSet;
-
-/// One recording: what a method predicted and the ground truth.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SessionPoses {
-    /// Session name (as in `split.toml`).
-    pub name: String,
-    /// Predicted keypoints, any number of joints (the same in every session).
-    pub prediction: PoseSequence,
-    /// Ground-truth joints; NaN marks a missing joint.
-    pub truth: PoseSequence,
-}
 
 /// Settings of [`evaluate`].
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -62,9 +55,19 @@ pub fn evaluate(
     test: &[SessionPoses],
     options: &EvaluationOptions,
 ) -> Result<Evaluation, EvalError> {
-    check_sessions(train, test)?;
+    evaluate_with_validation(train, &[], test, options)
+}
+
+/// [`evaluate`] that also scores `validation` (none when it is empty) with the same fitted
+/// regressor and body length: settings are chosen on validation, test is reported.
+pub fn evaluate_with_validation(
+    train: &[SessionPoses],
+    validation: &[SessionPoses],
+    test: &[SessionPoses],
+    options: &EvaluationOptions,
+) -> Result<Evaluation, EvalError> {
+    check_sessions(train, &[validation, test])?;
     let train_frames = collect_split("train", train)?;
-    let test_frames = collect_split("test", test)?;
     let reference = &train[0];
     let (pred_joints, true_joints) = (
         reference.prediction.num_joints(),
@@ -81,61 +84,105 @@ pub fn evaluate(
 
     let x_train = to_matrix(&train_frames.prediction, train_frames.frames());
     let y_train = to_matrix(&train_frames.truth, train_frames.frames());
-    let x_test = to_matrix(&test_frames.prediction, test_frames.frames());
-    let y_test = to_matrix(&test_frames.truth, test_frames.frames());
-
     let fitted = options.regressor.fit(&x_train, &y_train);
-    let model = fitted.predict(&x_test);
     let train_fit = score(
         &from_matrix(&fitted.predict(&x_train)),
         &train_frames.truth,
         true_joints,
     )
     .mean;
-    let sanity = options.regressor.fit(&y_train, &y_train).predict(&y_test);
-    let centroid = centroid_baseline(&train_frames.truth, &test_frames.truth, true_joints);
-
-    let row = |name: &str, predicted: &[[f64; 3]]| {
-        let errors = score(predicted, &test_frames.truth, true_joints);
-        MethodResult {
-            name: name.to_string(),
-            percent_of_body_length: errors.mean.scaled(100.0 / body.value),
-            errors,
-        }
+    let scorer = Scorer {
+        fitted: &fitted,
+        sanity: options.regressor.fit(&y_train, &y_train),
+        train_truth: &train_frames.truth,
+        joints: true_joints,
+        body: body.value,
+        bones: options.bones.as_deref(),
     };
-    let rows = vec![
-        row(MODEL_ROW, &from_matrix(&model)),
-        row(CENTROID_ROW, &centroid),
-        row(TRUTH_ROW, &from_matrix(&sanity)),
-    ];
-    let on_body = options
-        .bones
-        .as_ref()
-        .and_then(|bones| on_body(test, bones, ON_BODY_FRACTION * body.value));
+    let tested = scorer.score("test", test)?;
+    let validation = if validation.is_empty() {
+        None
+    } else {
+        Some(scorer.score("validation", validation)?)
+    };
     Ok(Evaluation {
-        on_body,
+        on_body: tested.on_body,
+        on_body_tight: tested.on_body_tight,
         train_fit: Some(train_fit),
         regressor: options.regressor.describe(),
         joint_names: reference.truth.joint_names.clone(),
         prediction_joints: pred_joints,
         body_length: body,
         train: train_frames.summary,
-        test: test_frames.summary,
-        rows,
+        test: tested.summary,
+        rows: tested.rows,
+        validation,
     })
 }
 
-/// Non-empty splits, unique names, the same joints in every session.
-fn check_sessions(train: &[SessionPoses], test: &[SessionPoses]) -> Result<(), EvalError> {
+/// What scoring a split needs from the train split.
+struct Scorer<'a> {
+    fitted: &'a Fitted,
+    /// The regressor fitted from the truth to itself.
+    sanity: Fitted,
+    /// `[N * J]` complete train poses, for the baselines.
+    train_truth: &'a [[f64; 3]],
+    joints: usize,
+    body: f64,
+    bones: Option<&'a [(usize, usize)]>,
+}
+
+impl Scorer<'_> {
+    /// Every row and the on-body shares on `sessions`.
+    fn score(&self, split: &'static str, sessions: &[SessionPoses]) -> Result<SplitScores, EvalError> {
+        let frames = collect_split(split, sessions)?;
+        let x = to_matrix(&frames.prediction, frames.frames());
+        let y = to_matrix(&frames.truth, frames.frames());
+        let row = |name: &str, predicted: &[[f64; 3]]| {
+            let errors = score(predicted, &frames.truth, self.joints);
+            MethodResult {
+                name: name.to_string(),
+                percent_of_body_length: errors.mean.scaled(100.0 / self.body),
+                errors,
+            }
+        };
+        let rows = vec![
+            row(MODEL_ROW, &from_matrix(&self.fitted.predict(&x))),
+            row(
+                CENTROID_ROW,
+                &centroid_baseline(self.train_truth, &frames.truth, self.joints),
+            ),
+            row(
+                HEADING_ROW,
+                &heading_baseline(self.train_truth, &frames.truth, self.joints),
+            ),
+            row(TRUTH_ROW, &from_matrix(&self.sanity.predict(&y))),
+        ];
+        let share = |fraction: f64| {
+            self.bones
+                .and_then(|bones| on_body(sessions, bones, fraction * self.body))
+        };
+        Ok(SplitScores {
+            summary: frames.summary,
+            rows,
+            on_body: share(ON_BODY_FRACTION),
+            on_body_tight: share(ON_BODY_TIGHT_FRACTION),
+        })
+    }
+}
+
+/// Non-empty train and test splits (`scored` ends with the test split), unique names, the same
+/// joints in every session.
+fn check_sessions(train: &[SessionPoses], scored: &[&[SessionPoses]]) -> Result<(), EvalError> {
     if train.is_empty() {
         return Err(EvalError::EmptyTrain);
     }
-    if test.is_empty() {
+    if scored.last().is_none_or(|test| test.is_empty()) {
         return Err(EvalError::EmptyTest);
     }
     let mut names = HashSet::new();
     let reference = &train[0];
-    for session in train.iter().chain(test) {
+    for session in train.iter().chain(scored.iter().flat_map(|split| split.iter())) {
         if !names.insert(session.name.as_str()) {
             return Err(EvalError::DuplicateSession(session.name.clone()));
         }
@@ -245,38 +292,6 @@ fn measured_body_length(train: &[SessionPoses], joints: usize) -> Result<BodyLen
     } else {
         Err(EvalError::BodyLength(value))
     }
-}
-
-/// The mean train pose about its centroid, placed at each test frame's true centroid.
-/// `train` `[N * J]`, `test` `[M * J]` -> `[M * J]`.
-fn centroid_baseline(train: &[[f64; 3]], test: &[[f64; 3]], joints: usize) -> Vec<[f64; 3]> {
-    let centroid = |pose: &[[f64; 3]]| {
-        let mut c = [0.0; 3];
-        for p in pose {
-            for k in 0..3 {
-                c[k] += p[k] / joints as f64;
-            }
-        }
-        c
-    };
-    let mut template = vec![[0.0; 3]; joints];
-    let frames = train.len() / joints;
-    for pose in train.chunks_exact(joints) {
-        let c = centroid(pose);
-        for (t, p) in template.iter_mut().zip(pose) {
-            for k in 0..3 {
-                t[k] += (p[k] - c[k]) / frames as f64;
-            }
-        }
-    }
-    test.chunks_exact(joints)
-        .flat_map(|pose| {
-            let c = centroid(pose);
-            template
-                .iter()
-                .map(move |t| [t[0] + c[0], t[1] + c[1], t[2] + c[2]])
-        })
-        .collect()
 }
 
 /// `[N * J]` positions -> `[N, 3 J]` matrix of flattened poses.

@@ -1,8 +1,11 @@
 //! The evaluation protocol end to end on built sessions with known answers, and its errors.
 
 use approx::assert_relative_eq;
-use eval::evaluation::{CENTROID_ROW, MODEL_ROW, TRUTH_ROW};
-use eval::{evaluate, EvalError, EvaluationOptions, PoseSequence, Regressor, SessionPoses};
+use eval::evaluation::{CENTROID_ROW, HEADING_ROW, MODEL_ROW, TRUTH_ROW};
+use eval::{
+    evaluate, evaluate_with_validation, EvalError, EvaluationOptions, PoseSequence, Regressor,
+    SessionPoses,
+};
 
 /// Two zero-centroid poses of 4 joints; both have extent 4.
 const POSE_A: [[f64; 3]; 4] = [
@@ -102,6 +105,29 @@ fn known_answers_for_the_model_and_the_reference_rows() {
     assert!(
         text.contains("centroid baseline") && text.contains("tail"),
         "{text}"
+    );
+}
+
+#[test]
+fn validation_is_scored_as_test_would_be_with_the_same_fit() {
+    let (train, test) = splits();
+    let validation = vec![scrambled(&session("s4", 3, 25))];
+    let options = EvaluationOptions::default();
+    let both = evaluate_with_validation(&train, &validation, &test, &options).unwrap();
+    let alone = evaluate(&train, &test, &options).unwrap();
+    let validation_as_test = evaluate(&train, &validation, &options).unwrap();
+    assert_eq!(both.rows, alone.rows, "test rows do not depend on validation");
+    let scored = both.validation.as_ref().unwrap();
+    assert_eq!(scored.rows, validation_as_test.rows);
+    assert_eq!(scored.summary, validation_as_test.test);
+    assert!(alone.validation.is_none());
+    let names: Vec<&str> = both.rows.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(names, [MODEL_ROW, CENTROID_ROW, HEADING_ROW, TRUTH_ROW]);
+    assert!(both.to_string().contains("validation split"), "{both}");
+    let twice = vec![session("s1", 0, 5)];
+    assert_eq!(
+        evaluate_with_validation(&train, &twice, &test, &options),
+        Err(EvalError::DuplicateSession("s1".into()))
     );
 }
 

@@ -1,4 +1,5 @@
-//! `split.toml`: which sessions train the model and fit the regressor, and which are scored.
+//! `split.toml`: which sessions train the model and fit the regressor, which choose settings
+//! (validation), and which are scored once the settings are chosen (test).
 
 use crate::error::{toml_problem, write_atomically, FormatError};
 use serde::{Deserialize, Serialize};
@@ -6,14 +7,18 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-/// Train and test sessions (different subjects): `train = ["s1", ...]`, `test = ["s3", ...]`
-/// (a missing list is empty; other keys, such as `[subjects]`, are ignored when reading).
+/// Train, validation and test sessions (different subjects): `train = ["s1", ...]`,
+/// `validation = ["s3", ...]`, `test = ["s4", ...]` (a missing list is empty; other keys, such
+/// as `[subjects]`, are ignored when reading).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 pub struct Split {
     /// Sessions the model trains on and the regressor is fitted on.
     #[serde(default)]
     pub train: Vec<String>,
-    /// Sessions that are scored.
+    /// Sessions scored to choose settings (presets, weights, defaults); never trained on.
+    #[serde(default)]
+    pub validation: Vec<String>,
+    /// Sessions scored once the settings are chosen.
     #[serde(default)]
     pub test: Vec<String>,
 }
@@ -24,26 +29,41 @@ impl Split {
         self.train.iter().any(|s| s == session)
     }
 
+    /// True when `session` is in the validation list.
+    pub fn is_validation(&self, session: &str) -> bool {
+        self.validation.iter().any(|s| s == session)
+    }
+
     /// True when `session` is in the test list.
     pub fn is_test(&self, session: &str) -> bool {
         self.test.iter().any(|s| s == session)
     }
+
+    /// The three lists with their names, in order.
+    pub fn lists(&self) -> [(&'static str, &[String]); 3] {
+        [
+            ("train", &self.train),
+            ("validation", &self.validation),
+            ("test", &self.test),
+        ]
+    }
 }
 
 /// Reads `split.toml`: syntax errors give the line and column; an empty or repeated session
-/// name, or a session in both lists, is an error.
+/// name, or a session in two lists, is an error.
 pub fn read_split(path: &Path) -> Result<Split, FormatError> {
     let text = std::fs::read_to_string(path).map_err(|e| FormatError::io(path, e))?;
     let split: Split = toml::from_str(&text).map_err(|e| {
         FormatError::invalid(
             path,
             format!(
-                "not a split (train = [...], test = [...]): {}",
+                "not a split (train = [...], validation = [...], test = [...]): {}",
                 toml_problem(&text, &e)
             ),
         )
     })?;
-    for (list, names) in [("train", &split.train), ("test", &split.test)] {
+    let lists = split.lists();
+    for (list, names) in lists {
         for (i, name) in names.iter().enumerate() {
             if name.trim().is_empty() {
                 return Err(FormatError::invalid(
@@ -59,11 +79,15 @@ pub fn read_split(path: &Path) -> Result<Split, FormatError> {
             }
         }
     }
-    if let Some(both) = split.train.iter().find(|name| split.test.contains(name)) {
-        return Err(FormatError::invalid(
-            path,
-            format!("session {both:?} is in both train and test"),
-        ));
+    for (a, (first, first_names)) in lists.iter().enumerate() {
+        for (second, second_names) in &lists[a + 1..] {
+            if let Some(both) = first_names.iter().find(|name| second_names.contains(name)) {
+                return Err(FormatError::invalid(
+                    path,
+                    format!("session {both:?} is in both {first} and {second}"),
+                ));
+            }
+        }
     }
     Ok(split)
 }
@@ -71,6 +95,7 @@ pub fn read_split(path: &Path) -> Result<Split, FormatError> {
 #[derive(Serialize)]
 struct SplitFile<'a> {
     train: &'a [String],
+    validation: &'a [String],
     test: &'a [String],
     /// Session -> subject.
     subjects: &'a BTreeMap<String, String>,
@@ -84,6 +109,7 @@ pub fn write_split(
 ) -> Result<(), FormatError> {
     let text = toml::to_string(&SplitFile {
         train: &split.train,
+        validation: &split.validation,
         test: &split.test,
         subjects,
     })
@@ -101,6 +127,7 @@ mod tests {
         let path = dir.path().join("split.toml");
         let split = Split {
             train: vec!["a".into(), "b".into()],
+            validation: vec!["d".into()],
             test: vec!["c".into()],
         };
         let subjects = BTreeMap::from([("a".to_string(), "rat1".to_string())]);
@@ -108,6 +135,12 @@ mod tests {
         let back = read_split(&path).unwrap();
         assert_eq!(back, split);
         assert!(back.is_train("b") && back.is_test("c") && !back.is_test("a"));
+        assert!(back.is_validation("d") && !back.is_validation("c"));
+        std::fs::write(&path, "train = [\"a\"]\ntest = [\"c\"]\n").unwrap();
+        assert!(
+            read_split(&path).unwrap().validation.is_empty(),
+            "a split written before validation existed has none"
+        );
     }
 
     #[test]
@@ -130,6 +163,11 @@ mod tests {
             ("train = [\"a\", \"a\"]\n", "listed twice in train"),
             ("train = [\"a\"]\ntest = [\"\"]\n", "test[0] is an empty"),
             ("train = [\"a\"]\ntest = [\"a\"]\n", "both train and test"),
+            (
+                "train = [\"a\"]\nvalidation = [\"b\"]\ntest = [\"b\"]\n",
+                "both validation and test",
+            ),
+            ("validation = [\"a\", \"a\"]\n", "listed twice in validation"),
             ("train = [\"a\"]\ntest = [\"b\"\n", "line 2, column"),
         ] {
             std::fs::write(&path, text).unwrap();

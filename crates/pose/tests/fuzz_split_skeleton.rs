@@ -56,6 +56,7 @@ fn write_seeds() -> Vec<(&'static str, Vec<u8>)> {
     let split_path = dir.path().join("split.toml");
     let split = Split {
         train: vec!["s01-d1".into(), "s02-d1".into(), "s03-d1".into()],
+        validation: vec!["s05-d1".into()],
         test: vec!["s04-d1".into()],
     };
     let subjects = BTreeMap::from([

@@ -16,6 +16,7 @@ fn splits_read_and_bad_splits_are_reported() {
         read_split(&path).unwrap(),
         Split {
             train: vec!["a".into(), "b".into()],
+            validation: Vec::new(),
             test: vec!["c".into()]
         }
     );

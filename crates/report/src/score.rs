@@ -1,11 +1,12 @@
 //! The paper's protocol on a dataset's own split and ground truth: the regressor is fitted on
-//! the train sessions and every number is computed on the test sessions. Ground truth is read
+//! the train sessions and every number is computed on the validation and the test sessions
+//! (settings are chosen on validation; test is what is reported). Ground truth is read
 //! here, after training and prediction, and nowhere before; where the dataset has its
 //! skeleton (`skeleton.toml`), the share of keypoints on the body is reported too.
 
 use crate::error::ReportError;
 use data::Dataset;
-use eval::{evaluate, Evaluation, EvaluationOptions, PoseSequence, SessionPoses};
+use eval::{evaluate_with_validation, Evaluation, EvaluationOptions, PoseSequence, SessionPoses};
 
 /// Scores `predictions` (by session name) against the ground truth of `dataset`'s split.
 pub fn score_dataset(
@@ -53,7 +54,13 @@ pub fn score_dataset(
             .first()
             .and_then(|s| data::project::read_bones(&dataset.root, &s.truth.joint_names));
     }
-    evaluate(&sessions(&split.train)?, &test, &options).map_err(|source| ReportError::Eval {
+    evaluate_with_validation(
+        &sessions(&split.train)?,
+        &sessions(&split.validation)?,
+        &test,
+        &options,
+    )
+    .map_err(|source| ReportError::Eval {
         dataset: root.clone(),
         source: Box::new(source),
     })

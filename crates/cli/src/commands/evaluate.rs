@@ -6,7 +6,7 @@ use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::{bail, Context, Result};
 use eval::input::{read_prediction, read_truth};
-use eval::{evaluate, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
+use eval::{evaluate_with_validation, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
 use model::{predict_run, PredictRun, RunConfig};
 use std::path::PathBuf;
 
@@ -32,7 +32,8 @@ pub struct Args {
     /// files. Repeatable.
     #[arg(long, num_args = 1.., required_unless_present = "run", conflicts_with = "run")]
     gt: Vec<PathBuf>,
-    /// split.toml naming the sessions: `train = [...]`, `test = [...]`.
+    /// split.toml naming the sessions: `train = [...]`, `validation = [...]` (optional),
+    /// `test = [...]`.
     #[arg(long, required_unless_present = "run", conflicts_with = "run")]
     split: Option<PathBuf>,
     /// Short form: predict with this trained run (into RUN/predictions), then score against
@@ -139,8 +140,9 @@ pub fn run(args: Args) -> Result<()> {
         }
         (None, None, Some(split_path)) => {
             let split = pose::read_split(split_path)?;
-            evaluate(
+            evaluate_with_validation(
                 &args.sessions(&split.train)?,
+                &args.sessions(&split.validation)?,
                 &args.sessions(&split.test)?,
                 &options,
             )

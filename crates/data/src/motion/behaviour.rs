@@ -1,8 +1,11 @@
-//! The behaviour layer: a sequence of behaviours (walk, pause, rear, explore) driving smooth
-//! signals: root path through waypoints covering the arena, speed, gait phase, rearing, gaze.
+//! The behaviour layer: a sequence of behaviours (walk, pause, rear, explore and, with
+//! [`MotionRealism`], turning on the spot, resting and grooming) driving smooth signals: root
+//! path through waypoints covering the arena, speed and direction of travel (forwards,
+//! backwards or sideways), gait phase, rearing, gaze, grooming and lateral bends.
 
 use crate::rng::Rng;
 use crate::skeleton::MotionParams;
+use crate::synth::realism::MotionRealism;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// What the agent is doing.
@@ -16,6 +19,12 @@ pub enum Behaviour {
     Rear,
     /// Exploring with the head down, looking around.
     Explore,
+    /// Turning on the spot.
+    Pivot,
+    /// Several seconds nearly still.
+    Rest,
+    /// Seated grooming: head and forelimbs busy, body still.
+    Groom,
 }
 
 /// The signals of one frame.
@@ -37,6 +46,16 @@ pub struct Signals {
     pub look: [f64; 2],
     /// The behaviour of this frame.
     pub behaviour: Behaviour,
+    /// Direction of travel relative to the heading, radians (0 forwards, +-pi backwards,
+    /// +-pi/2 sideways).
+    pub travel: f64,
+    /// Grooming, [0, 1].
+    pub groom: f64,
+    /// Lateral bend of the body, about [-1, 1] (positive bends to the left).
+    pub bend: f64,
+    /// Scale of the slow random movement of the joints: 1 in the clean benchmark, small at
+    /// rest, larger with pose variation.
+    pub liveliness: f64,
 }
 
 /// A critically damped second-order follower: C1 output, bounded acceleration.
@@ -66,15 +85,19 @@ impl Follower {
 }
 
 /// Generates `frames` frames of behaviour signals at `fps` in a roaming square of side `roam`
-/// centred on the origin.
+/// centred on the origin. With every `realism` setting at zero these are the clean
+/// benchmark's signals, draw for draw; the newer behaviours draw from a stream of their own.
 pub fn generate(
     params: &MotionParams,
+    realism: &MotionRealism,
     roam: f64,
     frames: usize,
     fps: f64,
     rng: &mut Rng,
 ) -> Vec<Signals> {
     let dt = 1.0 / fps;
+    let mut extra = rng.fork(0xBE4A_0001);
+    let travel_modes = TravelModes::new(realism);
     let mut waypoints = WaypointTour::new(params.waypoint_grid, roam);
     let start = waypoints.random_point_in_cell(rng.below(waypoints.cells()), rng);
     let mut position = start;
@@ -83,23 +106,47 @@ pub fn generate(
     let (mut speed, mut rear) = (Follower::new(0.0, 3.0), Follower::new(0.0, 2.5));
     let mut turn = Follower::new(0.0, 6.0);
     let mut look = [Follower::new(0.0, 4.0), Follower::new(0.0, 4.0)];
+    let mut travel = Follower::new(0.0, 5.0);
+    let mut travel_target = 0.0;
+    let mut groom = Follower::new(0.0, 3.0);
+    let mut bend = Follower::new(0.0, 3.5);
+    let (mut bend_target, mut bend_timer, mut bend_side) = (0.0, 0.0, 1.0);
+    let wander_gain = 1.0 + realism.pose;
+    // With pose variation the head turns further to the sides.
+    let look_gain = 1.0 + 0.5 * realism.pose;
+    let mut wander = Follower::new(wander_gain, 1.5);
+    let mut pivot_direction = 1.0;
     let mut phase = rng.uniform();
     let mut behaviour = Behaviour::Walk;
     let mut remaining = rng.range(1.5, 4.0);
-    let mut targets = behaviour_targets(behaviour, rng);
+    let mut targets = behaviour_targets(behaviour, realism, rng);
     let mut gaze_timer = 0.0;
     let mut out = Vec::with_capacity(frames);
-    for _ in 0..frames {
+    for t in 0..frames {
         remaining -= dt;
         if remaining <= 0.0 {
-            behaviour = next_behaviour(params, behaviour, rng);
+            behaviour = next_behaviour(params, realism, behaviour, rng);
             remaining = match behaviour {
                 Behaviour::Walk => rng.range(1.5, 5.0),
                 Behaviour::Pause => rng.range(1.0, 3.0),
                 Behaviour::Rear => rng.range(1.5, 3.0),
                 Behaviour::Explore => rng.range(1.0, 3.0),
+                Behaviour::Pivot => extra.range(0.5, 1.4),
+                Behaviour::Rest => extra.range(3.0, 8.0),
+                Behaviour::Groom => extra.range(2.0, 6.0),
             };
-            targets = behaviour_targets(behaviour, rng);
+            targets = behaviour_targets(behaviour, realism, rng);
+            if behaviour == Behaviour::Walk && !travel_modes.forward_only() {
+                let mode = travel_modes.draw(&mut extra);
+                travel_target = mode.angle(travel.value, &mut extra);
+                if let Some((duration, walking_speed)) = mode.bout(&mut extra) {
+                    remaining = duration;
+                    targets.speed = walking_speed;
+                }
+            }
+            if behaviour == Behaviour::Pivot {
+                pivot_direction = if extra.uniform() < 0.5 { 1.0 } else { -1.0 };
+            }
         }
         gaze_timer -= dt;
         if gaze_timer <= 0.0 {
@@ -110,22 +157,46 @@ pub fn generate(
                 1.0
             };
             targets.look = [
-                rng.range(-spread, spread),
+                rng.range(-spread, spread) * look_gain,
                 targets.look_pitch + rng.range(-0.3, 0.3),
             ];
         }
+        if realism.pose > 0.0 {
+            bend_timer -= dt;
+            if bend_timer <= 0.0 {
+                bend_timer = extra.range(1.5, 4.0);
+                // Bends are mostly clear ones, held for a while, now and then to the other side;
+                // walking keeps the body straighter.
+                if extra.uniform() < 0.4 {
+                    bend_side = -bend_side;
+                }
+                let reach = match behaviour {
+                    Behaviour::Walk | Behaviour::Pivot => 0.5,
+                    _ => 1.0,
+                };
+                bend_target = bend_side * extra.range(0.6, 1.0) * reach * realism.pose.min(1.5);
+            }
+        }
         let distance =
             ((target[0] - position[0]).powi(2) + (target[1] - position[1]).powi(2)).sqrt();
-        let desired = (target[1] - position[1]).atan2(target[0] - position[0]);
+        let desired = (target[1] - position[1]).atan2(target[0] - position[0]) - travel.value;
         let mut error = wrap_angle(desired - heading);
         // Reached, or passed close by (it is behind): on to the next waypoint, no circling.
         let passed = error.abs() > 1.75 && distance < 0.25 * roam / params.waypoint_grid as f64;
         if distance < 0.05 * roam || passed {
             target = waypoints.next(position, rng);
-            error = wrap_angle((target[1] - position[1]).atan2(target[0] - position[0]) - heading);
+            error = wrap_angle(
+                (target[1] - position[1]).atan2(target[0] - position[0])
+                    - travel.value
+                    - heading,
+            );
         }
         let moving = 0.25 + 0.75 * speed.value.clamp(0.0, 1.0);
-        let wanted_turn = (4.0 * error / params.turn_rate.to_radians()).clamp(-1.0, 1.0) * moving;
+        let wanted_turn = if behaviour == Behaviour::Pivot {
+            pivot_direction
+        } else {
+            (4.0 * error / params.turn_rate.to_radians()).clamp(-1.0, 1.0) * moving
+        };
         let turn_now = turn.step(wanted_turn, dt);
         heading += turn_now * params.turn_rate.to_radians() * dt;
         // Slow down in sharp turns, and more so near the waypoint, so that the path bends
@@ -136,11 +207,27 @@ pub fn generate(
         let speed_target = targets.speed * (1.0 - 0.85 * sharpness * (1.0 - 0.5 * near));
         let speed_now = speed.step(speed_target, dt).max(0.0);
         let step = speed_now * params.walk_speed * dt;
+        let travel_now = travel.step(travel_target, dt);
+        let direction = heading + travel_now;
         position = [
-            position[0] + step * heading.cos(),
-            position[1] + step * heading.sin(),
+            position[0] + step * direction.cos(),
+            position[1] + step * direction.sin(),
         ];
-        phase += step / params.stride;
+        if travel_now.cos() < -0.3 {
+            phase -= step / params.stride;
+        } else {
+            phase += step / params.stride;
+        }
+        if behaviour == Behaviour::Pivot {
+            // Stepping in place while turning.
+            phase += 1.5 * turn_now.abs() * dt;
+        }
+        let groom_now = groom.step(targets.groom, dt);
+        let mut look_yaw = targets.look[0];
+        if groom_now > 0.0 {
+            // Grooming strokes: the head sweeps at about 3.5 Hz.
+            look_yaw += 0.6 * groom_now * (TAU * 3.5 * t as f64 * dt).sin();
+        }
         out.push(Signals {
             position,
             heading,
@@ -149,13 +236,109 @@ pub fn generate(
             phase,
             rear: rear.step(targets.rear, dt).clamp(0.0, 1.0),
             look: [
-                look[0].step(targets.look[0], dt),
+                look[0].step(look_yaw, dt),
                 look[1].step(targets.look[1], dt),
             ],
             behaviour,
+            travel: travel_now,
+            groom: groom_now,
+            bend: bend.step(bend_target, dt),
+            liveliness: wander.step(wander_gain * targets.liveliness, dt),
         });
     }
     out
+}
+
+/// Seconds of a bout lost to its speed building up from a stop, as measured: with it the
+/// shares of travel come out as asked for (within a few percent).
+const SPEED_RAMP: f64 = 0.55;
+
+/// How a walking bout travels relative to the heading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum TravelMode {
+    Forward,
+    Backward,
+    Sideways,
+}
+
+impl TravelMode {
+    /// Mean distance of a bout over the top speed, for the mode probabilities: mean speed
+    /// times mean duration less the second or so the speed takes to build up (forward bouts
+    /// are the skeleton's walks).
+    fn mean_bout(self) -> f64 {
+        let (speed, duration) = match self {
+            TravelMode::Forward => (0.85, 3.25),
+            TravelMode::Backward => (0.475, 1.3),
+            TravelMode::Sideways => (0.35, 0.95),
+        };
+        speed * (duration - SPEED_RAMP)
+    }
+
+    /// Travel angle relative to the heading: backwards the turn nearer to `current`, sideways
+    /// either side.
+    fn angle(self, current: f64, rng: &mut Rng) -> f64 {
+        match self {
+            TravelMode::Forward => 0.0,
+            TravelMode::Backward => PI.copysign(current),
+            TravelMode::Sideways => {
+                if rng.uniform() < 0.5 {
+                    FRAC_PI_2
+                } else {
+                    -FRAC_PI_2
+                }
+            }
+        }
+    }
+
+    /// (duration, speed) of a backward or sideways bout; forward bouts keep the walk's.
+    fn bout(self, rng: &mut Rng) -> Option<(f64, f64)> {
+        match self {
+            TravelMode::Forward => None,
+            TravelMode::Backward => Some((rng.range(0.6, 2.0), rng.range(0.35, 0.6))),
+            TravelMode::Sideways => Some((rng.range(0.5, 1.4), rng.range(0.25, 0.45))),
+        }
+    }
+}
+
+/// Probabilities of the travel modes of a walking bout, chosen so that the expected shares of
+/// the distance travelled are those asked for: a mode's probability is its share over its
+/// mean bout length.
+struct TravelModes {
+    /// Cumulative probabilities of backward and of backward or sideways.
+    backward: f64,
+    sideways: f64,
+}
+
+impl TravelModes {
+    fn new(realism: &MotionRealism) -> TravelModes {
+        let length = TravelMode::mean_bout;
+        let forward_share = 1.0 - realism.backward - realism.sideways;
+        let weights = [
+            realism.backward / length(TravelMode::Backward),
+            realism.sideways / length(TravelMode::Sideways),
+            forward_share / length(TravelMode::Forward),
+        ];
+        let total: f64 = weights.iter().sum();
+        TravelModes {
+            backward: weights[0] / total,
+            sideways: (weights[0] + weights[1]) / total,
+        }
+    }
+
+    fn forward_only(&self) -> bool {
+        self.sideways == 0.0
+    }
+
+    fn draw(&self, rng: &mut Rng) -> TravelMode {
+        let u = rng.uniform();
+        if u < self.backward {
+            TravelMode::Backward
+        } else if u < self.sideways {
+            TravelMode::Sideways
+        } else {
+            TravelMode::Forward
+        }
+    }
 }
 
 /// Wraps an angle to (-pi, pi].
@@ -173,24 +356,47 @@ struct Targets {
     rear: f64,
     look: [f64; 2],
     look_pitch: f64,
+    groom: f64,
+    liveliness: f64,
 }
 
-fn behaviour_targets(behaviour: Behaviour, rng: &mut Rng) -> Targets {
+fn behaviour_targets(behaviour: Behaviour, realism: &MotionRealism, rng: &mut Rng) -> Targets {
+    // With pose variation, rears reach from a crouch's height to a full stretch.
+    let lowest_rear = 0.75 - 0.4 * realism.pose.min(1.0);
     let (speed, rear, look_pitch) = match behaviour {
         Behaviour::Walk => (rng.range(0.7, 1.0), 0.0, 0.1),
         Behaviour::Pause => (0.0, 0.0, rng.range(-0.3, 0.3)),
-        Behaviour::Rear => (0.0, rng.range(0.75, 1.0), -0.7),
+        Behaviour::Rear => (0.0, rng.range(lowest_rear, 1.0), -0.7),
         Behaviour::Explore => (rng.range(0.15, 0.3), 0.0, 0.7),
+        Behaviour::Pivot => (0.0, 0.0, 0.0),
+        Behaviour::Rest => (0.0, 0.0, 0.5),
+        Behaviour::Groom => (0.0, 0.2, 0.6),
     };
     Targets {
         speed,
         rear,
         look: [0.0, look_pitch],
         look_pitch,
+        // A resting animal hunches: half the grooming curl, forelimbs down.
+        groom: match behaviour {
+            Behaviour::Groom => 1.0,
+            Behaviour::Rest => 0.5,
+            _ => 0.0,
+        },
+        liveliness: if behaviour == Behaviour::Rest {
+            0.15
+        } else {
+            1.0
+        },
     }
 }
 
-fn next_behaviour(params: &MotionParams, current: Behaviour, rng: &mut Rng) -> Behaviour {
+fn next_behaviour(
+    params: &MotionParams,
+    realism: &MotionRealism,
+    current: Behaviour,
+    rng: &mut Rng,
+) -> Behaviour {
     // After any other behaviour the agent mostly walks again; no behaviour but walking repeats.
     let walk = if current == Behaviour::Walk {
         params.walk * 0.3
@@ -201,11 +407,17 @@ fn next_behaviour(params: &MotionParams, current: Behaviour, rng: &mut Rng) -> B
     let choices = [
         (Behaviour::Walk, walk),
         (Behaviour::Pause, weight(Behaviour::Pause, params.pause)),
-        (Behaviour::Rear, weight(Behaviour::Rear, params.rear)),
+        (
+            Behaviour::Rear,
+            weight(Behaviour::Rear, params.rear * (1.0 + 2.0 * realism.pose)),
+        ),
         (
             Behaviour::Explore,
             weight(Behaviour::Explore, params.explore),
         ),
+        (Behaviour::Pivot, weight(Behaviour::Pivot, realism.pivot)),
+        (Behaviour::Rest, weight(Behaviour::Rest, realism.rest)),
+        (Behaviour::Groom, weight(Behaviour::Groom, realism.groom)),
     ];
     let total: f64 = choices.iter().map(|c| c.1).sum();
     let mut pick = rng.uniform() * total;

@@ -9,6 +9,7 @@ use crate::kinematics::{forward_kinematics, Pose};
 use crate::rng::Rng;
 use crate::skeleton::Skeleton;
 use crate::subject::Subject;
+use crate::synth::realism::MotionRealism;
 use behaviour::Signals;
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
@@ -24,17 +25,19 @@ pub struct Motion {
     pub poses: Vec<Pose>,
 }
 
-/// Generates `frames` frames at `fps` for `subject`, roaming a square of side `roam`.
+/// Generates `frames` frames at `fps` for `subject`, roaming the arena's roaming square, with
+/// the behaviours `realism` asks for beyond the clean benchmark's.
 pub fn generate(
     skeleton: &Skeleton,
     subject: &Subject,
     arena: &Arena,
+    realism: &MotionRealism,
     frames: usize,
     fps: f64,
     rng: &mut Rng,
 ) -> Motion {
     let roam = arena.roam;
-    let signals = behaviour::generate(&skeleton.motion, roam, frames, fps, rng);
+    let signals = behaviour::generate(&skeleton.motion, realism, roam, frames, fps, rng);
     let wander = Wander::draw(skeleton.len(), rng);
     let limit = 0.54 * roam;
     let rest_height = skeleton.joints[0].offset[2] * subject.length_scale[0];
@@ -83,12 +86,20 @@ fn joint_angles(skeleton: &Skeleton, s: &Signals, wander: &Wander, time: f64) ->
             let flex = s.speed * (0.5 - 0.5 * cycle.cos()).powi(2);
             let look = [s.look[0], s.look[1], s.look[0]];
             std::array::from_fn(|a| {
-                let raw = joint.gait[a] * swing
+                let mut raw = joint.gait[a] * swing
                     + joint.gait_flex[a] * flex
                     + joint.rear[a] * s.rear
                     + joint.look[a] * look[a]
                     + joint.turn[a] * s.turn
-                    + joint.wander[a] * wander.value(j, a, time);
+                    + joint.wander[a] * wander.value(j, a, time) * s.liveliness;
+                // The newer channels, only where their signals are on (the clean benchmark
+                // keeps its exact sums).
+                if s.groom != 0.0 {
+                    raw += joint.groom[a] * s.groom;
+                }
+                if s.bend != 0.0 {
+                    raw += joint.bend[a] * s.bend;
+                }
                 let [lo, hi] = joint.limits[a];
                 let width = 0.2 * (hi - lo);
                 soft_clamp(

@@ -360,5 +360,9 @@ fn split_by_subject(
         .iter()
         .map(|s| s.name.clone())
         .partition(|n| subject_of(n).is_some_and(|s| test_subjects.iter().any(|t| t == s)));
-    Split { train, test }
+    Split {
+        train,
+        validation: Vec::new(),
+        test,
+    }
 }

@@ -114,15 +114,7 @@ fn ellipsoid_around_bone(
     let upward = along.cross(&lateral);
     let radii = V3::new(length / 2.0 + 0.35 * side.min(up), side, up);
     let axes = Matrix3::from_columns(&[along, lateral, upward]);
-    let to_unit = Matrix3::from_diagonal(&radii.map(|r| 1.0 / r)) * axes.transpose();
-    let scaled = axes * Matrix3::from_diagonal(&radii);
-    let extent = V3::from_fn(|i, _| scaled.row(i).norm());
-    Some(Shape::Ellipsoid {
-        centre: (start + end) / 2.0,
-        to_unit,
-        normal_map: to_unit.transpose() * to_unit,
-        extent,
-    })
+    Some(Shape::ellipsoid((start + end) / 2.0, &axes, radii))
 }
 
 #[cfg(test)]

@@ -1,6 +1,8 @@
 //! CPU renderer of the agent over the static scene in every view: per-pixel ray casting
 //! through each camera's exact (distorted) pixel rays, nearest hit per sample (a per-sample
-//! depth test), supersampled edges, soft contact shadows, rayon over views and rows.
+//! depth test), supersampled edges, soft contact shadows (grey or tinted), other solids that
+//! are not the agent (distractors), mirror images of the agent in the walls, rayon over views
+//! and rows.
 
 pub mod body;
 pub mod primitives;
@@ -29,19 +31,44 @@ pub struct RenderedView {
     pub coverage: Vec<u8>,
 }
 
+/// How the static scene looks beyond its geometry.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Appearance {
+    /// Reflectance of the walls' inner faces, [0, 1): the agent's mirror image in them.
+    pub reflections: f32,
+    /// Colour cast of shadows, [0, 1]: 0 grey, 1 bluish (red dimmed most, blue least).
+    pub shadow_tint: f32,
+}
+
+/// What one frame shows besides the static scene.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameScene<'a> {
+    /// The agent's body parts: its silhouette is the coverage.
+    pub body: &'a [Primitive],
+    /// Other solids (distractors): they hide and are hidden, cast shadows, and are not the
+    /// agent.
+    pub extras: &'a [Primitive],
+}
+
 /// Renders a fixed scene from a fixed rig; per-camera rays and backgrounds are computed once.
 pub struct Renderer {
     views: Vec<View>,
 }
 
 impl Renderer {
-    /// Precomputes every camera's pixel rays and background image.
+    /// Precomputes every camera's pixel rays and background image (grey shadows, walls that
+    /// do not reflect).
     pub fn new(rig: &Rig, arena: &Arena) -> Renderer {
+        Renderer::with_appearance(rig, arena, &Appearance::default())
+    }
+
+    /// [`Renderer::new`] with the given appearance.
+    pub fn with_appearance(rig: &Rig, arena: &Arena, appearance: &Appearance) -> Renderer {
         let backdrop = Backdrop::new(arena);
         let views = rig
             .cameras()
             .par_iter()
-            .map(|c| View::new(c, &backdrop))
+            .map(|c| View::new(c, &backdrop, appearance))
             .collect();
         Renderer { views }
     }
@@ -61,9 +88,14 @@ impl Renderer {
 
     /// As [`Renderer::render`], with the agent's per-pixel sample coverage.
     pub fn render_with_coverage(&self, body: &[Primitive]) -> Vec<RenderedView> {
+        self.render_scene(&FrameScene { body, extras: &[] })
+    }
+
+    /// The agent and the other solids of `scene` in every view, with the agent's coverage.
+    pub fn render_scene(&self, scene: &FrameScene) -> Vec<RenderedView> {
         self.views
             .par_iter()
-            .map(|view| view.render(body))
+            .map(|view| view.render(scene))
             .collect()
     }
 

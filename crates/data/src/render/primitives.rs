@@ -39,6 +39,20 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// The ellipsoid centred on `centre` with semi-axes `radii` along the columns of `axes`
+    /// (orthonormal).
+    pub fn ellipsoid(centre: V3, axes: &Matrix3<f32>, radii: V3) -> Shape {
+        let to_unit = Matrix3::from_diagonal(&radii.map(|r| 1.0 / r)) * axes.transpose();
+        let scaled = axes * Matrix3::from_diagonal(&radii);
+        let extent = V3::from_fn(|i, _| scaled.row(i).norm());
+        Shape::Ellipsoid {
+            centre,
+            to_unit,
+            normal_map: to_unit.transpose() * to_unit,
+            extent,
+        }
+    }
+
     /// Distance along the unit ray `origin + t * direction` to the first hit with t > 0.
     pub fn intersect(&self, origin: &V3, direction: &V3) -> Option<f32> {
         match self {

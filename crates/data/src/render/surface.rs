@@ -56,6 +56,7 @@ pub fn shade_part(part: &Primitive, point: &V3, normal: &V3, view: &V3) -> [f32;
 }
 
 /// The static scene seen along one ray.
+#[derive(Clone, Debug)]
 pub struct Backdrop {
     half: f32,
     wall_height: f32,
@@ -71,6 +72,19 @@ pub struct BackgroundHit {
     /// The arena floor point hit, world units (`None` for walls, the lab floor outside
     /// the arena, and the dark beyond).
     pub floor_point: Option<V3>,
+    /// The inner face of a wall, when that is what the ray hits.
+    pub wall: Option<WallHit>,
+}
+
+/// A ray's hit on the inner face of a wall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallHit {
+    /// The point hit, world units.
+    pub point: V3,
+    /// The wall: 0 (+x), 1 (-x), 2 (+y), 3 (-y).
+    pub wall: u8,
+    /// The ray's direction after the mirror reflection in the wall.
+    pub reflected: V3,
 }
 
 impl Backdrop {
@@ -119,6 +133,7 @@ impl Backdrop {
                         self.lab_floor_colour(&p)
                     },
                     floor_point: inside.then_some(p),
+                    wall: None,
                 };
             }
         }
@@ -132,7 +147,25 @@ impl Backdrop {
         BackgroundHit {
             colour,
             floor_point: None,
+            wall: wall_hit.map(|(point, axis, sign)| {
+                let mut reflected = *direction;
+                reflected[axis] = -reflected[axis];
+                WallHit {
+                    point,
+                    wall: (2 * axis + usize::from(sign < 0.0)) as u8,
+                    reflected,
+                }
+            }),
         }
+    }
+
+    /// `point` mirrored in wall `wall` (see [`WallHit::wall`]).
+    pub fn mirror(&self, wall: u8, point: &V3) -> V3 {
+        let axis = usize::from(wall / 2);
+        let plane = if wall % 2 == 0 { self.half } else { -self.half };
+        let mut mirrored = *point;
+        mirrored[axis] = 2.0 * plane - point[axis];
+        mirrored
     }
 
     fn floor_colour(&self, p: &V3) -> [f32; 3] {

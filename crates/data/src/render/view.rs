@@ -1,10 +1,11 @@
 //! One camera's part of the renderer: its pixel-corner ray grid, its background, and the
-//! rendering of the agent inside the screen boxes of the body parts and their shadows.
+//! rendering of the agent and the other solids inside the screen boxes of the parts, their
+//! shadows and their mirror images in the walls.
 
 use super::body::Primitive;
 use super::primitives::V3;
-use super::surface::{key_light, shade_part, Backdrop};
-use super::{RenderedView, AGENT_SAMPLES, BACKGROUND_SAMPLES};
+use super::surface::{key_light, shade_part, Backdrop, WallHit};
+use super::{Appearance, FrameScene, RenderedView, AGENT_SAMPLES, BACKGROUND_SAMPLES};
 use geometry::Camera;
 use image::RgbImage;
 use nalgebra::{Point2, Point3};
@@ -58,10 +59,16 @@ pub(super) struct View {
     background: Vec<u8>,
     /// Arena floor point seen through each pixel centre, if the floor is what it sees.
     floor_points: Vec<Option<V3>>,
+    /// The wall seen through each pixel centre, if a wall is what it sees (kept only when the
+    /// walls reflect).
+    wall_hits: Vec<Option<WallHit>>,
+    /// The walls, for mirror images.
+    backdrop: Backdrop,
+    appearance: Appearance,
 }
 
 impl View {
-    pub(super) fn new(camera: &Camera, backdrop: &Backdrop) -> View {
+    pub(super) fn new(camera: &Camera, backdrop: &Backdrop, appearance: &Appearance) -> View {
         let (width, height) = (camera.width() as usize, camera.height() as usize);
         let corners: Vec<V3> = (0..=height)
             .into_par_iter()
@@ -82,9 +89,13 @@ impl View {
             corners,
             background: Vec::new(),
             floor_points: Vec::new(),
+            wall_hits: Vec::new(),
+            backdrop: backdrop.clone(),
+            appearance: *appearance,
         };
         let n = BACKGROUND_SAMPLES;
-        let pixels: Vec<([u8; 3], Option<V3>)> = (0..width * height)
+        type Pixel = ([u8; 3], Option<V3>, Option<WallHit>);
+        let pixels: Vec<Pixel> = (0..width * height)
             .into_par_iter()
             .map(|i| {
                 let (x, y) = (i % width, i / width);
@@ -101,15 +112,19 @@ impl View {
                         (0..3).for_each(|k| sum[k] += c[k]);
                     }
                 }
-                let floor = backdrop.trace(&eye, &view.ray(x, y, 0.5, 0.5)).floor_point;
+                let centre = backdrop.trace(&eye, &view.ray(x, y, 0.5, 0.5));
                 (
                     sum.map(|s| (s / (n * n) as f32).round().clamp(0.0, 255.0) as u8),
-                    floor,
+                    centre.floor_point,
+                    centre.wall,
                 )
             })
             .collect();
         view.background = pixels.iter().flat_map(|p| p.0).collect();
         view.floor_points = pixels.iter().map(|p| p.1).collect();
+        if appearance.reflections > 0.0 {
+            view.wall_hits = pixels.iter().map(|p| p.2).collect();
+        }
         view
     }
 
@@ -158,7 +173,7 @@ impl View {
     }
 
     /// Screen boxes of every part and of its shadow on the floor (lit from [`key_light`]).
-    fn part_boxes(&self, body: &[Primitive]) -> (Vec<PixelBox>, Vec<PixelBox>) {
+    fn part_boxes(&self, body: &[&Primitive]) -> (Vec<PixelBox>, Vec<PixelBox>) {
         let light = key_light();
         let to_f64 = |c: &V3| Point3::new(c.x as f64, c.y as f64, c.z as f64);
         body.iter()
@@ -181,11 +196,34 @@ impl View {
             .unzip()
     }
 
-    pub(super) fn render(&self, body: &[Primitive]) -> RenderedView {
-        let (boxes, shadow_boxes) = self.part_boxes(body);
+    /// Screen boxes of the mirror images of `body` in each wall (empty without reflections).
+    fn reflection_boxes(&self, body: &[Primitive]) -> [PixelBox; 4] {
+        if self.wall_hits.is_empty() || body.is_empty() {
+            return [EMPTY; 4];
+        }
+        let to_f64 = |c: &V3| Point3::new(c.x as f64, c.y as f64, c.z as f64);
+        std::array::from_fn(|wall| {
+            let mirrored: Vec<Point3<f64>> = body
+                .iter()
+                .flat_map(|part| {
+                    let (lo, hi) = part.shape.bounds();
+                    box_corners(&lo, &hi)
+                })
+                .map(|c| to_f64(&self.backdrop.mirror(wall as u8, &c)))
+                .collect();
+            self.screen_box(&mirrored)
+        })
+    }
+
+    pub(super) fn render(&self, scene: &FrameScene) -> RenderedView {
+        let parts: Vec<&Primitive> = scene.body.iter().chain(scene.extras).collect();
+        let agent_parts = scene.body.len();
+        let (boxes, shadow_boxes) = self.part_boxes(&parts);
+        let mirrors = self.reflection_boxes(scene.body);
         let region = boxes
             .iter()
             .chain(&shadow_boxes)
+            .chain(&mirrors)
             .fold(EMPTY, |acc, b| acc.union(*b));
         let mut image = self.background.clone();
         let mut coverage = vec![0u8; self.width * self.height];
@@ -199,8 +237,8 @@ impl View {
             .for_each(|(y, (row, row_coverage))| {
                 let in_row = |b: &PixelBox| b.y0 <= y && y < b.y1;
                 let row_parts: Vec<usize> =
-                    (0..body.len()).filter(|&i| in_row(&boxes[i])).collect();
-                let row_shadows: Vec<usize> = (0..body.len())
+                    (0..parts.len()).filter(|&i| in_row(&boxes[i])).collect();
+                let row_shadows: Vec<usize> = (0..parts.len())
                     .filter(|&i| in_row(&shadow_boxes[i]))
                     .collect();
                 let mut candidates = Vec::with_capacity(row_parts.len());
@@ -216,19 +254,20 @@ impl View {
                             .copied()
                             .filter(|&i| in_column(&shadow_boxes[i])),
                     );
-                    let background = self.shadowed_background(x, y, body, &casters);
+                    let mut background = self.shadowed_background(x, y, &parts, &casters);
+                    self.reflect(x, y, scene.body, &mirrors, &mut background);
                     if candidates.is_empty() {
                         row[x * 3..x * 3 + 3].copy_from_slice(&background.map(|c| c.round() as u8));
                         continue;
                     }
-                    let (sum, hits) = self.sample_agent(x, y, body, &candidates);
-                    let misses = total - hits as f32;
+                    let samples = self.sample_parts(x, y, &parts, &candidates, agent_parts);
+                    let misses = total - samples.hits as f32;
                     for k in 0..3 {
-                        row[x * 3 + k] = ((sum[k] + misses * background[k]) / total)
+                        row[x * 3 + k] = ((samples.colour[k] + misses * background[k]) / total)
                             .round()
                             .clamp(0.0, 255.0) as u8;
                     }
-                    row_coverage[x] = hits as u8;
+                    row_coverage[x] = samples.agent_hits as u8;
                 }
             });
         RenderedView {
@@ -238,12 +277,43 @@ impl View {
         }
     }
 
-    /// Background colour of a pixel, darkened by the soft shadows of the `casters` on the floor.
-    fn shadowed_background(
+    /// Blends the agent's mirror image into a pixel that sees a wall inside its mirror box.
+    fn reflect(
         &self,
         x: usize,
         y: usize,
         body: &[Primitive],
+        mirrors: &[PixelBox; 4],
+        colour: &mut [f32; 3],
+    ) {
+        let Some(Some(hit)) = self.wall_hits.get(y * self.width + x) else {
+            return;
+        };
+        let mirror = mirrors[usize::from(hit.wall)];
+        if !(mirror.x0 <= x && x < mirror.x1 && mirror.y0 <= y && y < mirror.y1) {
+            return;
+        }
+        let nearest = body
+            .iter()
+            .filter_map(|part| part.shape.intersect(&hit.point, &hit.reflected).map(|t| (t, part)))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((t, part)) = nearest {
+            let point = hit.point + hit.reflected * t;
+            let shaded = shade_part(part, &point, &part.shape.normal(&point), &hit.reflected);
+            let r = self.appearance.reflections;
+            for k in 0..3 {
+                colour[k] = (1.0 - r) * colour[k] + r * shaded[k];
+            }
+        }
+    }
+
+    /// Background colour of a pixel, darkened by the soft shadows of the `casters` on the floor
+    /// (grey, or with a colour cast: red dimmed most, blue least).
+    fn shadowed_background(
+        &self,
+        x: usize,
+        y: usize,
+        parts: &[&Primitive],
         casters: &[usize],
     ) -> [f32; 3] {
         let i = y * self.width + x;
@@ -254,22 +324,29 @@ impl View {
         let light = key_light();
         let occlusion = casters
             .iter()
-            .map(|&c| body[c].shape.occlusion(&floor, &light))
+            .map(|&c| parts[c].shape.occlusion(&floor, &light))
             .fold(0.0f32, f32::max);
-        colour.map(|c| c * (1.0 - 0.45 * occlusion))
+        let tint = self.appearance.shadow_tint;
+        let strength = [0.45 * (1.0 + 0.3 * tint), 0.45, 0.45 * (1.0 - 0.5 * tint)];
+        [0, 1, 2].map(|k| colour[k] * (1.0 - strength[k] * occlusion))
     }
 
-    /// Sum of shaded agent colours over the pixel's samples, and how many samples hit.
-    fn sample_agent(
+    /// The shaded colours of the pixel's samples that hit a part, how many hit, and how many
+    /// of those hit the agent (the parts before `agent_parts`).
+    fn sample_parts(
         &self,
         x: usize,
         y: usize,
-        body: &[Primitive],
+        parts: &[&Primitive],
         candidates: &[usize],
-    ) -> ([f32; 3], usize) {
+        agent_parts: usize,
+    ) -> Samples {
         let n = AGENT_SAMPLES;
-        let mut sum = [0.0f32; 3];
-        let mut hits = 0;
+        let mut samples = Samples {
+            colour: [0.0; 3],
+            hits: 0,
+            agent_hits: 0,
+        };
         for sy in 0..n {
             for sx in 0..n {
                 let d = self.ray(
@@ -280,19 +357,30 @@ impl View {
                 );
                 let nearest = candidates
                     .iter()
-                    .filter_map(|&i| body[i].shape.intersect(&self.eye, &d).map(|t| (t, i)))
+                    .filter_map(|&i| parts[i].shape.intersect(&self.eye, &d).map(|t| (t, i)))
                     .min_by(|a, b| a.0.total_cmp(&b.0));
                 if let Some((t, i)) = nearest {
                     let point = self.eye + d * t;
-                    let normal = body[i].shape.normal(&point);
-                    let c = shade_part(&body[i], &point, &normal, &d);
-                    (0..3).for_each(|k| sum[k] += c[k]);
-                    hits += 1;
+                    let normal = parts[i].shape.normal(&point);
+                    let c = shade_part(parts[i], &point, &normal, &d);
+                    (0..3).for_each(|k| samples.colour[k] += c[k]);
+                    samples.hits += 1;
+                    samples.agent_hits += usize::from(i < agent_parts);
                 }
             }
         }
-        (sum, hits)
+        samples
     }
+}
+
+/// What the samples of one pixel hit.
+struct Samples {
+    /// Sum of the shaded colours of the samples that hit a part.
+    colour: [f32; 3],
+    /// Samples that hit a part.
+    hits: usize,
+    /// Samples whose nearest hit is the agent.
+    agent_hits: usize,
 }
 
 fn box_corners(lo: &V3, hi: &V3) -> [V3; 8] {

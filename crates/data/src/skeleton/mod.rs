@@ -103,6 +103,14 @@ pub struct JointSpec {
     /// Amplitude of slow random movement.
     #[serde(default)]
     pub wander: [f64; 3],
+    /// Grooming pose (seated, head down, forelimbs to the face); used by the benchmark's
+    /// realism only.
+    #[serde(default)]
+    pub groom: [f64; 3],
+    /// Lateral bend of the body (per unit of the bend signal, positive to the left); used by
+    /// the benchmark's realism only.
+    #[serde(default)]
+    pub bend: [f64; 3],
 }
 
 fn free_limits() -> [[f64; 2]; 3] {

@@ -6,7 +6,7 @@ use crate::error::DataError;
 use crate::motion::{self, Motion};
 use crate::project::{SceneSection, Split};
 use crate::render::body::build_body;
-use crate::render::Renderer;
+use crate::render::{Appearance, FrameScene, RenderedView, Renderer};
 use crate::rig_builder::{build_rig, RigSpec};
 use crate::rng::Rng;
 use crate::skeleton::Skeleton;
@@ -16,8 +16,15 @@ use geometry::Rig;
 use image::RgbImage;
 use std::path::{Path, PathBuf};
 
+pub mod distractors;
+pub mod photometry;
+pub mod realism;
 mod readme;
 mod write;
+
+use distractors::Distractions;
+use photometry::Photometry;
+pub use realism::Realism;
 
 /// Everything that determines a synthetic dataset.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,6 +35,9 @@ pub struct SynthConfig {
     pub sessions: usize,
     /// Sessions in the test split (`None`: a third, at least one).
     pub test_sessions: Option<usize>,
+    /// Sessions in the validation split, on which settings are chosen (`None`: a quarter,
+    /// none below 4 sessions).
+    pub validation_sessions: Option<usize>,
     /// Frames per session (`None`: the preset's).
     pub frames: Option<usize>,
     /// Cameras on a ring around the arena.
@@ -44,14 +54,17 @@ pub struct SynthConfig {
     pub video: bool,
     /// Arena side override, world units.
     pub arena: Option<f64>,
+    /// Motion, light and distractors beyond a clean studio ([`Realism::clean`] for none).
+    pub realism: Realism,
 }
 
 impl Default for SynthConfig {
     fn default() -> Self {
         SynthConfig {
             skeleton: "rodent".into(),
-            sessions: 6,
+            sessions: 8,
             test_sessions: None,
+            validation_sessions: None,
             frames: None,
             cameras: 4,
             size: [128, 128],
@@ -60,7 +73,20 @@ impl Default for SynthConfig {
             png: true,
             video: false,
             arena: None,
+            realism: Realism::default(),
         }
+    }
+}
+
+impl SynthConfig {
+    /// Sessions in the test split.
+    pub fn test_count(&self) -> usize {
+        self.test_sessions.unwrap_or((self.sessions / 3).max(1))
+    }
+
+    /// Sessions in the validation split.
+    pub fn validation_count(&self) -> usize {
+        self.validation_sessions.unwrap_or(self.sessions / 4)
     }
 }
 
@@ -238,6 +264,25 @@ fn check_settings(config: &SynthConfig) -> Result<(), DataError> {
     Ok(())
 }
 
+/// At least one test and one train session, the validation sessions besides.
+fn check_split_counts(config: &SynthConfig) -> Result<(), DataError> {
+    let test = config.test_count();
+    if test == 0 || test >= config.sessions {
+        return Err(DataError::Config(format!(
+            "test sessions must be between 1 and {}, got {test}",
+            config.sessions - 1
+        )));
+    }
+    let validation = config.validation_count();
+    if test + validation >= config.sessions {
+        return Err(DataError::Config(format!(
+            "{test} test and {validation} validation sessions leave no train session of {}",
+            config.sessions
+        )));
+    }
+    Ok(())
+}
+
 /// Refuses counts beyond the generator's limits, saying what they would need.
 fn check_limits(config: &SynthConfig, estimate: &SynthEstimate) -> Result<(), DataError> {
     if estimate.frames < 2 {
@@ -246,13 +291,7 @@ fn check_limits(config: &SynthConfig, estimate: &SynthEstimate) -> Result<(), Da
             estimate.frames
         )));
     }
-    let test = config.test_sessions.unwrap_or((config.sessions / 3).max(1));
-    if test == 0 || test >= config.sessions {
-        return Err(DataError::Config(format!(
-            "test sessions must be between 1 and {}, got {test}",
-            config.sessions - 1
-        )));
-    }
+    check_split_counts(config)?;
     let over = if config.sessions > MAX_SESSIONS {
         Some(format!(
             "{} sessions is more than the {MAX_SESSIONS} a synthetic dataset may have",
@@ -325,13 +364,10 @@ impl Generator {
                 config.sessions
             )));
         }
-        let test = config.test_sessions.unwrap_or((config.sessions / 3).max(1));
-        if test == 0 || test >= config.sessions {
-            return Err(DataError::Config(format!(
-                "test sessions must be between 1 and {}, got {test}",
-                config.sessions - 1
-            )));
-        }
+        check_split_counts(config)?;
+        config.realism.check().map_err(|problem| {
+            DataError::Config(format!("synthetic benchmark realism: {problem}"))
+        })?;
         let frames = config.frames.unwrap_or(skeleton.scene.frames);
         if frames < 2 {
             return Err(DataError::Config(format!(
@@ -371,7 +407,11 @@ impl Generator {
             distortion: config.distortion,
         };
         let rig = build_rig(&arena, &spec, &mut rng.fork(1))?;
-        let renderer = Renderer::new(&rig, &arena);
+        let appearance = Appearance {
+            reflections: config.realism.distractors.reflections as f32,
+            shadow_tint: config.realism.imaging.shadow_tint as f32,
+        };
+        let renderer = Renderer::with_appearance(&rig, &arena, &appearance);
         let fps = skeleton.scene.fps;
         Ok(Generator {
             config: config.clone(),
@@ -385,16 +425,16 @@ impl Generator {
         })
     }
 
-    /// Session names in order, and their split.
+    /// Session names in order, and their split: train first, then validation, then test.
     pub fn split(&self) -> Split {
         let names: Vec<String> = (0..self.config.sessions).map(session_name).collect();
-        let test = self
-            .config
-            .test_sessions
-            .unwrap_or((self.config.sessions / 3).max(1));
-        let (train, test) = names.split_at(self.config.sessions - test);
+        let test = self.config.test_count();
+        let validation = self.config.validation_count();
+        let (rest, test) = names.split_at(self.config.sessions - test);
+        let (train, validation) = rest.split_at(rest.len() - validation);
         Split {
             train: train.to_vec(),
+            validation: validation.to_vec(),
             test: test.to_vec(),
         }
     }
@@ -410,11 +450,43 @@ impl Generator {
             &self.skeleton,
             &subject,
             &self.arena,
+            &self.config.realism.motion,
             self.frames,
             self.fps,
             &mut self.rng.fork(200 + index as u64),
         );
         (subject, motion)
+    }
+
+    /// Everything that is rendered of session `index`: its subject and motion, and (with
+    /// realism) its distractors and light, drawn from streams of their own.
+    pub fn recording(&self, index: usize) -> Recording {
+        let (subject, motion) = self.session(index);
+        let realism = &self.config.realism;
+        let distractions = Distractions::draw(
+            &realism.distractors,
+            &self.skeleton,
+            &subject,
+            &self.arena,
+            &motion,
+            self.fps,
+            &mut self.rng.fork(300 + index as u64),
+        );
+        let light = (!realism.is_clean()).then(|| {
+            Photometry::draw(
+                &realism.imaging,
+                self.rig.len(),
+                self.frames,
+                self.fps,
+                &mut self.rng.fork(400 + index as u64),
+            )
+        });
+        Recording {
+            subject,
+            motion,
+            distractions,
+            light,
+        }
     }
 
     /// The `[bkind3d]` section for this dataset. The cube (side: the arena's) is centred on
@@ -432,11 +504,42 @@ impl Generator {
         }
     }
 
-    /// Renders frame `t` of a session in every view.
-    pub fn render_frame(&self, subject: &Subject, motion: &Motion, t: usize) -> Vec<RgbImage> {
-        self.renderer
-            .render(&build_body(&self.skeleton, subject, &motion.poses[t]))
+    /// Renders frame `t` of a recording in every view, as the dataset holds it.
+    pub fn render_frame(&self, recording: &Recording, t: usize) -> Vec<RgbImage> {
+        self.render_views(recording, t)
+            .into_iter()
+            .map(|v| v.image)
+            .collect()
     }
+
+    /// [`Generator::render_frame`] with the subject's coverage of every pixel (the distractors
+    /// are not the subject).
+    pub fn render_views(&self, recording: &Recording, t: usize) -> Vec<RenderedView> {
+        let body = build_body(&self.skeleton, &recording.subject, &recording.motion.poses[t]);
+        let extras = recording.distractions.primitives(t);
+        let mut views = self.renderer.render_scene(&FrameScene {
+            body: &body,
+            extras: &extras,
+        });
+        if let Some(light) = &recording.light {
+            for (camera, view) in views.iter_mut().enumerate() {
+                light.apply(&mut view.image, camera, t);
+            }
+        }
+        views
+    }
+}
+
+/// One session as it is rendered.
+pub struct Recording {
+    /// The session's subject.
+    pub subject: Subject,
+    /// Its motion (the ground truth).
+    pub motion: Motion,
+    /// Its distractors.
+    pub distractions: Distractions,
+    /// Its light and cameras' response (none in the clean benchmark).
+    pub light: Option<Photometry>,
 }
 
 /// Name of session `index` (one subject per session): `s01-d1`, `s02-d1`, ...

@@ -38,6 +38,8 @@ pub(crate) struct Description<'a> {
     pub png: bool,
     /// Whether videos are written.
     pub video: bool,
+    /// One line per group of realism settings ([`crate::synth::Realism::describe`]).
+    pub realism: Vec<String>,
 }
 
 /// The README text of the dataset `d` describes.
@@ -81,10 +83,15 @@ pub(crate) fn readme(d: &Description) -> String {
     );
     let _ = writeln!(
         text,
-        "- Split (different subjects): train `{}`; test `{}`.\n",
+        "- Split (different subjects): train `{}`; validation `{}`; test `{}`.",
         d.split.train.join("`, `"),
+        d.split.validation.join("`, `"),
         d.split.test.join("`, `")
     );
+    for line in &d.realism {
+        let _ = writeln!(text, "- {line}");
+    }
+    text.push('\n');
     text.push_str(
         "## Layout\n\n\
          - `calibration/calibration.toml`: Anipose calibration (OpenCV convention, world -> camera).\n\
@@ -100,7 +107,7 @@ pub(crate) fn readme(d: &Description) -> String {
     }
     text.push_str(
         "- `ground-truth/<session>.csv`: `frame`, then `<joint>_x,<joint>_y,<joint>_z` per joint, world units.\n\
-         - `split.toml`: train and test sessions and each session's subject.\n\
+         - `split.toml`: train, validation and test sessions and each session's subject (choose settings on validation, report on test).\n\
          - `skeleton.toml`: the true skeleton, for reference only (training never reads it).\n\
          - `contact-sheet.png`: all views of a few frames of the first session; last row with the true joints.\n\n\
          ## Motion\n\n\
@@ -119,6 +126,7 @@ mod tests {
     fn the_readme_states_scene_cameras_split_and_files() {
         let split = Split {
             train: vec!["s01-d1".into()],
+            validation: vec!["s03-d1".into()],
             test: vec!["s02-d1".into()],
         };
         let text = readme(&Description {
@@ -137,6 +145,7 @@ mod tests {
             split: &split,
             png: true,
             video: false,
+            realism: vec!["Motion: 25 % of the travel backwards.".into()],
         });
         for line in [
             "# bkind3d synthetic multi-view dataset: `rodent`",
@@ -145,7 +154,8 @@ mod tests {
             "square arena of side 500 mm, walls 120 mm high",
             "- Cameras: 2 (`cam_1`, `cam_2`), 64x48 pixels, without lens distortion.",
             "- Sessions: 2 of 30 frames at 30 fps.",
-            "train `s01-d1`; test `s02-d1`.",
+            "train `s01-d1`; validation `s03-d1`; test `s02-d1`.",
+            "- Motion: 25 % of the travel backwards.",
             "`frames/<session>/<camera>/%06d.png`",
         ] {
             assert!(text.contains(line), "{line:?} missing from:\n{text}");

@@ -7,7 +7,6 @@ use crate::contact_sheet::{contact_sheet, Overlay};
 use crate::error::DataError;
 use crate::motion::Motion;
 use crate::project::{self, Split};
-use crate::subject::Subject;
 use crate::video::{OddSize, VideoWriter};
 use pose::{write_pose_csv, PoseSequence};
 use rayon::prelude::*;
@@ -85,24 +84,23 @@ impl Generator {
         let mut overlay = None;
         for index in 0..self.config.sessions {
             let name = session_name(index);
-            let (subject, motion) = self.session(index);
-            subjects.insert(name.clone(), subject.name.clone());
+            let recording = self.recording(index);
+            subjects.insert(name.clone(), recording.subject.name.clone());
             write_pose_csv(
                 &project::ground_truth_path(root, &name),
-                &self.ground_truth(&motion),
+                &self.ground_truth(&recording.motion),
             )?;
             let frames = SessionFrames {
                 root,
                 session: &name,
-                subject: &subject,
-                motion: &motion,
+                recording: &recording,
             };
             self.write_session_frames(&frames, &done, total, progress, stop)?;
             if index == 0 {
                 for t in sheet_frames(self.frames) {
-                    sheet_rows.push(self.render_frame(&subject, &motion, t));
+                    sheet_rows.push(self.render_frame(&recording, t));
                 }
-                let joints: Vec<[f64; 3]> = motion.poses[0]
+                let joints: Vec<[f64; 3]> = recording.motion.poses[0]
                     .positions
                     .iter()
                     .map(|p| [p.x, p.y, p.z])
@@ -169,6 +167,7 @@ impl Generator {
             split,
             png: self.config.png,
             video: self.config.video,
+            realism: self.config.realism.describe(),
         }
     }
 
@@ -195,8 +194,7 @@ impl Generator {
         let SessionFrames {
             root,
             session,
-            subject,
-            motion,
+            recording,
         } = *frames;
         let names = self.rig.names();
         let dirs: Vec<PathBuf> = names
@@ -212,11 +210,12 @@ impl Generator {
             let dir = root.join(project::VIDEOS).join(session);
             std::fs::create_dir_all(&dir).map_err(|e| DataError::io(&dir, e))?;
             for camera in &names {
-                videos.push(VideoWriter::spawn(
+                videos.push(VideoWriter::spawn_with_crf(
                     &dir.join(format!("{camera}.mp4")),
                     self.config.size,
                     self.fps,
                     OddSize::FullChroma,
+                    self.config.realism.imaging.crf,
                 )?);
             }
         }
@@ -228,7 +227,7 @@ impl Generator {
             let sets = (start..end)
                 .into_par_iter()
                 .map(|t| {
-                    let images = self.render_frame(subject, motion, t);
+                    let images = self.render_frame(recording, t);
                     if self.config.png {
                         for (image, dir) in images.iter().zip(&dirs) {
                             project::write_png(image, &dir.join(project::frame_file_name(t)))?;
@@ -259,8 +258,7 @@ impl Generator {
 struct SessionFrames<'a> {
     root: &'a Path,
     session: &'a str,
-    subject: &'a Subject,
-    motion: &'a Motion,
+    recording: &'a super::Recording,
 }
 
 /// The error of a generation stopped by its caller.

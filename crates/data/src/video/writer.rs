@@ -28,14 +28,28 @@ pub struct VideoWriter {
     encoded: [u32; 2],
 }
 
+/// The constant rate factor of videos bkind3d writes for people to look at (nearly lossless).
+pub const QUALITY_CRF: u8 = 15;
+
 impl VideoWriter {
     /// Starts encoding frames of `size` (`[width, height]`) at `fps` into `path` (its
-    /// temporary, until [`VideoWriter::finish`]).
+    /// temporary, until [`VideoWriter::finish`]), at constant rate factor [`QUALITY_CRF`].
     pub fn spawn(
         path: &Path,
         size: [u32; 2],
         fps: f64,
         odd: OddSize,
+    ) -> Result<VideoWriter, DataError> {
+        VideoWriter::spawn_with_crf(path, size, fps, odd, QUALITY_CRF)
+    }
+
+    /// [`VideoWriter::spawn`] at H.264 constant rate factor `crf` (0-51, lower is better).
+    pub fn spawn_with_crf(
+        path: &Path,
+        size: [u32; 2],
+        fps: f64,
+        odd: OddSize,
+        crf: u8,
     ) -> Result<VideoWriter, DataError> {
         let fail = |message: String| DataError::Video {
             path: path.to_path_buf(),
@@ -79,7 +93,7 @@ impl VideoWriter {
                 "-preset",
                 "medium",
                 "-crf",
-                "15",
+                &crf.to_string(),
                 "-pix_fmt",
                 pixel_format,
                 "-threads",
