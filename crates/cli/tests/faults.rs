@@ -272,9 +272,13 @@ fn make_shared(root: &Path) -> Shared {
             "2",
             "--size",
             "32x32",
+            "--clean",
             "--out",
             &out,
         ];
+        if !extra.contains(&"--output") {
+            arguments.extend(["--output", "png"]);
+        }
         arguments.extend(extra);
         ok(&arguments);
     };
@@ -883,7 +887,7 @@ fn cases() -> Vec<Case> {
         case(
             "synth: 4e9 frames",
             &["4000000000 frames", "about", "PiB on disk"],
-            synth(&["--frames", "4000000000"]),
+            synth(&["--frames", "4000000000", "--output", "png"]),
         ),
         case(
             "synth: 100000 cameras",
@@ -960,7 +964,7 @@ fn cases() -> Vec<Case> {
         case(
             "synth: every session tested",
             &["test sessions"],
-            synth(&["--test-sessions", "6"]),
+            synth(&["--test-sessions", "8"]),
         ),
         case(
             "synth: negative arena",

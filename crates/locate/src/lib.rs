@@ -37,6 +37,7 @@
 //! let dir = tempfile::tempdir().unwrap();
 //! let root = dir.path().join("rodent");
 //! let config = synth::SynthConfig {
+//!     realism: synth::Realism::clean(),
 //!     sessions: 2,
 //!     frames: Some(30),
 //!     cameras: 3,

@@ -16,6 +16,7 @@ use synth::SynthConfig;
 fn synth(dir: &Path, arena: f64, frames: usize, size: [u32; 2], video: bool) -> Dataset {
     let out = dir.join(format!("arena{arena}"));
     let config = SynthConfig {
+        realism: synth::Realism::clean(),
         sessions: 2,
         frames: Some(frames),
         size,
@@ -283,6 +284,7 @@ fn a_person_in_a_room_is_localised_too() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("human");
     let config = SynthConfig {
+        realism: synth::Realism::clean(),
         skeleton: "human".into(),
         sessions: 2,
         frames: Some(100),

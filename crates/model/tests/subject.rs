@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 fn located_dataset(dir: &Path) -> PathBuf {
     let root = dir.join("data");
     let config = synth::SynthConfig {
+        realism: synth::Realism::clean(),
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(120),

@@ -20,6 +20,7 @@ use std::path::Path;
 fn add_day(scratch: &Path, project: &Path, day: &str, seed: u64, size: [u32; 2]) {
     let source = scratch.join(format!("synth-{day}"));
     let config = synth::SynthConfig {
+        realism: synth::Realism::clean(),
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(120),

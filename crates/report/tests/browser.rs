@@ -179,6 +179,7 @@ fn inspect(browser: &Path, work: &Path, page: &Path) -> (Vec<String>, Vec<String
 fn demo_like_report(out: &Path) -> PathBuf {
     let root = out.parent().unwrap().join("data");
     let config = SynthConfig {
+        realism: synth::Realism::clean(),
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(24),

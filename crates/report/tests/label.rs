@@ -36,6 +36,7 @@ fn fixture() -> Fixture {
     let dir = tempfile::tempdir().unwrap();
     let root = dir.path().join("data");
     let config = SynthConfig {
+        realism: synth::Realism::clean(),
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(FRAMES),

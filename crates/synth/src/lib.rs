@@ -20,8 +20,8 @@
 //!     ..SynthConfig::default()
 //! };
 //! let generator = Generator::new(&config).unwrap();
-//! let (subject, motion) = generator.session(0);
-//! let views = generator.render_frame(&subject, &motion, 0);
+//! let recording = generator.recording(0);
+//! let views = generator.render_frame(&recording, 0);
 //! assert_eq!((views.len(), views[0].dimensions()), (2, (32, 24)));
 //!
 //! let dir = tempfile::tempdir().unwrap();
@@ -45,5 +45,6 @@ pub mod skeleton;
 pub mod subject;
 
 pub use generator::{
-    estimate, generate, human_bytes, Generator, SynthConfig, SynthEstimate, SynthSummary,
+    estimate, generate, human_bytes, Generator, Realism, Recording, SynthConfig, SynthEstimate,
+    SynthSummary,
 };

@@ -1,30 +1,43 @@
 //! The generated motion looks like behaviour: it covers the arena, is smooth, respects the
-//! joint limits and keeps the feet on the floor.
+//! joint limits and keeps the feet on the floor, in the clean benchmark and with the default
+//! realism (which walks less: it rests, grooms and turns on the spot too).
 
-use synth::{Generator, SynthConfig};
+use synth::{Generator, Realism, SynthConfig};
 
-fn generator(preset: &str) -> Generator {
+fn generator(preset: &str, realism: Realism) -> Generator {
     Generator::new(&SynthConfig {
         skeleton: preset.into(),
         size: [32, 32],
+        realism,
         ..SynthConfig::default()
     })
     .unwrap()
 }
 
+/// (realism, least cells of the 3 x 3 grid a joint visits in a session, least share of
+/// frames moving). Every joint visits every cell in the dataset as a whole.
+fn benchmarks() -> [(Realism, usize, f64); 2] {
+    [(Realism::clean(), 9, 0.3), (Realism::default(), 3, 0.12)]
+}
+
 #[test]
 fn every_joint_visits_every_part_of_the_arena() {
-    for preset in ["rodent", "human"] {
-        let g = generator(preset);
+    for (preset, (realism, cells, _)) in ["rodent", "human"]
+        .into_iter()
+        .flat_map(|p| benchmarks().map(|b| (p, b)))
+    {
+        let clean = realism.is_clean();
+        let g = generator(preset, realism);
         // 3 x 3 cells over the roaming square (the arena for the rodent, the capture area of the room).
         let side = if preset == "rodent" {
             g.arena.side
         } else {
             g.arena.roam
         };
+        let mut dataset_visits = vec![[false; 9]; g.skeleton.len()];
         for index in 0..g.config.sessions {
             let (_, motion) = g.session(index);
-            for j in 0..g.skeleton.len() {
+            for (j, in_dataset) in dataset_visits.iter_mut().enumerate() {
                 let mut visited = [false; 9];
                 for pose in &motion.poses {
                     let p = pose.positions[j];
@@ -37,11 +50,20 @@ fn every_joint_visits_every_part_of_the_arena() {
                 }
                 let missing: Vec<usize> = (0..9).filter(|&c| !visited[c]).collect();
                 assert!(
-                    missing.is_empty(),
-                    "{preset} session {index}: joint {} never in cells {missing:?}",
+                    9 - missing.len() >= cells,
+                    "{preset} (clean: {clean}) session {index}: joint {} never in cells \
+                     {missing:?}",
                     g.skeleton.joints[j].name
                 );
+                (0..9).for_each(|c| in_dataset[c] |= visited[c]);
             }
+        }
+        for (j, visited) in dataset_visits.iter().enumerate() {
+            assert!(
+                visited.iter().all(|&v| v),
+                "{preset} (clean: {clean}): joint {} misses a cell in every session",
+                g.skeleton.joints[j].name
+            );
         }
     }
 }
@@ -49,8 +71,12 @@ fn every_joint_visits_every_part_of_the_arena() {
 #[test]
 fn motion_is_smooth_within_limits_and_on_the_floor() {
     // Largest joint acceleration allowed, world units / s^2 (rat paws in a trot reach ~2 g).
-    for (preset, max_acceleration) in [("rodent", 40_000.0), ("human", 40_000.0)] {
-        let g = generator(preset);
+    for ((preset, max_acceleration), (realism, _, least_moving)) in
+        [("rodent", 40_000.0), ("human", 40_000.0)]
+            .into_iter()
+            .flat_map(|p| benchmarks().map(|b| (p, b)))
+    {
+        let g = generator(preset, realism);
         let dt = 1.0 / g.fps;
         let (subject, motion) = g.session(0);
         let mut worst: f64 = 0.0;
@@ -113,8 +139,17 @@ fn motion_is_smooth_within_limits_and_on_the_floor() {
                 let run = if s.speed < 0.05 { run + 1 } else { 0 };
                 (run, best.max(run))
             });
-        let rearing = motion.signals.iter().filter(|s| s.rear > 0.5).count();
-        assert!(moving > 0.3, "{preset}: moving {moving}");
+        let rearing: usize = (0..g.config.sessions)
+            .map(|i| {
+                g.session(i)
+                    .1
+                    .signals
+                    .iter()
+                    .filter(|s| s.rear > 0.3)
+                    .count()
+            })
+            .sum();
+        assert!(moving > least_moving, "{preset}: moving {moving}");
         assert!(
             longest_stop.1 as f64 > 0.5 * g.fps,
             "{preset}: never pauses for half a second"

@@ -4,7 +4,6 @@
 use data::dataset::Dataset;
 use geometry::nalgebra::Point3;
 use std::path::Path;
-use synth::render::body::build_body;
 use synth::{Generator, SynthConfig};
 
 fn small_config(preset: &str, frames: usize, size: [u32; 2]) -> SynthConfig {
@@ -30,14 +29,10 @@ fn projected_ground_truth_lands_inside_the_rendered_silhouette() {
         let dataset = Dataset::open(&out).unwrap();
         let session = &dataset.sessions[0];
         let truth = session.ground_truth.as_ref().unwrap();
-        let (subject, motion) = generator.session(0);
+        let recording = generator.recording(0);
         let (mut visible, mut inside) = (0usize, 0usize);
         for t in (0..150).step_by(2) {
-            let views = generator.renderer.render_with_coverage(&build_body(
-                &generator.skeleton,
-                &subject,
-                &motion.poses[t],
-            ));
+            let views = generator.render_views(&recording, t);
             if t == 10 {
                 assert_eq!(
                     session.load_frame(1, t).unwrap(),

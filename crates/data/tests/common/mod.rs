@@ -68,6 +68,7 @@ pub fn mean_abs_diff(a: &RgbImage, b: &RgbImage) -> f64 {
 /// `out` with PNG frames and/or videos.
 pub fn synth(out: &Path, frames: usize, png: bool, video: bool) -> synth::Generator {
     let config = synth::SynthConfig {
+        realism: synth::Realism::clean(),
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(frames),

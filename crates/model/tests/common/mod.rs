@@ -20,6 +20,7 @@ pub fn tiny_dataset(dir: &Path) -> PathBuf {
 pub fn tiny_dataset_with(dir: &Path, cameras: usize, size: [u32; 2]) -> PathBuf {
     let root = dir.join("data");
     let config = synth::SynthConfig {
+        realism: synth::Realism::clean(),
         sessions: 2,
         test_sessions: Some(1),
         frames: Some(12),

@@ -104,6 +104,19 @@ pub struct JointSpec {
     /// Amplitude of slow random movement.
     #[serde(default)]
     pub wander: [f64; 3],
+    /// Grooming pose (seated, head down, forelimbs to the face); used by the benchmark's
+    /// realism only.
+    #[serde(default)]
+    pub groom: [f64; 3],
+    /// Lateral bend of the body (per unit of the bend signal, positive to the left); used by
+    /// the benchmark's realism only.
+    #[serde(default)]
+    pub bend: [f64; 3],
+    /// Scratching with a hind limb: a joint offset to one side takes it when that side
+    /// scratches, a joint on the midline takes it towards the scratching side (left
+    /// positive); used by the benchmark's realism only.
+    #[serde(default)]
+    pub scratch: [f64; 3],
 }
 
 fn free_limits() -> [[f64; 2]; 3] {
