@@ -1,13 +1,15 @@
 //! `bkind3d train`: resolve a preset (+ `--config` file + `--set` overrides) and train on a
 //! dataset with a progress bar; `--resume RUN` continues a run exactly from its latest
-//! checkpoint. Ctrl-C or SIGTERM saves a checkpoint and exits with status 130.
+//! checkpoint. Ctrl-C or SIGTERM saves a checkpoint and exits with status 130. `--threads N`
+//! sets libtorch's intra-op threads; the run records the count it trained with and a resume
+//! uses it again unless told otherwise.
 
 use crate::args::{DataArgs, Device, FrameStoreArgs};
 use crate::progress;
 use crate::training::train_to_end;
 use anyhow::{bail, Context, Result};
 use data::OpenOptions;
-use model::{preset_names, Preset, Trainer};
+use model::{preset_names, Preset, RunConfig, Trainer};
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d train`.
@@ -37,6 +39,10 @@ pub struct Args {
     /// Total optimizer steps (overrides train.steps; with --resume, the new total).
     #[arg(long)]
     steps: Option<u64>,
+    /// libtorch intra-op threads (default: libtorch's choice, one per core; with --resume,
+    /// the count the run recorded). The count changes results: sums run in another order.
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    threads: Option<usize>,
     #[command(flatten)]
     data_args: DataArgs,
     #[command(flatten)]
@@ -55,10 +61,18 @@ pub fn run(args: Args) -> Result<()> {
                     "--config and --set do not apply to --resume (the run keeps its config.toml)"
                 );
             }
-            eprintln!("resuming {}", run.display());
+            let recorded = RunConfig::read(run)?.threads;
+            let threads = args.threads.or(recorded);
+            set_threads(threads)?;
+            eprintln!(
+                "resuming {} ({})",
+                run.display(),
+                thread_note(threads, recorded)
+            );
             Trainer::resume(run, device, args.steps, &frames, &mut loading)?
         }
         (None, Some(out), Some(data)) => {
+            set_threads(args.threads)?;
             let mut overrides = args.overrides.clone();
             if let Some(steps) = args.steps {
                 overrides.push(format!("train.steps={steps}"));
@@ -74,4 +88,36 @@ pub fn run(args: Args) -> Result<()> {
         _ => bail!("give --data and --out, or --resume RUN"),
     };
     train_to_end(&mut trainer)
+}
+
+/// Sets libtorch's intra-op threads when a count is given.
+fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(threads) = threads {
+        let threads = i32::try_from(threads)
+            .with_context(|| format!("--threads {threads}: more than libtorch can take"))?;
+        tch::set_num_threads(threads);
+    }
+    Ok(())
+}
+
+/// How a resumed run's thread count was chosen; when it is not the recorded one, a warning
+/// (the steps after the resume then differ from an uninterrupted run's).
+fn thread_note(threads: Option<usize>, recorded: Option<usize>) -> String {
+    match (threads, recorded) {
+        (Some(threads), Some(recorded)) if threads != recorded => {
+            eprintln!(
+                "warning: --threads {threads} although the run trained with {recorded} threads: \
+                 its steps from here will not match an uninterrupted run's"
+            );
+            format!("{threads} libtorch threads, as told")
+        }
+        (Some(threads), Some(_)) => format!("{threads} libtorch threads, as the run recorded"),
+        (Some(threads), None) => {
+            format!("{threads} libtorch threads, as told; the run recorded no thread count")
+        }
+        (None, _) => format!(
+            "{} libtorch threads, libtorch's choice; the run recorded no thread count",
+            tch::get_num_threads()
+        ),
+    }
 }

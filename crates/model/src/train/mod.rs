@@ -112,8 +112,9 @@ pub struct Trainer {
 
 impl Trainer {
     /// Starts a new run in `run` (which must not hold a run already) on the dataset at
-    /// `data`, opened with `options`, its frames stored under `frames_dir`.
-    /// `progress(done, total)` follows the building of the frame store.
+    /// `data`, opened with `options`, its frames stored under `frames_dir`; `config.toml`
+    /// records libtorch's thread count at this moment (`tch::get_num_threads`), the one the
+    /// run trains with. `progress(done, total)` follows the building of the frame store.
     pub fn start(
         data: &Path,
         options: &OpenOptions,
@@ -145,6 +146,7 @@ impl Trainer {
             data_options: options.clone(),
             scene: Some(setup.scene.clone()),
             preset: setup.preset.clone(),
+            threads: usize::try_from(tch::get_num_threads()).ok(),
         };
         files::write_atomic(&paths.config, config.to_toml()?.as_bytes())?;
         Trainer::assemble(setup, paths, 0)

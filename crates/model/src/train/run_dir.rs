@@ -1,5 +1,5 @@
-//! The layout of a run folder, its one description: `config.toml` (resolved preset + dataset
-//! path), `metrics.jsonl`, `checkpoints/step-XXXXXX.{safetensors,json}` +
+//! The layout of a run folder, its one description: `config.toml` (resolved preset, dataset
+//! path and thread count), `metrics.jsonl`, `checkpoints/step-XXXXXX.{safetensors,json}` +
 //! `checkpoints/latest`, `final.{safetensors,json}`, and what later commands add:
 //! `predictions/` and `report/`.
 
@@ -24,6 +24,11 @@ pub struct RunConfig {
     pub scene: Option<Scene>,
     /// The resolved preset.
     pub preset: Preset,
+    /// libtorch intra-op threads the run trained with: the count changes results (sums run
+    /// in another order), so `train --resume` uses it again. Absent (not recorded) in runs
+    /// made before bkind3d kept it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
 }
 
 impl RunConfig {
