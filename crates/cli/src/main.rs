@@ -37,6 +37,8 @@ enum Command {
     Report(commands::report::Args),
     /// Write videos with the predicted keypoints and skeleton drawn (and the 3D skeleton turning).
     Label(commands::label::Args),
+    /// Run a grid of variants and seeds from an experiment file, resumable, into a results table.
+    Experiment(commands::experiment::Args),
     /// Measure training and inference speed, memory and GFLOP/s of presets.
     Bench(commands::bench::Args),
     /// Inspect, check and convert camera calibrations.
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => commands::evaluate::run(args),
         Command::Report(args) => commands::report::run(args),
         Command::Label(args) => commands::label::run(args),
+        Command::Experiment(args) => commands::experiment::run(args),
         Command::Bench(args) => commands::bench::run(args),
         Command::Calib(command) => commands::calib::run(command),
         Command::Data(command) => commands::data_info::run(command),

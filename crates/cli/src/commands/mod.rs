@@ -5,6 +5,7 @@ pub mod calib;
 pub mod data_info;
 pub mod demo;
 pub mod evaluate;
+pub mod experiment;
 pub mod label;
 pub mod locate;
 pub mod predict;
