@@ -45,7 +45,8 @@
 //!   % of the body length, and the on-body shares, on the test split and, where evaluated, on
 //!   the validation split) and `evaluation` (the whole `evaluate --json` output);
 //! - `results.md`: the table ([`markdown`]), remade from `results.jsonl` alone by `bkind3d
-//!   experiment table`.
+//!   experiment table`;
+//! - `.experiment.lock`: held while a runner works there (a second one refuses to start).
 //!
 //! # Resuming
 //!

@@ -114,6 +114,7 @@ pub fn run(
     on_event: &mut dyn FnMut(Event<'_>),
 ) -> Result<Outcome, ExperimentError> {
     std::fs::create_dir_all(&plan.out).map_err(|e| files::WriteError::new(&plan.out, e))?;
+    let _lock = lock(&plan.out)?;
     files::remove_stale(&plan.out)?;
     let State {
         mut rows,
@@ -190,6 +191,38 @@ pub fn run(
     outcome.stopped = options.stop.load(Ordering::SeqCst)
         && outcome.skipped + outcome.ok + outcome.failed < outcome.runs;
     Ok(outcome)
+}
+
+/// Name of the lock file in the output folder.
+const LOCK_FILE: &str = ".experiment.lock";
+
+/// Locks the output folder `out` for this runner (an advisory `flock` on [`LOCK_FILE`],
+/// released when the file is dropped or the process ends): a second runner on the same
+/// folder would train the same runs at once.
+fn lock(out: &Path) -> Result<File, ExperimentError> {
+    let path = out.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| files::WriteError::new(&path, e))?;
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: flock only locks the file this process has open.
+        let locked = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0;
+        if !locked {
+            return Err(ExperimentError::invalid(
+                out,
+                format!(
+                    "another bkind3d experiment is running in this folder (it holds {LOCK_FILE}): \
+                     let it finish, or stop it first"
+                ),
+            ));
+        }
+    }
+    Ok(file)
 }
 
 /// Records `row`, rewrites the results and the table, counts and reports it.
@@ -551,3 +584,21 @@ fn terminate(pid: u32) {
 
 #[cfg(not(unix))]
 fn terminate(_pid: u32) {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_runner_at_a_time_holds_an_output_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let held = lock(dir.path()).unwrap();
+        let error = lock(dir.path()).unwrap_err().to_string();
+        assert!(
+            error.contains("another bkind3d experiment is running"),
+            "{error}"
+        );
+        drop(held);
+        lock(dir.path()).unwrap();
+    }
+}

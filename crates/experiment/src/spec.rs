@@ -1,6 +1,9 @@
 //! The experiment file as written (TOML): its name, `[defaults]`, `[[datasets]]` and
 //! `[[variants]]`, read with unknown keys refused (a misspelt key would otherwise be ignored
 //! in silence) and its names checked. [`crate::grid`] turns it into runs.
+//!
+//! [`Defaults`] and [`VariantSpec`] list the same settings each rather than share one
+//! flattened struct: serde cannot refuse unknown keys through `flatten`.
 
 use crate::error::ExperimentError;
 use serde::Deserialize;
