@@ -40,8 +40,8 @@
 //! - `runs/VARIANT/seed-S`: the run folders;
 //! - `results.jsonl`: one JSON object per run ([`Row`]): `experiment`, `variant`, `dataset`,
 //!   `preset`, `set`, `seed`, `steps`, `threads`, `status` (`ok` or `failed`, with `error`
-//!   and `log`), `train_seconds`, `evaluate_seconds`, `device`, `commit` (the binary's, when
-//!   known), `metrics` ([`Summary`]: every evaluation row's mean errors in world units and in
+//!   and `log`), `train_seconds`, `evaluate_seconds`, `device`, `commit` (the HEAD the binary
+//!   was built at, when known), `metrics` ([`Summary`]: every evaluation row's mean errors in world units and in
 //!   % of the body length, and the on-body shares, on the test split and, where evaluated, on
 //!   the validation split) and `evaluation` (the whole `evaluate --json` output);
 //! - `results.md`: the table ([`markdown`]), remade from `results.jsonl` alone by `bkind3d

@@ -43,7 +43,8 @@ pub struct Row {
     /// The `--device` the runs were given (absent: each command's default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub device: Option<String>,
-    /// The git commit the binary was built from, when known.
+    /// The git HEAD of the checkout the binary was built in, when known (uncommitted
+    /// changes are not noted).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub commit: Option<String>,
     /// The headline metrics, taken from `evaluation`.
