@@ -48,8 +48,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    model::bench::process::reexecute_with_runtime_settings();
-    model::bench::process::set_allocator_thresholds();
+    model::process::reexecute_with_runtime_settings();
+    model::process::set_allocator_thresholds();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(args) => commands::demo::run(args),

@@ -24,7 +24,7 @@ const KNOWN: &[(&str, &str, &[&str])] = &[
     (
         "model",
         "",
-        &["bench", "checkpoint", "loss", "network", "preset", "train"],
+        &["checkpoint", "loss", "network", "preset", "train"],
     ),
 ];
 

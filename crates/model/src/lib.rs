@@ -37,15 +37,18 @@
 
 pub mod bench;
 pub mod checkpoint;
+pub mod flops;
 pub mod frames;
 pub mod loss;
 pub mod network;
 pub mod predict;
 pub mod predictions;
 pub mod preset;
+pub mod process;
 pub mod silhouette;
 pub mod subject;
 pub mod train;
+pub mod vgg16;
 pub mod volume;
 
 pub use network::Bkind3d;

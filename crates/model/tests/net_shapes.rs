@@ -5,13 +5,13 @@
 use model::bench::ring_rig;
 use model::loss::config::{LossConfig, VggInput};
 use model::loss::forward::ForwardAverages;
-use model::loss::perceptual::{tap_index, Vgg16};
 use model::loss::{LossState, Losses};
 use model::network::config::{
     BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
     HeadKind, ModelConfig, V2vConfig,
 };
 use model::network::{Bkind3d, FramePair};
+use model::vgg16::{tap_index, Vgg16};
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::edge_maps;
 use std::sync::{Mutex, MutexGuard};

@@ -5,8 +5,7 @@
 //! encoder starts from the ImageNet weights, with its frozen blocks out of the optimizer; the
 //! heatmaps follow the pixel-centre convention.
 
-use model::bench::flops;
-use model::loss::perceptual::{tap_index, Vgg16};
+use model::flops;
 use model::network::config::{EncoderConfig, ModelConfig};
 use model::network::decoder::Decoder;
 use model::network::encoder::Encoder;
@@ -14,6 +13,7 @@ use model::network::head::{shift_maps, GeometryHead, HeadOptions};
 use model::network::v2v::V2v;
 use model::network::Bkind3d;
 use model::preset::Preset;
+use model::vgg16::{tap_index, Vgg16};
 use tch::nn::{self, Init};
 use tch::{Device, Kind, Tensor};
 

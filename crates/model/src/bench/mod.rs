@@ -1,14 +1,12 @@
 //! Benchmark of a preset on synthetic input (uniform random frames, a ring of cameras):
 //! median seconds per training step (forward, losses, backward, both optimizer updates),
 //! peak resident memory, inference frame sets per second, and the convolution GFLOP/s
-//! those achieve (`crate::bench::flops`).
-
-pub mod flops;
-pub mod process;
+//! those achieve (`crate::flops`).
 
 use crate::loss::{LossState, Losses};
 use crate::network::{Bkind3d, FramePair};
 use crate::preset::Preset;
+use crate::process;
 use crate::train::optim::{clip_grad_norm, Optimizer};
 use crate::train::setup::parameter_groups;
 use crate::volume::cameras::CameraTensors;
@@ -145,7 +143,7 @@ pub fn run(
         edge_optimizer.step();
         Ok::<(), ModelError>(())
     };
-    let (first, step_macs) = crate::bench::flops::count(&mut train_step);
+    let (first, step_macs) = crate::flops::count(&mut train_step);
     first?;
     let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     for done in 0..options.steps {
@@ -168,7 +166,7 @@ pub fn run(
                 .sum(Kind::Float)
         })
     };
-    let (_, inference_macs) = crate::bench::flops::count(infer);
+    let (_, inference_macs) = crate::flops::count(infer);
     let mut inference = Vec::new();
     for done in 0..options.steps {
         let started = Instant::now();

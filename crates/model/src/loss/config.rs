@@ -66,7 +66,7 @@ impl LossConfig {
         if let Some(l) = self
             .perceptual_layers
             .iter()
-            .find(|l| crate::loss::perceptual::tap_index(l).is_none())
+            .find(|l| crate::vgg16::tap_index(l).is_none())
         {
             return bad(format!("unknown perceptual layer '{l}'"));
         }

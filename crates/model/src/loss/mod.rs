@@ -5,17 +5,16 @@
 
 pub mod config;
 pub mod forward;
-pub mod perceptual;
 pub mod silhouette;
 pub mod ssim;
 
 use crate::loss::config::{LossConfig, VggInput};
 use crate::loss::forward::{forward_loss, ForwardAverages};
-use crate::loss::perceptual::{tap_index, Vgg16};
 use crate::loss::silhouette::silhouette_loss;
 use crate::loss::ssim::frame_pair_target;
 use crate::network::{Bkind3d, FramePair, TrainOutput};
 use crate::silhouette::PairSilhouettes;
+use crate::vgg16::{tap_index, Vgg16};
 use crate::ModelError;
 use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor};

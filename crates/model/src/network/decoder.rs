@@ -8,9 +8,9 @@
 //! One output channel, not the authors' three: the target (the SSIM structure map, averaged
 //! over colour channels) is one channel, which the authors repeat three times; a three-channel
 //! prediction can only add error in the two extra channels. The perceptual loss feeds the
-//! one-channel map to VGG exactly as the authors' repeated map (`loss::perceptual`).
+//! one-channel map to VGG exactly as the authors' repeated map (`vgg16`).
 
-use crate::bench::flops;
+use crate::flops;
 use crate::network::config::{DecoderLayout, DecoderOrder};
 use crate::network::encoder::ConvBn;
 use tch::nn::{self, ModuleT};

@@ -2,11 +2,9 @@
 //! CNN, each returning a feature pyramid at strides 4, 8, 16 and 32 of the input; plus the 2D
 //! conv building blocks the head and the reconstruction decoder share.
 
-use crate::bench::flops;
-use crate::loss::perceptual::{
-    imagenet_normalize, vgg16_weights, BLOCK_STARTS, LAYERS, POOL_AFTER,
-};
+use crate::flops;
 use crate::network::config::EncoderConfig;
+use crate::vgg16::{imagenet_normalize, vgg16_weights, BLOCK_STARTS, LAYERS, POOL_AFTER};
 use crate::ModelError;
 use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
@@ -163,7 +161,7 @@ impl ModuleT for Residual {
 /// gradients), with the max pools between blocks.
 #[derive(Debug)]
 struct VggStack {
-    /// (weight `[O, I, 3, 3]`, bias `[O]`) per conv layer of `perceptual::LAYERS`.
+    /// (weight `[O, I, 3, 3]`, bias `[O]`) per conv layer of `vgg16::LAYERS`.
     layers: Vec<(Tensor, Tensor)>,
     /// Conv layers before this index are frozen.
     first_trained: usize,

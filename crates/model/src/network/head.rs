@@ -7,7 +7,7 @@
 //! centred elsewhere (ResNet, the small CNN: 4 i) get their maps resampled by the difference,
 //! a fixed two-tap bilinear shift per axis, so that features and unprojection agree.
 
-use crate::bench::flops;
+use crate::flops;
 use crate::network::config::HeadKind;
 use crate::network::encoder::ConvBn;
 use tch::nn::{self, ModuleT};

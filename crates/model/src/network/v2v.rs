@@ -1,7 +1,7 @@
 //! Volume-to-volume network rho (after V2V-PoseNet): 3D residual blocks, max-pool down,
 //! transposed-convolution up, residual skip connections, 1x1x1 output to J channels.
 
-use crate::bench::flops;
+use crate::flops;
 use crate::network::config::{ConvInit, V2vConfig};
 use crate::network::encoder::{batch_norm_config, ConvBnOf};
 use tch::nn::{self, ModuleT};

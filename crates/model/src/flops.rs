@@ -1,5 +1,6 @@
 //! Counts the multiply-adds of the convolutions a pass runs (forward, and the backward
-//! passes autograd will run for them), for the achieved-GFLOP/s figures of the benchmark.
+//! passes autograd will run for them), for the achieved-GFLOP/s figures of the benchmark
+//! ([`crate::bench`]); every convolution of the network and of the VGG16 reports here.
 //! Counting is off unless a [`count`] call is running; each convolution adds one relaxed
 //! atomic load when it is off.
 

@@ -1,7 +1,8 @@
-//! Facts about this process for the benchmarks: resident memory (now and peak, with a
-//! reset) and CPU time, from Linux `/proc/self`; and the runtime settings that keep a
-//! training step out of the kernel: the OpenMP wait policy that keeps a shared machine from
-//! slowing libtorch down 5x, huge pages and heap trimming for glibc's allocator.
+//! The process that runs libtorch: the runtime settings that keep a training step out of the
+//! kernel, which every program linking this crate applies first in `main` (the OpenMP wait
+//! policy that keeps a shared machine from slowing libtorch down 5x, huge pages and heap
+//! trimming for glibc's allocator); and facts the benchmarks measure: resident memory (now
+//! and peak, with a reset) and CPU time, from Linux `/proc/self`.
 
 /// Set in the environment of a process [`reexecute_with_runtime_settings`] re-executed.
 pub const REEXECUTED_MARKER: &str = "BKIND3D_RUNTIME_SETTINGS";
