@@ -21,11 +21,6 @@ const KNOWN: &[(&str, &str, &[&str])] = &[
     ("data", "", &["dataset", "locate", "picture"]),
     ("data", "locate", &["background", "foreground"]),
     ("eval", "", &["evaluation", "on_body", "protocol"]),
-    (
-        "model",
-        "",
-        &["checkpoint", "loss", "network", "preset", "train"],
-    ),
 ];
 
 /// A module path inside a crate (`[]`: the crate root).

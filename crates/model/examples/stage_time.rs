@@ -3,18 +3,18 @@
 //! `cargo run --release -p bkind3d-model --example stage_time -- paper [key.path=value ..]`.
 
 use model::bench::ring_rig;
-use model::loss::config::VggInput;
 use model::network::decoder::Decoder;
 use model::network::encoder::Encoder;
 use model::network::head::{GeometryHead, HeadOptions};
 use model::network::v2v::V2v;
-use model::preset::Preset;
 use model::process;
 use model::vgg16::Vgg16;
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::{edge_maps, keypoint_pairs};
 use model::volume::softargmax::soft_argmax;
 use model::volume::unproject::{aggregate_views, unproject, VoxelGrid};
+use preset::loss::VggInput;
+use preset::Preset;
 use std::time::Instant;
 use tch::{nn, Device, Kind, Tensor};
 
@@ -108,7 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .loss
         .perceptual_layers
         .iter()
-        .filter_map(|l| model::vgg16::tap_index(l))
+        .filter_map(|l| preset::loss::tap_index(l))
         .collect();
     time_stage("vgg", || {
         vgg.features(&recon, &taps)

@@ -6,7 +6,7 @@
 
 use crate::loss::forward::ForwardAverages;
 use crate::loss::LengthAverages;
-use crate::preset::Preset;
+use preset::Preset;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::io::Read;
@@ -366,12 +366,12 @@ pub fn latest(checkpoints: &Path) -> Result<PathBuf, CheckpointError> {
 /// differs).
 pub fn check_network(
     saved: &Checkpoint,
-    model: &crate::network::config::ModelConfig,
+    model: &preset::model::ModelConfig,
 ) -> Result<(), CheckpointError> {
     if &saved.sidecar.preset.model == model {
         return Ok(());
     }
-    let lines = |m: &crate::network::config::ModelConfig| {
+    let lines = |m: &preset::model::ModelConfig| {
         toml::to_string(m)
             .unwrap_or_default()
             .lines()

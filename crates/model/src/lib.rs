@@ -26,11 +26,11 @@
 //! | T | frames of a session |
 //!
 //! ```
-//! // Presets are data: resolve one, with an override, and check what it says.
-//! let preset = model::Preset::resolve("smoke", None, &["model.keypoints=5".into()]).unwrap();
-//! assert_eq!(preset.model.keypoints, 5);
-//! assert_eq!(preset.model.pairs(), 10);
-//! assert!(model::preset_names().contains(&"paper"));
+//! // Before anything is allocated: the memory a preset's volumes need for 4 frame sets of
+//! // 4 views (16^3 voxels x (4 views x 8 + 8 + 4 x 8 channels) x 4 bytes each).
+//! let preset = preset::Preset::resolve("cpu-small", None, &[]).unwrap();
+//! let bytes = model::network::memory::volume_bytes(&preset.model, 4, 4);
+//! assert_eq!(bytes, 4.0 * 4.0 * 4096.0 * 72.0);
 //! ```
 
 #![warn(missing_docs)]
@@ -43,7 +43,6 @@ pub mod loss;
 pub mod network;
 pub mod predict;
 pub mod predictions;
-pub mod preset;
 pub mod process;
 pub mod silhouette;
 pub mod subject;
@@ -56,7 +55,6 @@ pub use predict::{PredictError, Predictor};
 pub use predictions::{
     predict_run, write_predictions_as, Manifest, PredictRun, Predicted, SessionPrediction,
 };
-pub use preset::{preset_names, Preset, PresetError};
 pub use train::run_dir::{RunConfig, RunPaths};
 pub use train::{RunEnd, TrainError, Trainer};
 
@@ -104,4 +102,11 @@ pub enum ModelError {
     /// Tensors (frames, cameras) of shapes or sample counts that do not go together.
     #[error("input tensors: {0}")]
     Input(String),
+}
+
+impl From<preset::ConfigError> for ModelError {
+    /// A network or loss configuration that does not fit together, as the preset's check says.
+    fn from(error: preset::ConfigError) -> Self {
+        ModelError::Config(error.0)
+    }
 }

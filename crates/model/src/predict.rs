@@ -4,14 +4,14 @@
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::frames::{frame_set_tensor, BatchError};
-use crate::network::config::CubeMode;
 use crate::network::Bkind3d;
-use crate::preset::{Preset, PresetError};
 use crate::subject::SubjectCube;
 use crate::train::run_dir::{RunConfig, RunPaths};
 use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
 use data::{Dataset, OpenOptions};
+use preset::model::CubeMode;
+use preset::{Preset, PresetError};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use tch::{nn, Device, Kind, Tensor};

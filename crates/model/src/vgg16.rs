@@ -21,17 +21,6 @@ pub const LAYERS: [&str; 13] = [
 pub const POOL_AFTER: [usize; 4] = [1, 3, 6, 9];
 /// Index of the first conv layer of each of the five blocks.
 pub const BLOCK_STARTS: [usize; 5] = [0, 2, 4, 7, 10];
-/// The readable feature taps and the conv layer index whose ReLU they are.
-const TAPS: [(&str, usize); 8] = [
-    ("relu1_2", 1),
-    ("relu2_2", 3),
-    ("relu3_2", 5),
-    ("relu3_3", 6),
-    ("relu4_2", 8),
-    ("relu4_3", 9),
-    ("relu5_2", 11),
-    ("relu5_3", 12),
-];
 const MEAN: [f64; 3] = [0.485, 0.456, 0.406];
 const STD: [f64; 3] = [0.229, 0.224, 0.225];
 
@@ -82,11 +71,6 @@ pub fn vgg16_weights(device: Device) -> Result<Vec<(Tensor, Tensor)>, ModelError
         .collect()
 }
 
-/// Index of the conv layer a tap name reads, `None` for an unknown name.
-pub fn tap_index(name: &str) -> Option<usize> {
-    TAPS.iter().find(|(n, _)| *n == name).map(|&(_, i)| i)
-}
-
 /// The frozen network.
 #[derive(Debug)]
 pub struct Vgg16 {
@@ -113,7 +97,7 @@ impl Vgg16 {
     }
 
     /// Images `[M, 1 or 3, H, W]` in [0, 1] -> the features at conv layers `taps` (indices
-    /// from [`tap_index`], increasing), each `[M, C_l, H / 2^p, W / 2^p]`.
+    /// from [`preset::loss::tap_index`], increasing), each `[M, C_l, H / 2^p, W / 2^p]`.
     pub fn features(&self, images: &Tensor, taps: &[usize]) -> Vec<Tensor> {
         let last = taps.iter().copied().max().unwrap_or(0);
         // A one-channel map is the same in R, G and B: the first convolution's weights summed

@@ -2,7 +2,7 @@
 //! PyTorch, or drawn from U(0, 1), tch's default, in every batch norm of the network.
 
 use model::network::Bkind3d;
-use model::preset::Preset;
+use preset::Preset;
 use tch::{nn, Device, Kind};
 
 /// The `cpu-small` network under `overrides`, built from seed 0.
@@ -39,11 +39,11 @@ fn uniform_draws_every_scale_from_u01_and_the_presets_start_them_at_one() {
     assert!((mean - 0.5).abs() < 0.05, "mean scale {mean}");
     let (vs, _) = cpu_small(&[]);
     assert!(scales(&vs).iter().all(|&s| s == 1.0));
-    for name in model::preset_names() {
+    for name in preset::preset_names() {
         let preset = Preset::resolve(name, None, &[]).unwrap();
         assert_eq!(
             preset.model.batch_norm_scale,
-            model::network::config::BatchNormScale::One,
+            preset::model::BatchNormScale::One,
             "{name}"
         );
     }

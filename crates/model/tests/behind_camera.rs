@@ -8,10 +8,10 @@ use geometry::nalgebra::{Point3, Vector3};
 use geometry::{intrinsics, Camera, Distortion, Rig};
 use model::loss::{LossState, Losses};
 use model::network::{Bkind3d, FramePair};
-use model::preset::Preset;
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::{edge_maps, keypoint_pairs, point_maps};
 use model::volume::project::project_points;
+use preset::Preset;
 use tch::{nn, Device, Kind, Tensor};
 
 /// A camera at (100, 0, 0), inside a 1000-unit cube at the origin, looking along +x (away

@@ -4,7 +4,7 @@
 use model::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
 use model::loss::forward::ForwardAverages;
 use model::loss::LengthAverages;
-use model::preset::Preset;
+use preset::Preset;
 use std::path::Path;
 use tch::{Kind, Tensor};
 

@@ -7,8 +7,8 @@
 use model::checkpoint::{self, Sidecar, TensorFile, FORMAT_VERSION};
 use model::loss::forward::ForwardAverages;
 use model::loss::LengthAverages;
-use model::preset::Preset;
 use mutate::{config, mutate, mutation};
+use preset::Preset;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -3,17 +3,18 @@
 //! the converted VGG16 against the numpy fixture; the edge renderer's memory.
 
 use model::bench::ring_rig;
-use model::loss::config::{LossConfig, VggInput};
 use model::loss::forward::ForwardAverages;
 use model::loss::{LossState, Losses};
-use model::network::config::{
+use model::network::{Bkind3d, FramePair};
+use model::vgg16::Vgg16;
+use model::volume::cameras::CameraTensors;
+use model::volume::edges::edge_maps;
+use preset::loss::tap_index;
+use preset::loss::{LossConfig, VggInput};
+use preset::model::{
     BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
     HeadKind, ModelConfig, V2vConfig,
 };
-use model::network::{Bkind3d, FramePair};
-use model::vgg16::{tap_index, Vgg16};
-use model::volume::cameras::CameraTensors;
-use model::volume::edges::edge_maps;
 use std::sync::{Mutex, MutexGuard};
 use tch::{nn, Device, Kind, Tensor};
 

@@ -6,14 +6,15 @@
 //! heatmaps follow the pixel-centre convention.
 
 use model::flops;
-use model::network::config::{EncoderConfig, ModelConfig};
 use model::network::decoder::Decoder;
 use model::network::encoder::Encoder;
 use model::network::head::{shift_maps, GeometryHead, HeadOptions};
 use model::network::v2v::V2v;
 use model::network::Bkind3d;
-use model::preset::Preset;
-use model::vgg16::{tap_index, Vgg16};
+use model::vgg16::Vgg16;
+use preset::loss::tap_index;
+use preset::model::{EncoderConfig, ModelConfig};
+use preset::Preset;
 use tch::nn::{self, Init};
 use tch::{Device, Kind, Tensor};
 

@@ -31,10 +31,10 @@ static TRAINING: Mutex<()> = Mutex::new(());
 const STEPS: u64 = 6;
 
 /// The tiny preset of `steps` with colour augmentation and the forward-motion loss on.
-fn jittered_preset(steps: u64) -> model::preset::Preset {
+fn jittered_preset(steps: u64) -> preset::Preset {
     let mut preset = tiny_preset(steps, 2);
     preset.loss.w_forward = 1.0;
-    preset.train.colour_jitter = model::train::colour::ColourJitter {
+    preset.train.colour_jitter = preset::train::ColourJitter {
         brightness: 0.3,
         contrast: 0.3,
         saturation: 0.3,
@@ -135,7 +135,7 @@ fn colour_augmentation_changes_the_frames_the_network_is_trained_on() {
     tch::set_num_threads(1);
     let dir = tempfile::tempdir().unwrap();
     let data = tiny_dataset(dir.path());
-    let first_loss = |name: &str, preset: model::preset::Preset| {
+    let first_loss = |name: &str, preset: preset::Preset| {
         let run = dir.path().join(name);
         let mut trainer = start_run(&data, &run, preset);
         trainer.train_step().unwrap().recon

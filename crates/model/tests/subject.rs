@@ -194,7 +194,7 @@ fn the_crops_silhouettes_hold_the_joints_and_the_silhouette_loss_trains_in_them(
     let mut overrides = common::tiny_overrides(2, 2);
     overrides.push("model.cube=\"subject\"".into());
     overrides.push("loss.w_silhouette=10.0".into());
-    let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let preset = preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
     let mut trainer = common::start_run(&root, &dir.path().join("run"), preset);
     let mut seen = Vec::new();
     trainer
@@ -234,7 +234,7 @@ fn zoomed_frames_and_cameras_agree_and_a_zoomed_run_trains() {
         overrides.push("model.cube=\"subject\"".into());
         overrides.push("loss.w_silhouette=10.0".into());
         overrides.push(format!("train.zoom_in={zoom}"));
-        let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+        let preset = preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
         let mut trainer = common::start_run(&root, &dir.path().join(name), preset);
         let stored_side = trainer.frames().0.size();
         let terms = trainer.train_step().unwrap();

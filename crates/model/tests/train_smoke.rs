@@ -200,7 +200,7 @@ fn skeleton_of_faded_start(extra: &[&str]) -> Vec<model::predict::LearnedEdge> {
     let mut overrides = common::tiny_overrides(2, 2);
     overrides.push("model.edge_init={constant=-30.0}".into());
     overrides.extend(extra.iter().map(|s| s.to_string()));
-    let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let preset = preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
     let mut trainer = start_run(&data, &run, preset);
     trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
     Predictor::load(&run, Device::Cpu).unwrap().skeleton()
@@ -235,7 +235,7 @@ fn the_silhouette_loss_trains_and_is_logged() {
     let mut overrides = common::tiny_overrides(3, 3);
     overrides.push("model.input_size=64".into());
     overrides.push("loss.w_silhouette=10.0".into());
-    let preset = model::preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let preset = preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
     let mut trainer = start_run(&data, &run, preset);
     let mut seen = Vec::new();
     let end = trainer

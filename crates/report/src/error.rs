@@ -23,7 +23,7 @@ pub enum ReportError {
     },
     /// The run folder could not be read.
     #[error(transparent)]
-    Run(#[from] model::PresetError),
+    Run(#[from] preset::PresetError),
     /// Something the scoring or the report needs is not there.
     #[error("{0}")]
     Missing(String),

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use model::bench::{BenchOptions, BenchResult};
-use model::Preset;
+use preset::Preset;
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d bench`.

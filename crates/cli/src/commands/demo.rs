@@ -10,7 +10,8 @@ use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
 use data::{OpenOptions, SynthConfig};
 use eval::EvaluationOptions;
-use model::{predict_run, PredictRun, Preset, RunPaths, Trainer};
+use model::{predict_run, PredictRun, RunPaths, Trainer};
+use preset::Preset;
 use report::{score_dataset, write_run_report, RunReportOptions};
 use std::path::PathBuf;
 

@@ -7,7 +7,8 @@ use crate::progress;
 use crate::training::train_to_end;
 use anyhow::{bail, Context, Result};
 use data::OpenOptions;
-use model::{preset_names, Preset, Trainer};
+use model::Trainer;
+use preset::{preset_names, Preset};
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d train`.
@@ -66,7 +67,7 @@ pub fn run(args: Args) -> Result<()> {
             let preset = Preset::resolve(&args.preset, args.config.as_deref(), &overrides)
                 .with_context(|| format!("presets: {}", preset_names().join(", ")))?;
             let options = args.data_args.apply(&OpenOptions::default());
-            if preset.model.cube == model::network::config::CubeMode::Subject {
+            if preset.model.cube == preset::model::CubeMode::Subject {
                 progress::locate_missing(data, &options)?;
             }
             Trainer::start(data, &options, preset, device, out, &frames, &mut loading)?

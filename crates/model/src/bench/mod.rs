@@ -5,7 +5,6 @@
 
 use crate::loss::{LossState, Losses};
 use crate::network::{Bkind3d, FramePair};
-use crate::preset::Preset;
 use crate::process;
 use crate::train::optim::{clip_grad_norm, Optimizer};
 use crate::train::setup::parameter_groups;
@@ -13,6 +12,7 @@ use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
 use geometry::nalgebra::{Point3, Vector3};
 use geometry::{intrinsics, Camera, Rig};
+use preset::Preset;
 use serde::Serialize;
 use std::time::Instant;
 use tch::{nn, Device, Kind, Tensor};

@@ -3,19 +3,19 @@
 //! units, the curriculum that switches the constraints on, and (ours, optional) the
 //! silhouette and forward-motion losses.
 
-pub mod config;
 pub mod forward;
 pub mod silhouette;
 pub mod ssim;
 
-use crate::loss::config::{LossConfig, VggInput};
 use crate::loss::forward::{forward_loss, ForwardAverages};
 use crate::loss::silhouette::silhouette_loss;
 use crate::loss::ssim::frame_pair_target;
 use crate::network::{Bkind3d, FramePair, TrainOutput};
 use crate::silhouette::PairSilhouettes;
-use crate::vgg16::{tap_index, Vgg16};
+use crate::vgg16::Vgg16;
 use crate::ModelError;
+use preset::loss::tap_index;
+use preset::loss::{LossConfig, VggInput};
 use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor};
 

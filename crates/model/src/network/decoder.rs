@@ -11,8 +11,8 @@
 //! one-channel map to VGG exactly as the authors' repeated map (`vgg16`).
 
 use crate::flops;
-use crate::network::config::{DecoderLayout, DecoderOrder};
 use crate::network::encoder::ConvBn;
+use preset::model::{DecoderLayout, DecoderOrder};
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 

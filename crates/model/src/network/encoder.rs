@@ -3,9 +3,9 @@
 //! conv building blocks the head and the reconstruction decoder share.
 
 use crate::flops;
-use crate::network::config::EncoderConfig;
 use crate::vgg16::{imagenet_normalize, vgg16_weights, BLOCK_STARTS, LAYERS, POOL_AFTER};
 use crate::ModelError;
+use preset::model::EncoderConfig;
 use tch::nn::{self, ModuleT};
 use tch::{Device, Tensor};
 

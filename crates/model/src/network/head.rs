@@ -8,8 +8,8 @@
 //! a fixed two-tap bilinear shift per axis, so that features and unprojection agree.
 
 use crate::flops;
-use crate::network::config::HeadKind;
 use crate::network::encoder::ConvBn;
+use preset::model::HeadKind;
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 

@@ -3,8 +3,8 @@
 //! `model.volume_side` or batch is a clear error instead of an allocation failure deep inside
 //! libtorch.
 
-use crate::network::config::ModelConfig;
 use crate::ModelError;
+use preset::model::ModelConfig;
 
 /// Bytes of the volumetric activations of one pass over `frame_sets` frame sets of `views`
 /// views: the unprojected `[M, V, C, B^3]` volumes, their aggregate, and the V2V's finest
@@ -51,7 +51,7 @@ pub fn check_fits(config: &ModelConfig, frame_sets: usize, views: usize) -> Resu
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::preset::Preset;
+    use preset::Preset;
 
     #[test]
     fn a_huge_cube_is_refused_and_the_presets_fit_their_estimate() {

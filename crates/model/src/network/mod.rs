@@ -2,7 +2,6 @@
 //! volumetric bottleneck (unprojection, view aggregation, V2V, soft-argmax), projection,
 //! keypoint drawings and the reconstruction decoder.
 
-pub mod config;
 pub mod decoder;
 pub mod edge_floor;
 pub mod encoder;
@@ -11,7 +10,6 @@ pub mod memory;
 mod recompute;
 pub mod v2v;
 
-use crate::network::config::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, ModelConfig};
 use crate::network::decoder::Decoder;
 use crate::network::edge_floor::raise_strongest_edges;
 use crate::network::encoder::Encoder;
@@ -24,6 +22,7 @@ use crate::volume::project::project_points;
 use crate::volume::softargmax::soft_argmax;
 use crate::volume::unproject::{aggregate_views, unproject, VoxelGrid};
 use crate::ModelError;
+use preset::model::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, ModelConfig};
 use tch::{nn, Tensor};
 
 /// A training batch: frames at t and t+k, `[N, V, 3, H, W]` floats in [0, 1], and the

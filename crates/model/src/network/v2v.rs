@@ -2,8 +2,8 @@
 //! transposed-convolution up, residual skip connections, 1x1x1 output to J channels.
 
 use crate::flops;
-use crate::network::config::{ConvInit, V2vConfig};
 use crate::network::encoder::{batch_norm_config, ConvBnOf};
+use preset::model::{ConvInit, V2vConfig};
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 

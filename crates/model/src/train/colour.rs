@@ -4,23 +4,8 @@
 //! while the subject's coat and the light change from sample to sample.
 
 use data::rng::Rng;
-use serde::{Deserialize, Serialize};
+use preset::train::ColourJitter;
 use tch::{Kind, Tensor};
-
-/// How far each colour property may be changed; every field 0 (the default, and what runs
-/// from before this option get) leaves the frames as they are.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ColourJitter {
-    /// Brightness factor drawn from [1 - b, 1 + b], multiplying every channel.
-    pub brightness: f64,
-    /// Contrast factor drawn from [1 - c, 1 + c], about mid-grey (0.5).
-    pub contrast: f64,
-    /// Saturation factor drawn from [1 - s, 1 + s], about each pixel's luma (BT.601).
-    pub saturation: f64,
-    /// Hue rotation about the grey axis drawn from [-h, h] turns (0.5: any hue).
-    pub hue: f64,
-}
 
 /// BT.601 luma weights of R, G and B.
 const LUMA: [f64; 3] = [0.299, 0.587, 0.114];
@@ -34,43 +19,23 @@ pub struct ColourChange {
     pub offset: [f64; 3],
 }
 
-impl ColourJitter {
-    /// Whether every range is 0 (frames unchanged).
-    pub fn is_off(&self) -> bool {
-        self.brightness == 0.0 && self.contrast == 0.0 && self.saturation == 0.0 && self.hue == 0.0
-    }
-
-    /// The problem with the ranges, if any: factors must stay positive, hue within half a turn.
-    pub fn problem(&self) -> Option<&'static str> {
-        let factor = |x: f64| (0.0..1.0).contains(&x);
-        if !(factor(self.brightness) && factor(self.contrast) && factor(self.saturation)) {
-            return Some(
-                "train.colour_jitter: brightness, contrast and saturation must be in [0, 1)",
+/// The changes of the `samples` samples of training step `step` (0-based) of a run seeded
+/// `seed` within the ranges of `jitter`: a function of (seed, step) alone, so a resumed run
+/// draws the same.
+pub fn draw(jitter: &ColourJitter, seed: u64, step: u64, samples: usize) -> Vec<ColourChange> {
+    let mut rng = Rng::new(seed).fork(COLOUR_STREAM).fork(step);
+    (0..samples)
+        .map(|_| {
+            let mut spread = |range: f64| rng.range(-range, range);
+            let (b, c, s, h) = (
+                1.0 + spread(jitter.brightness),
+                1.0 + spread(jitter.contrast),
+                1.0 + spread(jitter.saturation),
+                spread(jitter.hue),
             );
-        }
-        if !(0.0..=0.5).contains(&self.hue) {
-            return Some("train.colour_jitter.hue must be in [0, 0.5] (turns)");
-        }
-        None
-    }
-
-    /// The changes of the `samples` samples of training step `step` (0-based) of a run
-    /// seeded `seed`: a function of (seed, step) alone, so a resumed run draws the same.
-    pub fn draw(&self, seed: u64, step: u64, samples: usize) -> Vec<ColourChange> {
-        let mut rng = Rng::new(seed).fork(COLOUR_STREAM).fork(step);
-        (0..samples)
-            .map(|_| {
-                let mut spread = |range: f64| rng.range(-range, range);
-                let (b, c, s, h) = (
-                    1.0 + spread(self.brightness),
-                    1.0 + spread(self.contrast),
-                    1.0 + spread(self.saturation),
-                    spread(self.hue),
-                );
-                ColourChange::from_factors(b, c, s, h)
-            })
-            .collect()
-    }
+            ColourChange::from_factors(b, c, s, h)
+        })
+        .collect()
 }
 
 /// Sub-stream of the run's seed for colour changes (independent of the pair sampler's).
@@ -221,12 +186,12 @@ mod tests {
             saturation: 0.4,
             hue: 0.05,
         };
-        assert_eq!(jitter.draw(3, 17, 4), jitter.draw(3, 17, 4));
-        assert_ne!(jitter.draw(3, 17, 4), jitter.draw(3, 18, 4));
-        assert_ne!(jitter.draw(3, 17, 4), jitter.draw(4, 17, 4));
-        let changes = jitter.draw(3, 17, 4);
+        assert_eq!(draw(&jitter, 3, 17, 4), draw(&jitter, 3, 17, 4));
+        assert_ne!(draw(&jitter, 3, 17, 4), draw(&jitter, 3, 18, 4));
+        assert_ne!(draw(&jitter, 3, 17, 4), draw(&jitter, 4, 17, 4));
+        let changes = draw(&jitter, 3, 17, 4);
         assert_ne!(changes[0], changes[1]);
-        for change in jitter.draw(0, 5, 200) {
+        for change in draw(&jitter, 0, 5, 200) {
             // Grey stays grey; brightness moves it by at most 0.15, contrast scales that by
             // at most 1.2 about 0.5.
             let [r, g, b] = colour(&change, [0.5; 3]);
@@ -234,21 +199,9 @@ mod tests {
             assert!((0.5 - r).abs() <= 0.18 + 1e-9, "{r}");
         }
         let off = ColourJitter::default();
-        assert!(off.is_off() && off.problem().is_none());
-        assert!(off
-            .draw(0, 0, 3)
+        assert!(draw(&off, 0, 0, 3)
             .iter()
             .all(|c| close(colour(c, [0.6, 0.3, 0.2]), [0.6, 0.3, 0.2])));
-        let bad = ColourJitter {
-            hue: 0.7,
-            ..jitter.clone()
-        };
-        assert!(bad.problem().unwrap().contains("hue"));
-        let bad = ColourJitter {
-            brightness: 1.0,
-            ..jitter
-        };
-        assert!(bad.problem().unwrap().contains("brightness"));
     }
 
     #[test]

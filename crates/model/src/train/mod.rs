@@ -13,12 +13,12 @@ pub mod setup;
 pub mod zoom;
 
 use crate::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
-use crate::preset::Preset;
 use crate::ModelError;
 use curriculum::Curriculum;
 use data::OpenOptions;
 use metrics::{MetricsLog, StepMetrics};
 use optim::{clip_grad_norm, Optimizer};
+use preset::Preset;
 use run_dir::{RunConfig, RunPaths};
 use sampling::PairSampler;
 use setup::{Setup, TrainData};
@@ -64,7 +64,7 @@ pub enum TrainError {
     Write(#[from] files::WriteError),
     /// The preset or the run's `config.toml` is invalid.
     #[error(transparent)]
-    Preset(#[from] crate::preset::PresetError),
+    Preset(#[from] preset::PresetError),
     /// Training frames could not be decoded or stored.
     #[error(transparent)]
     Frames(#[from] crate::frames::BatchError),

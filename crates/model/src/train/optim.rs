@@ -2,7 +2,7 @@
 //! tensor ops (PyTorch's update rules), so that every buffer is ours to checkpoint, plus the
 //! global gradient-norm clip.
 
-use crate::preset::{OptimizerConfig, OptimizerKind};
+use preset::train::{OptimizerConfig, OptimizerKind};
 use tch::Tensor;
 
 /// One optimizer over a named group of trainable tensors.

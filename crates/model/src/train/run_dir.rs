@@ -3,8 +3,8 @@
 //! `checkpoints/latest`, `final.{safetensors,json}`, and what later commands add:
 //! `predictions/` and `report/`.
 
-use crate::preset::{Preset, PresetError};
 use data::{OpenOptions, Scene};
+use preset::{Preset, PresetError};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

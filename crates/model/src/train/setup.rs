@@ -12,13 +12,13 @@ use super::{colour, zoom};
 use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::frames::{pixels_tensor, FrameStore, StoreStatus};
 use crate::loss::{LossState, LossTerms, Losses};
-use crate::network::config::CubeMode;
 use crate::network::{Bkind3d, FramePair};
-use crate::preset::Preset;
 use crate::silhouette::{FrameOrigin, PairSilhouettes, Silhouettes};
 use crate::subject::{SubjectCube, SubjectVolumes};
 use data::window::Window;
 use data::{OpenOptions, Scene};
+use preset::model::CubeMode;
+use preset::Preset;
 use std::path::Path;
 use tch::{nn, Device, Tensor};
 
@@ -231,7 +231,7 @@ impl Setup {
         let mut frames_tk = pixels_tensor(&pixels_tk, views, size, self.device);
         let jitter = &train.colour_jitter;
         if !jitter.is_off() {
-            let changes = jitter.draw(train.seed, step, batch.len());
+            let changes = colour::draw(jitter, train.seed, step, batch.len());
             frames_t = colour::apply(&frames_t, &changes);
             frames_tk = colour::apply(&frames_tk, &changes);
         }

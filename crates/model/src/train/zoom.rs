@@ -24,11 +24,6 @@ pub fn factor(zoom_in: f64, seed: u64, step: u64) -> f64 {
         .range(1.0, 1.0 + zoom_in)
 }
 
-/// The problem with a zoom range, if any.
-pub fn problem(zoom_in: f64) -> Option<&'static str> {
-    (!(0.0..=1.0).contains(&zoom_in)).then_some("train.zoom_in must be in [0, 1]")
-}
-
 /// The side of the stored frames of a run zooming in up to `zoom_in`: the input size grown by
 /// the largest zoom, so that a shrunk cube's windows, resampled to the input size, keep as
 /// much detail as the unshrunk cube's (every batch is resampled, zoomed or not, so all are
@@ -200,7 +195,5 @@ mod tests {
         assert_eq!(stored_size(64, 0.0), 64);
         assert_eq!(stored_size(64, 0.25), 80);
         assert_eq!(stored_size(64, 0.3), 84);
-        assert!(problem(0.3).is_none());
-        assert!(problem(-0.1).is_some() && problem(1.5).is_some() && problem(f64::NAN).is_some());
     }
 }

@@ -4,8 +4,8 @@
 #![allow(dead_code)]
 
 use data::OpenOptions;
-use model::preset::Preset;
 use model::{predict_run, PredictRun, Predicted, Trainer};
+use preset::Preset;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use tch::Device;

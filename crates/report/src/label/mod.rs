@@ -131,7 +131,7 @@ pub enum LabelError {
     Format(#[from] pose::FormatError),
     /// The run folder could not be read.
     #[error(transparent)]
-    Run(#[from] model::PresetError),
+    Run(#[from] preset::PresetError),
     /// An output folder could not be made.
     #[error(transparent)]
     Write(#[from] files::WriteError),

@@ -96,7 +96,7 @@ fn through(input: &Tensor, grad: &Tensor, piece: impl FnOnce(&Tensor) -> Tensor)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::network::config::{ConvInit, V2vConfig};
+    use preset::model::{ConvInit, V2vConfig};
     use tch::{nn, Device};
 
     /// Gradients of every trainable variable of `vs`, by name.

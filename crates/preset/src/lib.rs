@@ -1,10 +1,28 @@
 //! Presets as data: named TOML files (`paper`, `cpu-small`, `cpu-room`, `smoke`, ...; one
 //! may extend another) embedded in the binary, merged with an optional user TOML file and
-//! `--set key.path=value` overrides, then resolved into typed configurations for the network,
-//! the losses and the training loop.
+//! `--set key.path=value` overrides, then resolved into typed configurations for the network
+//! ([`model`]), the losses ([`loss`]) and the training loop ([`train`]). Torch-free: a run's
+//! `config.toml` and every checkpoint hold a resolved preset, and the crates that only read
+//! run folders parse it without the network.
+//!
+//! ```
+//! // Resolve a preset with an override, and check what it says.
+//! let preset = preset::Preset::resolve("smoke", None, &["model.keypoints=5".into()]).unwrap();
+//! assert_eq!(preset.model.keypoints, 5);
+//! assert_eq!(preset.model.pairs(), 10);
+//! assert!(preset::preset_names().contains(&"paper"));
+//! ```
 
-use crate::loss::config::LossConfig;
-use crate::network::config::ModelConfig;
+#![warn(missing_docs)]
+
+pub mod loss;
+pub mod model;
+pub mod train;
+
+pub use loss::LossConfig;
+pub use model::ModelConfig;
+pub use train::TrainConfig;
+
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -30,7 +48,7 @@ pub enum PresetError {
         /// The embedded presets' names, comma-separated.
         known: String,
     },
-    /// A configuration file (a user TOML file, a run's `config.toml`) could not be read.
+    /// A user's configuration file could not be read.
     #[error("cannot read config file {path}: {source}")]
     Read {
         /// The file.
@@ -61,152 +79,21 @@ pub enum PresetError {
     /// The merged tables do not form a preset (a missing key, a value of the wrong type).
     #[error("invalid configuration: {0}")]
     Deserialize(toml::de::Error),
-    /// A preset or run configuration could not be written as TOML.
+    /// A preset could not be written as TOML.
     #[error("invalid configuration: {0}")]
     Serialize(toml::ser::Error),
     /// The network or loss configuration does not fit together.
     #[error(transparent)]
-    Model(#[from] crate::ModelError),
+    Model(#[from] ConfigError),
     /// A training setting out of range (no steps, no batch, a learning rate <= 0, ...).
     #[error("invalid configuration: {0}")]
     Invalid(String),
 }
 
-/// How far apart the two frames of a training pair are.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum FrameGap {
-    /// A fixed number of frames.
-    Frames(u32),
-    /// A duration, converted with the dataset's frame rate (rounded, at least 1 frame).
-    Seconds(f64),
-    /// The gap the dataset recommends (`frame_gap = "dataset"`).
-    Dataset,
-}
-
-impl FrameGap {
-    /// The gap in frames for a recording at `fps` frames per second whose dataset
-    /// recommends `dataset_gap` frames.
-    pub fn frames(&self, fps: f64, dataset_gap: usize) -> usize {
-        match *self {
-            FrameGap::Frames(frames) => frames as usize,
-            FrameGap::Seconds(seconds) => (seconds * fps).round() as usize,
-            FrameGap::Dataset => dataset_gap,
-        }
-        .max(1)
-    }
-}
-
-/// Which update rule an optimizer applies.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum OptimizerKind {
-    /// SGD with (heavy-ball) momentum and L2 weight decay, as PyTorch's `optim.SGD`.
-    Sgd,
-    /// Adam with L2 weight decay, as PyTorch's `optim.Adam`.
-    Adam,
-}
-
-/// One optimizer's hyper-parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OptimizerConfig {
-    /// The update rule.
-    pub kind: OptimizerKind,
-    /// Learning rate (> 0).
-    pub lr: f64,
-    /// SGD momentum (ignored by Adam).
-    pub momentum: f64,
-    /// L2 weight decay, added to the gradient as `weight_decay * parameter`.
-    pub weight_decay: f64,
-    /// Adam's (beta1, beta2) (ignored by SGD).
-    pub betas: [f64; 2],
-    /// Adam's epsilon (ignored by SGD).
-    pub eps: f64,
-}
-
-/// `train.clip_edges` of a configuration that does not name it: what every run did before
-/// the option existed.
-fn clip_edges_before() -> bool {
-    true
-}
-
-/// An optional number written as the number or as the string `"none"` (TOML has no null,
-/// and an option every preset names can be changed with `--set`).
-mod none_or_number {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    #[derive(Deserialize)]
-    #[serde(untagged)]
-    enum Written {
-        Number(f64),
-        Word(String),
-    }
-
-    pub fn serialize<S: Serializer>(value: &Option<f64>, out: S) -> Result<S::Ok, S::Error> {
-        match value {
-            Some(number) => out.serialize_f64(*number),
-            None => out.serialize_str("none"),
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(input: D) -> Result<Option<f64>, D::Error> {
-        match Written::deserialize(input)? {
-            Written::Number(number) => Ok(Some(number)),
-            Written::Word(word) if word == "none" => Ok(None),
-            Written::Word(word) => Err(serde::de::Error::custom(format!(
-                "expected a number or \"none\", found \"{word}\""
-            ))),
-        }
-    }
-}
-
-/// Hyper-parameters of the training loop.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrainConfig {
-    /// Seeds weight initialization and pair sampling.
-    pub seed: u64,
-    /// Total optimizer steps.
-    pub steps: u64,
-    /// Multi-view samples (frame pairs) per step.
-    pub batch_size: usize,
-    /// Distance between the frames t and t+k of a pair.
-    pub frame_gap: FrameGap,
-    /// Separation and length losses start after this many epochs (epoch = one pass over
-    /// the training pairs).
-    pub constraints_after_epochs: f64,
-    /// Largest total gradient L2 norm; larger gradients are scaled down to it.
-    pub grad_clip: f64,
-    /// Whether the edge weights' gradients count in the clipped norm (and are scaled with
-    /// it). The authors clip the network alone (`false`); runs from before this option
-    /// clipped both.
-    #[serde(default = "clip_edges_before")]
-    pub clip_edges: bool,
-    /// Floor, as a raw weight, under each keypoint's strongest edge, restored after every
-    /// edge update: when all the edges of a keypoint have faded below it, its strongest one
-    /// is raised back to it, so the keypoint stays drawn in the bottleneck and the
-    /// reconstruction keeps pulling it (ours, not the paper's). `"none"` (written so in the
-    /// TOML, and what runs from before this option get): no floor, as in the paper.
-    #[serde(default, with = "none_or_number")]
-    pub strongest_edge_floor: Option<f64>,
-    /// A checkpoint every this many steps (and always at the end).
-    pub checkpoint_every: u64,
-    /// Optimizer of the network weights.
-    pub optimizer: OptimizerConfig,
-    /// Optimizer of the learned edge weights (the "edges" sub-path).
-    pub edge_optimizer: OptimizerConfig,
-    /// Colour augmentation of the training pairs (ours, not the paper's; all 0: off, and
-    /// what runs from before this option get).
-    #[serde(default)]
-    pub colour_jitter: crate::train::colour::ColourJitter,
-    /// Zoom augmentation (ours, not the paper's; `model.cube = "subject"` only): at each step
-    /// the subject's cube shrinks by a factor drawn from [1, 1 + `zoom_in`], so the subject
-    /// looks larger in the cube and the views. 0 (the default, and what runs from before this
-    /// option get): off.
-    #[serde(default)]
-    pub zoom_in: f64,
-}
+/// A network or loss configuration whose values do not fit together (the message says which).
+#[derive(Debug, thiserror::Error)]
+#[error("invalid model configuration: {0}")]
+pub struct ConfigError(pub String);
 
 /// A fully resolved configuration: everything a run needs besides the data.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -287,7 +174,7 @@ impl Preset {
         self.loss.validate()?;
         let t = &self.train;
         let colour = t.colour_jitter.problem();
-        let zoom = crate::train::zoom::problem(t.zoom_in);
+        let zoom = train::zoom_problem(t.zoom_in);
         let problems = [
             (t.steps == 0, "train.steps must be > 0"),
             (t.batch_size == 0, "train.batch_size must be > 0"),
@@ -311,7 +198,7 @@ impl Preset {
             (colour.is_some(), colour.unwrap_or_default()),
             (zoom.is_some(), zoom.unwrap_or_default()),
             (
-                t.zoom_in > 0.0 && self.model.cube != crate::network::config::CubeMode::Subject,
+                t.zoom_in > 0.0 && self.model.cube != model::CubeMode::Subject,
                 "train.zoom_in needs model.cube = \"subject\" (it shrinks the subject's cube)",
             ),
         ];
@@ -414,6 +301,7 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), Prese
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::train::{FrameGap, OptimizerKind};
 
     #[test]
     fn every_embedded_preset_resolves() {
@@ -630,12 +518,9 @@ mod tests {
             assert_eq!(variant.train, small.train, "{name}");
         }
         let room = Preset::resolve("cpu-room", None, &[]).unwrap();
-        assert_eq!(room.model.cube, crate::network::config::CubeMode::Room);
+        assert_eq!(room.model.cube, crate::model::CubeMode::Room);
         let subject = Preset::resolve("cpu-subject", None, &[]).unwrap();
-        assert_eq!(
-            subject.model.cube,
-            crate::network::config::CubeMode::Subject
-        );
+        assert_eq!(subject.model.cube, crate::model::CubeMode::Subject);
         let own: toml::Table = preset_text("cpu-subject").unwrap().parse().unwrap();
         assert_eq!(own["extends"].as_str(), Some("cpu-room"));
         let seeded = Preset::resolve("cpu-subject", None, &["train.seed=4".into()]).unwrap();

@@ -1,7 +1,7 @@
 //! Configuration of the losses: the `[loss]` table of a preset.
 
-use crate::network::config::positive;
-use crate::ModelError;
+use crate::model::positive;
+use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// How the structure maps enter the perceptual loss's VGG16.
@@ -58,15 +58,15 @@ pub struct LossConfig {
 
 impl LossConfig {
     /// Checks layers and weights pair up and the numbers make sense.
-    pub fn validate(&self) -> Result<(), ModelError> {
-        let bad = |m: String| Err(ModelError::Config(m));
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError(m));
         if self.perceptual_layers.len() != self.perceptual_weights.len() {
             return bad("perceptual_layers and perceptual_weights differ in length".into());
         }
         if let Some(l) = self
             .perceptual_layers
             .iter()
-            .find(|l| crate::vgg16::tap_index(l).is_none())
+            .find(|l| tap_index(l).is_none())
         {
             return bad(format!("unknown perceptual layer '{l}'"));
         }
@@ -89,4 +89,25 @@ impl LossConfig {
         }
         Ok(())
     }
+}
+
+/// The VGG16 features a perceptual loss may read (`perceptual_layers`), each with the index of
+/// the convolution (of VGG16's 13, conv1_1 .. conv5_3) whose ReLU it is.
+pub const PERCEPTUAL_TAPS: [(&str, usize); 8] = [
+    ("relu1_2", 1),
+    ("relu2_2", 3),
+    ("relu3_2", 5),
+    ("relu3_3", 6),
+    ("relu4_2", 8),
+    ("relu4_3", 9),
+    ("relu5_2", 11),
+    ("relu5_3", 12),
+];
+
+/// Index of the conv layer a tap name reads, `None` for an unknown name.
+pub fn tap_index(name: &str) -> Option<usize> {
+    PERCEPTUAL_TAPS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|&(_, i)| i)
 }

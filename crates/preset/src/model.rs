@@ -1,6 +1,6 @@
 //! Configuration of the network: the `[model]` table of a preset.
 
-use crate::ModelError;
+use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 
 /// Appearance encoder Phi. All produce a feature pyramid at strides 4, 8, 16, 32.
@@ -243,8 +243,8 @@ pub const DECODER_BLOCKS: usize = 5;
 
 impl ModelConfig {
     /// Checks the sizes fit together.
-    pub fn validate(&self) -> Result<(), ModelError> {
-        let bad = |m: String| Err(ModelError::Config(m));
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError(m));
         if self.input_size == 0 || !self.input_size.is_multiple_of(32) {
             return bad(format!(
                 "input_size {} is not a positive multiple of 32",
