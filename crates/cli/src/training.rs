@@ -4,8 +4,8 @@
 use crate::interrupt::{stop_flag, Interrupted};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use model::train::metrics::StepMetrics;
 use model::{RunEnd, Trainer};
+use run::StepMetrics;
 use std::time::Instant;
 
 /// Trains to the planned total with a progress bar. On the first SIGINT / SIGTERM it saves

@@ -342,23 +342,18 @@ pub fn load(path: &Path) -> Result<Checkpoint, CheckpointError> {
     })
 }
 
-/// Records `sidecar` (a path inside `checkpoints`) as the latest checkpoint.
+/// Records `sidecar` (a path inside `checkpoints`) as the latest checkpoint (the run folder's
+/// marker, `run::paths::mark_latest`).
 pub fn set_latest(checkpoints: &Path, sidecar: &Path) -> Result<(), CheckpointError> {
-    let name = sidecar
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    write_atomic(&checkpoints.join("latest"), format!("{name}\n").as_bytes())
+    Ok(run::paths::mark_latest(checkpoints, sidecar)?)
 }
 
-/// The sidecar path recorded in `<checkpoints>/latest`.
+/// The sidecar path recorded in `<checkpoints>/latest` (`run::paths::latest_sidecar`).
 pub fn latest(checkpoints: &Path) -> Result<PathBuf, CheckpointError> {
-    let marker = checkpoints.join("latest");
-    let name = std::fs::read_to_string(&marker).map_err(|source| CheckpointError::Missing {
-        path: marker.clone(),
+    run::paths::latest_sidecar(checkpoints).map_err(|source| CheckpointError::Missing {
+        path: checkpoints.join(run::paths::LATEST),
         source,
-    })?;
-    Ok(checkpoints.join(name.trim()))
+    })
 }
 
 /// Checks that the checkpoint was written by the network `model` describes (a preset edited

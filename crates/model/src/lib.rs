@@ -55,7 +55,6 @@ pub use predict::{PredictError, Predictor};
 pub use predictions::{
     predict_run, write_predictions_as, Manifest, PredictRun, Predicted, SessionPrediction,
 };
-pub use train::run_dir::{RunConfig, RunPaths};
 pub use train::{RunEnd, TrainError, Trainer};
 
 /// Why the model cannot run on the given configuration, cameras or weights.

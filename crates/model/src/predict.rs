@@ -6,12 +6,12 @@ use crate::checkpoint::{self, CheckpointError};
 use crate::frames::{frame_set_tensor, BatchError};
 use crate::network::Bkind3d;
 use crate::subject::SubjectCube;
-use crate::train::run_dir::{RunConfig, RunPaths};
 use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
 use data::{Dataset, OpenOptions};
 use preset::model::CubeMode;
-use preset::{Preset, PresetError};
+use preset::Preset;
+use run::{RunConfig, RunConfigError, RunPaths};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use tch::{nn, Device, Kind, Tensor};
@@ -19,9 +19,9 @@ use tch::{nn, Device, Kind, Tensor};
 /// Why keypoints could not be predicted.
 #[derive(Debug, thiserror::Error)]
 pub enum PredictError {
-    /// The run's `config.toml` could not be read or holds an invalid preset.
+    /// The run's `config.toml` could not be read or holds no run configuration.
     #[error(transparent)]
-    Preset(#[from] PresetError),
+    Run(#[from] RunConfigError),
     /// The run's weights could not be read, or were written by another network.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),

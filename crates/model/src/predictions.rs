@@ -24,6 +24,7 @@
 use crate::predict::{PredictError, Predictor};
 use data::{Dataset, Session};
 use pose::{KeypointArchive, LearnedSkeleton, Pose3d, PoseSequence};
+use run::{RunData, RunPaths};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -449,23 +450,16 @@ pub fn predict_run_as(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Predicted, PredictError> {
     let predictor = Predictor::load(&request.run, device)?;
-    let data = request
-        .data
-        .clone()
-        .unwrap_or_else(|| predictor.trained_on.clone());
-    let options = request
-        .data_options
-        .clone()
-        .unwrap_or_else(|| predictor.data_options.clone());
-    let mut dataset = Dataset::open_with(&data, &options)?;
-    let mut warnings = std::mem::take(&mut dataset.warnings);
-    if let Some(scene) = &predictor.scene {
-        warnings.extend(crate::train::inputs::keep_run_scene(
-            &mut dataset,
-            scene,
-            &options,
-        ));
-    }
+    let source = RunData {
+        path: request.data.as_deref().unwrap_or(&predictor.trained_on),
+        options: request
+            .data_options
+            .as_ref()
+            .unwrap_or(&predictor.data_options),
+        scene: predictor.scene.as_ref(),
+    };
+    let mut dataset = source.open()?;
+    let warnings = std::mem::take(&mut dataset.warnings);
     let views = Predictor::views(&dataset, request.cameras.as_deref())?;
     let cameras: Vec<String> = views
         .iter()
@@ -475,7 +469,7 @@ pub fn predict_run_as(
     let out = request
         .out
         .clone()
-        .unwrap_or_else(|| crate::RunPaths::new(&request.run).predictions);
+        .unwrap_or_else(|| RunPaths::new(&request.run).predictions);
     let sessions = write_predictions_as(
         &predictor,
         &request.run,

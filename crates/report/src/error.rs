@@ -23,7 +23,7 @@ pub enum ReportError {
     },
     /// The run folder could not be read.
     #[error(transparent)]
-    Run(#[from] preset::PresetError),
+    Run(#[from] run::RunConfigError),
     /// Something the scoring or the report needs is not there.
     #[error("{0}")]
     Missing(String),

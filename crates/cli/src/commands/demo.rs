@@ -10,9 +10,10 @@ use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
 use data::{OpenOptions, SynthConfig};
 use eval::EvaluationOptions;
-use model::{predict_run, PredictRun, RunPaths, Trainer};
+use model::{predict_run, PredictRun, Trainer};
 use preset::Preset;
 use report::{score_dataset, write_run_report, RunReportOptions};
+use run::RunPaths;
 use std::path::PathBuf;
 
 /// Steps timed before the duration estimate (the first one also warms libtorch up).

@@ -7,7 +7,8 @@ use crate::progress;
 use anyhow::{bail, Context, Result};
 use eval::input::{read_prediction, read_truth};
 use eval::{evaluate, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
-use model::{predict_run, PredictRun, RunConfig};
+use model::{predict_run, PredictRun};
+use run::RunConfig;
 use std::path::PathBuf;
 
 /// Which regressor maps the predicted keypoints to the ground-truth joints.

@@ -7,8 +7,8 @@ use crate::args::DataArgs;
 use crate::interrupt::{self, Interrupted};
 use crate::progress;
 use anyhow::Result;
-use model::RunConfig;
 use report::label::{label_run, LabelError, LabelRun, LabelStyle};
+use run::RunConfig;
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d label`.

@@ -8,7 +8,8 @@ use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::Result;
 use model::predictions::{predict_run_as, Format, Outputs};
-use model::{PredictRun, RunConfig};
+use model::PredictRun;
+use run::RunConfig;
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d predict`.

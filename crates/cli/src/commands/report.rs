@@ -4,8 +4,8 @@
 
 use crate::args::DataArgs;
 use anyhow::Result;
-use model::RunConfig;
 use report::{write_run_report, RunReportOptions};
+use run::RunConfig;
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d report`.

@@ -1,4 +1,4 @@
-//! The data side of a training run: the dataset opened and checked, the run's scene kept,
+//! The data side of a training run: the dataset opened (the run's scene kept) and checked,
 //! the pairs planned on the recording's clock, the frames they use stored on disk, and the
 //! cameras of each batch (one rig per calibration for the room cube, or a cube on the
 //! subject's track per pair).
@@ -8,43 +8,10 @@ use super::TrainError;
 use crate::frames::{frame_set_tensor, FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
 use crate::subject::{SubjectCube, SubjectVolumes};
 use crate::volume::cameras::CameraTensors;
-use data::{Dataset, OpenOptions, Scene};
+use data::Dataset;
+use run::RunData;
 use std::path::{Path, PathBuf};
 use tch::Device;
-
-/// Puts the run's scene in place of the one `dataset` derived (a run keeps its cube), unless
-/// `options` set the cube explicitly; returns a warning naming both when they differ.
-pub fn keep_run_scene(dataset: &mut Dataset, run: &Scene, options: &OpenOptions) -> Option<String> {
-    if dataset.scene == *run {
-        return None;
-    }
-    let explicit = options.cube_side.is_some() || options.cube_centre.is_some();
-    let describe = |s: &Scene| {
-        format!(
-            "cube centre {:?}, side {}, {} fps, gap {} s",
-            s.cube_centre, s.cube_side, s.fps, s.frame_gap_s
-        )
-    };
-    let warning = if explicit {
-        format!(
-            "{}: the cube options given ({}) replace the run's scene ({})",
-            dataset.root.display(),
-            describe(&dataset.scene),
-            describe(run)
-        )
-    } else {
-        let message = format!(
-            "{}: the dataset's scene ({}) differs from the run's ({}); using the run's \
-             (give --cube-centre / --cube-side to choose another)",
-            dataset.root.display(),
-            describe(&dataset.scene),
-            describe(run)
-        );
-        dataset.scene = run.clone();
-        message
-    };
-    Some(warning)
-}
 
 /// Per training session, the frames `t` that start a pair: those whose partner, `gap` frames
 /// of the recording's own clock later, was recorded in every view (the recording may hold
@@ -174,18 +141,16 @@ const RESIZE_RULE: u32 = 1;
 /// Cameras a dataset needs for 3D keypoint discovery.
 pub const MIN_VIEWS: usize = 2;
 
-/// Opens the dataset at `data` and checks that its training sessions
+/// Opens the dataset of `source` (the run's scene kept) and checks that its training sessions
 /// ([`Dataset::train_indices`]: the split's, or all) can train together: at least
 /// [`MIN_VIEWS`] cameras, the same number in every session, and a training session. Returns
 /// the dataset and the indices of its training sessions.
-pub fn open_checked(
-    data: &Path,
-    options: &OpenOptions,
-) -> Result<(Dataset, Vec<usize>), TrainError> {
+pub fn open_checked(source: &RunData) -> Result<(Dataset, Vec<usize>), TrainError> {
+    let data = source.path;
     let input = |e: String| TrainError::Input(format!("dataset {}: {e}", data.display()));
-    let dataset = Dataset::open_with(data, options).map_err(|source| TrainError::Data {
+    let dataset = source.open().map_err(|error| TrainError::Data {
         dataset: data.to_path_buf(),
-        source: Box::new(source),
+        source: Box::new(error),
     })?;
     let sessions = dataset.train_indices();
     let Some(&first) = sessions.first() else {

@@ -5,9 +5,7 @@
 pub mod colour;
 pub mod curriculum;
 pub mod inputs;
-pub mod metrics;
 pub mod optim;
-pub mod run_dir;
 pub mod sampling;
 pub mod setup;
 pub mod zoom;
@@ -16,12 +14,11 @@ use crate::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSI
 use crate::ModelError;
 use curriculum::Curriculum;
 use data::OpenOptions;
-use metrics::{MetricsLog, StepMetrics};
 use optim::{clip_grad_norm, Optimizer};
 use preset::Preset;
-use run_dir::{RunConfig, RunPaths};
+use run::{MetricsLog, RunConfig, RunData, RunPaths, StepMetrics};
 use sampling::PairSampler;
-use setup::{Setup, TrainData};
+use setup::Setup;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -62,9 +59,9 @@ pub enum TrainError {
     /// A run file (`config.toml`) could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),
-    /// The preset or the run's `config.toml` is invalid.
+    /// The run's `config.toml` could not be read, or written as TOML.
     #[error(transparent)]
-    Preset(#[from] preset::PresetError),
+    Run(#[from] run::RunConfigError),
     /// Training frames could not be decoded or stored.
     #[error(transparent)]
     Frames(#[from] crate::frames::BatchError),
@@ -130,7 +127,7 @@ impl Trainer {
                 run.display()
             )));
         }
-        let source = TrainData {
+        let source = RunData {
             path: data,
             options,
             scene: None,
@@ -404,12 +401,13 @@ fn setup_of(
         check_total(steps, done, run)?;
         preset.train.steps = steps;
     }
-    let source = TrainData {
-        path: &config.data,
-        options: &config.data_options,
-        scene: config.scene.as_ref(),
-    };
-    Setup::new(&source, preset, device, frames_dir, progress)
+    Setup::new(
+        &config.dataset(None, None),
+        preset,
+        device,
+        frames_dir,
+        progress,
+    )
 }
 
 /// Checks a new planned total of steps for a run that has done `done`.

@@ -3,9 +3,7 @@
 //! calibrations), the training frames, the network with its var-store, the losses, the
 //! running edge-length averages and the backgrounds of the silhouette loss.
 
-use super::inputs::{
-    keep_run_scene, open_checked, open_frames, plan_pairs, session_cameras, Volumes,
-};
+use super::inputs::{open_checked, open_frames, plan_pairs, session_cameras, Volumes};
 use super::sampling::{Pair, PairSampler};
 use super::TrainError;
 use super::{colour, zoom};
@@ -16,9 +14,10 @@ use crate::network::{Bkind3d, FramePair};
 use crate::silhouette::{FrameOrigin, PairSilhouettes, Silhouettes};
 use crate::subject::{SubjectCube, SubjectVolumes};
 use data::window::Window;
-use data::{OpenOptions, Scene};
+use data::Scene;
 use preset::model::CubeMode;
 use preset::Preset;
+use run::RunData;
 use std::path::Path;
 use tch::{nn, Device, Tensor};
 
@@ -27,18 +26,6 @@ pub type NamedTensors = Vec<(String, Tensor)>;
 
 /// Var-store sub-path of the learned edge weights (they have their own optimizer).
 pub const EDGES_PATH: &str = "edges";
-
-/// The data a run trains on: the dataset folder, how to open it, and the scene the run keeps
-/// (`None` for a new run: the dataset's own).
-#[derive(Clone, Copy, Debug)]
-pub struct TrainData<'a> {
-    /// The dataset folder.
-    pub path: &'a Path,
-    /// How to open it.
-    pub options: &'a OpenOptions,
-    /// The run's scene, which replaces the one the dataset derives.
-    pub scene: Option<&'a Scene>,
-}
 
 /// The network, data and loss state of a training run.
 pub struct Setup {
@@ -79,19 +66,15 @@ impl Setup {
     /// the on-disk store of its training frames under `frames_dir`, pairs the frames, and
     /// builds the network initialized from the preset's seed.
     pub fn new(
-        source: &TrainData,
+        source: &RunData,
         preset: Preset,
         device: Device,
         frames_dir: &Path,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Setup, TrainError> {
         let size = preset.model.input_size;
-        let options = source.options;
-        let (mut dataset, sessions) = open_checked(source.path, options)?;
-        let mut warnings = std::mem::take(&mut dataset.warnings);
-        if let Some(scene) = source.scene {
-            warnings.extend(keep_run_scene(&mut dataset, scene, options));
-        }
+        let (mut dataset, sessions) = open_checked(source)?;
+        let warnings = std::mem::take(&mut dataset.warnings);
         let views = dataset.sessions[sessions[0]].rig.len();
         crate::network::memory::check_fits(&preset.model, 2 * preset.train.batch_size, views)?;
         let volumes = match preset.model.cube {

@@ -114,10 +114,7 @@ pub fn train_and_predict_subject(
 
 /// Every step's total loss is its reconstruction plus `weight` times its silhouette term
 /// (no other term active yet), and that term is a finite, non-negative number.
-pub fn assert_total_is_recon_plus_silhouette(
-    seen: &[model::train::metrics::StepMetrics],
-    weight: f64,
-) {
+pub fn assert_total_is_recon_plus_silhouette(seen: &[run::StepMetrics], weight: f64) {
     for m in seen {
         assert!(m.silhouette.is_finite() && m.silhouette >= 0.0, "{m:?}");
         let recon_and_silhouette = m.recon + weight * m.silhouette;

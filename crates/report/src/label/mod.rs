@@ -33,7 +33,8 @@ use geometry::pixel::rescale_pixel;
 use geometry::Camera;
 use image::RgbImage;
 use input::SessionKeypoints;
-use model::{Manifest, RunConfig, RunPaths};
+use model::Manifest;
+use run::{RunConfig, RunPaths};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
@@ -131,7 +132,7 @@ pub enum LabelError {
     Format(#[from] pose::FormatError),
     /// The run folder could not be read.
     #[error(transparent)]
-    Run(#[from] preset::PresetError),
+    Run(#[from] run::RunConfigError),
     /// An output folder could not be made.
     #[error(transparent)]
     Write(#[from] files::WriteError),
@@ -698,21 +699,10 @@ pub fn label_run(
     let data_root = request
         .data
         .clone()
-        .or_else(|| Manifest::read(&predictions).ok().map(|m| m.data))
-        .unwrap_or_else(|| config.data.clone());
-    let data_options = request
-        .data_options
-        .clone()
-        .unwrap_or_else(|| config.data_options.clone());
-    let mut dataset = Dataset::open_with(&data_root, &data_options)?;
-    let mut notes = std::mem::take(&mut dataset.warnings);
-    if let Some(scene) = &config.scene {
-        notes.extend(model::train::inputs::keep_run_scene(
-            &mut dataset,
-            scene,
-            &data_options,
-        ));
-    }
+        .or_else(|| Manifest::read(&predictions).ok().map(|m| m.data));
+    let source = config.dataset(data_root.as_deref(), request.data_options.as_ref());
+    let mut dataset = source.open()?;
+    let notes = std::mem::take(&mut dataset.warnings);
     announce(&notes);
     let out = request
         .out

@@ -11,9 +11,9 @@ use crate::page::{write_report, ReportInput, WrittenReport};
 use crate::score::score_dataset;
 use data::{Dataset, OpenOptions};
 use eval::{EvaluationOptions, PoseSequence};
-use model::train::metrics::{self, StepMetrics};
-use model::{Manifest, RunConfig, RunPaths};
+use model::Manifest;
 use pose::KeypointArchive;
+use run::{metrics, RunConfig, RunPaths, StepMetrics};
 use std::path::{Path, PathBuf};
 
 /// What to report and where.
@@ -69,7 +69,8 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
         .predictions
         .clone()
         .unwrap_or_else(|| paths.predictions.clone());
-    let data_root = options.data.clone().unwrap_or_else(|| config.data.clone());
+    let source = config.dataset(options.data.as_deref(), options.data_options.as_ref());
+    let data_root = source.path;
     let mut input = ReportInput {
         title: format!("bkind3d report: {}", run.display()),
         facts: vec![
@@ -82,19 +83,9 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
     };
     let steps = loss_curves(&paths.metrics, &mut input);
     input.facts.push(("steps logged".into(), steps.to_string()));
-    let data_options = options
-        .data_options
-        .clone()
-        .unwrap_or_else(|| config.data_options.clone());
-    match Dataset::open_with(&data_root, &data_options) {
+    match source.open() {
         Ok(mut dataset) => {
-            if let Some(scene) = &config.scene {
-                input.notes.extend(model::train::inputs::keep_run_scene(
-                    &mut dataset,
-                    scene,
-                    &data_options,
-                ));
-            }
+            input.notes.append(&mut dataset.warnings);
             add_predictions(&dataset, &predictions, run, options, &out, &mut input)?
         }
         Err(e) => input.notes.push(format!(

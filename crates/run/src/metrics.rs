@@ -11,7 +11,7 @@ pub struct StepMetrics {
     pub step: u64,
     /// Epochs completed at the start of the step (fractional).
     pub epoch: f64,
-    /// The minimized loss (`crate::loss::LossTerms::total`).
+    /// The minimized loss (`model::loss::LossTerms::total`).
     pub total: f64,
     /// Reconstruction loss: perceptual + pixel.
     pub recon: f64,

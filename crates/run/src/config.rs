@@ -1,0 +1,68 @@
+//! A run's `config.toml`: the dataset, how it was opened, the scene the run trained in and the
+//! resolved preset, written when training starts and read by every later command.
+
+use crate::RunPaths;
+use data::{OpenOptions, Scene};
+use preset::Preset;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Why a run's `config.toml` could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum RunConfigError {
+    /// The file could not be read.
+    #[error("cannot read config file {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not TOML, or not a run configuration.
+    #[error("invalid TOML in {}: {source}", path.display())]
+    Toml {
+        /// The file.
+        path: PathBuf,
+        /// The TOML error.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// The configuration could not be written as TOML.
+    #[error("invalid configuration: {0}")]
+    Serialize(toml::ser::Error),
+}
+
+/// What `config.toml` holds.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// The dataset the run was trained on.
+    pub data: PathBuf,
+    /// How that dataset was opened (layout, frame steps, ...).
+    #[serde(default)]
+    pub data_options: OpenOptions,
+    /// The scene the run trained in: the cube (centre, side), units, frame rate and frame
+    /// gap. Prediction uses it (not the scene a dataset derives when reopened); absent in runs
+    /// made before bkind3d kept it.
+    #[serde(default)]
+    pub scene: Option<Scene>,
+    /// The resolved preset.
+    pub preset: Preset,
+}
+
+impl RunConfig {
+    /// Reads `config.toml` of the run at `root`.
+    pub fn read(root: &Path) -> Result<RunConfig, RunConfigError> {
+        let path = RunPaths::new(root).config;
+        let text = std::fs::read_to_string(&path).map_err(|source| RunConfigError::Read {
+            path: path.clone(),
+            source,
+        })?;
+        toml::from_str(&text).map_err(|source| RunConfigError::Toml { path, source })
+    }
+
+    /// The TOML text of `config.toml`.
+    pub fn to_toml(&self) -> Result<String, RunConfigError> {
+        toml::to_string_pretty(self).map_err(RunConfigError::Serialize)
+    }
+}
