@@ -1,8 +1,9 @@
 //! Finds the per-session files `evaluate` is pointed at: folders holding `<session>.csv`
-//! (ground truth) or `<session>.npz` / `<session>.csv` (predictions), or the files themselves
-//! (the session is the file stem).
+//! (ground truth) or the files a predictions folder is read from (`predictions::READ_EXTENSIONS`:
+//! `<session>.npz`, else `<session>.csv`), or the files themselves (the session is the file
+//! stem).
 
-use pose::{read_keypoint_archive, read_pose_csv, FormatError, PoseSequence};
+use pose::{read_pose_csv, FormatError, PoseSequence};
 use std::path::{Path, PathBuf};
 
 /// A session file that cannot be found or read.
@@ -97,12 +98,10 @@ pub fn read_truth(paths: &[PathBuf], session: &str) -> Result<PoseSequence, Inpu
 }
 
 /// Reads the prediction of `session`: a keypoint `.npz` (preferred when both exist in one
-/// folder: full precision) or a pose CSV (anipose pose-3d or ground-truth layout).
+/// folder: full precision) or a pose CSV (anipose pose-3d or ground-truth layout), as
+/// `predictions::read_poses` reads them.
 pub fn read_prediction(paths: &[PathBuf], session: &str) -> Result<PoseSequence, InputError> {
-    let file = find_session_file(paths, session, &["npz", "csv"], "prediction")?;
-    if file.extension().is_some_and(|e| e == "npz") {
-        Ok(read_keypoint_archive(&file)?.keypoints)
-    } else {
-        Ok(read_pose_csv(&file)?)
-    }
+    let extensions = predictions::READ_EXTENSIONS;
+    let file = find_session_file(paths, session, &extensions, "prediction")?;
+    Ok(predictions::read_poses(&file)?)
 }

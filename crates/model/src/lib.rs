@@ -6,7 +6,8 @@
 //! frames -> [`network`] encoder and geometry head (heatmaps) -> [`volume`] unprojection into
 //! the cube, softmax over views -> V2V -> 3D soft-argmax (keypoints) -> projection -> edge maps
 //! -> reconstruction decoder -> [`loss`] (perceptual + pixel, separation, length) -> [`train`].
-//! [`predict`] runs the first half on every frame of a session and writes the predictions.
+//! [`predict`] runs the first half on every frame of a session and hands the keypoints to the
+//! predictions folder's writer (the `predictions` crate).
 //!
 //! Shape letters used in every tensor's doc comment:
 //!
@@ -42,7 +43,6 @@ pub mod frames;
 pub mod loss;
 pub mod network;
 pub mod predict;
-pub mod predictions;
 pub mod process;
 pub mod silhouette;
 pub mod subject;
@@ -51,10 +51,8 @@ pub mod vgg16;
 pub mod volume;
 
 pub use network::Bkind3d;
+pub use predict::dataset::{predict_run, write_predictions_as, PredictRun, Predicted};
 pub use predict::{PredictError, Predictor};
-pub use predictions::{
-    predict_run, write_predictions_as, Manifest, PredictRun, Predicted, SessionPrediction,
-};
 pub use train::{RunEnd, TrainError, Trainer};
 
 /// Why the model cannot run on the given configuration, cameras or weights.

@@ -122,7 +122,7 @@ pub fn run(args: Args) -> Result<()> {
                 data_options: Some(args.data_args.apply(&config.data_options)),
                 cameras: None,
                 out: None,
-                batch_size: model::predictions::BATCH,
+                batch_size: model::predict::dataset::BATCH,
                 stop: Some(crate::interrupt::stop_flag()),
             };
             let predicted = predict_run(

@@ -1,5 +1,5 @@
 //! `bkind3d predict`: 3D keypoints for every frame of every session of a dataset with a
-//! trained run, from all or some of the cameras (`model::predictions::predict_run_as`): per
+//! trained run, from all or some of the cameras (`model::predict::dataset::predict_run_as`): per
 //! session the `--format`s asked for (by default an anipose pose-3d CSV and an `.npz`; also an
 //! NWB file with ndx-pose, a DeepLabCut-3D CSV), the discovered `skeleton.toml` and a
 //! `manifest.toml`.
@@ -7,8 +7,9 @@
 use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::Result;
-use model::predictions::{predict_run_as, Format, Outputs};
+use model::predict::dataset::{predict_run_as, Outputs, BATCH};
 use model::PredictRun;
+use predictions::Format;
 use run::RunConfig;
 use std::path::PathBuf;
 
@@ -52,7 +53,7 @@ pub fn run(args: Args) -> Result<()> {
         data_options: Some(args.data_args.apply(&config.data_options)),
         cameras: args.cameras.clone(),
         out: args.out.clone(),
-        batch_size: model::predictions::BATCH,
+        batch_size: BATCH,
         stop: Some(crate::interrupt::stop_flag()),
     };
     let outputs = Outputs {

@@ -21,7 +21,6 @@
 //! predictions, every camera exists, no video is shorter than its predictions.
 
 pub mod draw;
-pub mod input;
 pub mod turn;
 
 use crate::page::overlay::{enlarge, EDGE_COLOUR};
@@ -32,8 +31,7 @@ use geometry::nalgebra::Point3;
 use geometry::pixel::rescale_pixel;
 use geometry::Camera;
 use image::RgbImage;
-use input::SessionKeypoints;
-use model::Manifest;
+use predictions::{Manifest, SessionKeypoints};
 use run::{RunConfig, RunPaths};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -286,7 +284,7 @@ fn plan<'a>(
             dataset: dataset.root.clone(),
             available: dataset.sessions.iter().map(|s| s.name.clone()).collect(),
         })?;
-    let keypoints = input::read_session(&options.predictions, name)?.ok_or_else(|| {
+    let keypoints = predictions::read_session(&options.predictions, name)?.ok_or_else(|| {
         LabelError::NoPredictions {
             session: name.to_string(),
             folder: options.predictions.clone(),
@@ -550,7 +548,7 @@ fn write_video(
 ) -> Result<LabelledVideo, LabelError> {
     let session = plan.session;
     let fps = dataset.scene.fps;
-    let edges = &plan.keypoints.edges;
+    let edges = &plan.keypoints.drawn_edges()[..];
     let frames = session.frame_count;
     let (camera_name, path, size) = match job {
         Job::Camera(view) => {

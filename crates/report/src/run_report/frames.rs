@@ -9,13 +9,14 @@ use crate::page::{frame_strip, FrameSet, ReportInput};
 use data::video::{OddSize, VideoWriter};
 use data::Dataset;
 use geometry::nalgebra::Point3;
-use pose::{KeypointArchive, PoseSequence};
+use pose::PoseSequence;
+use predictions::SessionKeypoints;
 use std::path::{Path, PathBuf};
 
 /// The test sessions (all sessions when there is no split) with predictions, as indices.
-fn shown_sessions(dataset: &Dataset, archives: &[Option<KeypointArchive>]) -> Vec<usize> {
+fn shown_sessions(dataset: &Dataset, predicted: &[Option<SessionKeypoints>]) -> Vec<usize> {
     (0..dataset.sessions.len())
-        .filter(|&i| archives[i].is_some())
+        .filter(|&i| predicted[i].is_some())
         .filter(|&i| {
             dataset.split.as_ref().is_none_or(|split| {
                 split.test.is_empty() || split.is_test(&dataset.sessions[i].name)
@@ -44,7 +45,7 @@ fn project(
 /// Keypoints `[K]` and true joints `[J]` of frame `t` of session `index`.
 fn pose_at(
     dataset: &Dataset,
-    archive: &KeypointArchive,
+    prediction: &SessionKeypoints,
     index: usize,
     t: usize,
 ) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
@@ -54,7 +55,7 @@ fn pose_at(
             .map(|row| poses.pose(row).to_vec())
             .unwrap_or_default()
     };
-    let keypoints = pose_of(&archive.keypoints);
+    let keypoints = pose_of(&prediction.poses);
     let truth = dataset.sessions[index]
         .ground_truth
         .as_ref()
@@ -66,12 +67,12 @@ fn pose_at(
 /// Frame `t` of session `index` over every camera.
 fn frame_set(
     dataset: &Dataset,
-    archive: &KeypointArchive,
+    prediction: &SessionKeypoints,
     index: usize,
     t: usize,
 ) -> Result<FrameSet, ReportError> {
     let session = &dataset.sessions[index];
-    let (keypoints, truth) = pose_at(dataset, archive, index, t);
+    let (keypoints, truth) = pose_at(dataset, prediction, index, t);
     let views = (0..session.view_count())
         .map(|view| {
             Ok(ViewOverlay {
@@ -91,23 +92,23 @@ fn frame_set(
 /// Overlays and 3D views of `count` frames spread over the first shown session.
 pub(super) fn add_frames(
     dataset: &Dataset,
-    archives: &[Option<KeypointArchive>],
+    predicted: &[Option<SessionKeypoints>],
     count: usize,
     input: &mut ReportInput,
 ) {
-    let Some(&index) = shown_sessions(dataset, archives).first() else {
+    let Some(&index) = shown_sessions(dataset, predicted).first() else {
         return;
     };
-    let Some(archive) = archives[index].as_ref() else {
+    let Some(prediction) = predicted[index].as_ref() else {
         return;
     };
     let frames = dataset.sessions[index].frame_count;
     let count = count.min(frames);
     for i in 0..count {
         let t = (2 * i + 1) * frames / (2 * count);
-        match frame_set(dataset, archive, index, t) {
+        match frame_set(dataset, prediction, index, t) {
             Ok(set) => {
-                let (keypoints, truth) = pose_at(dataset, archive, index, t);
+                let (keypoints, truth) = pose_at(dataset, prediction, index, t);
                 let caption = set.caption.clone();
                 input.frames.push(set);
                 input.poses.push((
@@ -128,21 +129,21 @@ pub(super) fn add_frames(
 /// mp4 beside `out` (the page moves it in).
 pub(super) fn make_video(
     dataset: &Dataset,
-    archives: &[Option<KeypointArchive>],
+    predicted: &[Option<SessionKeypoints>],
     edges: &[([usize; 2], f64)],
     out: &Path,
 ) -> Result<Option<PathBuf>, ReportError> {
-    let Some(&index) = shown_sessions(dataset, archives).first() else {
+    let Some(&index) = shown_sessions(dataset, predicted).first() else {
         return Ok(None);
     };
-    let Some(archive) = archives[index].as_ref() else {
+    let Some(prediction) = predicted[index].as_ref() else {
         return Ok(None);
     };
     let path = files::temporary_path(&out.with_extension("overlay.mp4"));
     let session = &dataset.sessions[index];
     let mut writer: Option<VideoWriter> = None;
     for t in 0..session.frame_count {
-        let strip = frame_strip(&frame_set(dataset, archive, index, t)?, edges);
+        let strip = frame_strip(&frame_set(dataset, prediction, index, t)?, edges);
         let writer = match &mut writer {
             Some(writer) => writer,
             None => writer.insert(VideoWriter::spawn(

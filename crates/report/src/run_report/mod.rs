@@ -11,8 +11,7 @@ use crate::page::{write_report, ReportInput, WrittenReport};
 use crate::score::score_dataset;
 use data::{Dataset, OpenOptions};
 use eval::{EvaluationOptions, PoseSequence};
-use model::Manifest;
-use pose::KeypointArchive;
+use predictions::{Manifest, SessionKeypoints};
 use run::{metrics, RunConfig, RunPaths, StepMetrics};
 use std::path::{Path, PathBuf};
 
@@ -120,24 +119,24 @@ fn add_predictions(
             ),
         ));
     }
-    let archives = read_predictions(dataset, folder, run, &mut input.notes)?;
-    if let Some(first) = archives.iter().flatten().next() {
+    let predicted = read_predictions(dataset, folder, run, &mut input.notes)?;
+    if let Some(first) = predicted.iter().flatten().next() {
         input.edge_weights = Some(edge_matrix(first));
-        input.edges = drawn_edges(first);
+        input.edges = first.drawn_edges();
     }
     let poses: Vec<(String, PoseSequence)> = dataset
         .sessions
         .iter()
-        .zip(&archives)
-        .filter_map(|(s, a)| Some((s.name.clone(), a.as_ref()?.keypoints.clone())))
+        .zip(&predicted)
+        .filter_map(|(s, p)| Some((s.name.clone(), p.as_ref()?.poses.clone())))
         .collect();
     match score_dataset(dataset, &poses, &EvaluationOptions::default()) {
         Ok(evaluation) => input.evaluation = Some(evaluation),
         Err(e) => input.notes.push(format!("no metrics: {e}")),
     }
-    frames::add_frames(dataset, &archives, options.frames, input);
+    frames::add_frames(dataset, &predicted, options.frames, input);
     if options.video {
-        input.video = frames::make_video(dataset, &archives, &input.edges, out)?;
+        input.video = frames::make_video(dataset, &predicted, &input.edges, out)?;
     }
     Ok(())
 }
@@ -171,23 +170,21 @@ fn loss_curves(path: &Path, input: &mut ReportInput) -> usize {
 }
 
 /// The predicted keypoints of every session (order of `dataset.sessions`), `None` where the
-/// file is missing (noted, with the command that makes it).
+/// folder has none (noted, with the command that makes them).
 fn read_predictions(
     dataset: &Dataset,
     folder: &Path,
     run: &Path,
     notes: &mut Vec<String>,
-) -> Result<Vec<Option<KeypointArchive>>, ReportError> {
+) -> Result<Vec<Option<SessionKeypoints>>, ReportError> {
     let mut missing = Vec::new();
-    let mut archives = Vec::new();
+    let mut predicted = Vec::new();
     for session in &dataset.sessions {
-        let path = folder.join(format!("{}.npz", session.name));
-        if path.is_file() {
-            archives.push(Some(pose::read_keypoint_archive(&path)?));
-        } else {
+        let keypoints = predictions::read_session(folder, &session.name)?;
+        if keypoints.is_none() {
             missing.push(session.name.clone());
-            archives.push(None);
         }
+        predicted.push(keypoints);
     }
     if !missing.is_empty() {
         notes.push(format!(
@@ -198,29 +195,18 @@ fn read_predictions(
             run.display()
         ));
     }
-    Ok(archives)
+    Ok(predicted)
 }
 
 /// The symmetric `[K, K]` matrix of the learned edge weights (0 where inactive).
-fn edge_matrix(archive: &KeypointArchive) -> Vec<Vec<f64>> {
-    let k = archive.keypoints.num_joints();
+fn edge_matrix(keypoints: &SessionKeypoints) -> Vec<Vec<f64>> {
+    let k = keypoints.poses.num_joints();
     let mut matrix = vec![vec![0.0; k]; k];
-    for (&[a, b], &w) in archive.edges.iter().zip(&archive.edge_weights) {
+    for (&[a, b], &w) in keypoints.edges.iter().zip(&keypoints.edge_weights) {
         if a < k && b < k {
             matrix[a][b] = w;
             matrix[b][a] = w;
         }
     }
     matrix
-}
-
-/// The edges with weights divided by the largest.
-fn drawn_edges(archive: &KeypointArchive) -> Vec<([usize; 2], f64)> {
-    let max = archive.edge_weights.iter().copied().fold(0.0f64, f64::max);
-    archive
-        .edges
-        .iter()
-        .zip(&archive.edge_weights)
-        .map(|(&pair, &w)| (pair, if max > 0.0 { w / max } else { 1.0 }))
-        .collect()
 }

@@ -1,11 +1,16 @@
-//! A session's keypoints as the labelled videos draw them, from a predictions folder: the
-//! `.npz` (keypoints, skeleton and, since it is stored, confidence), else the anipose pose-3d
-//! CSV (keypoints, `score` as confidence) with `skeleton.toml`.
+//! Reading a predictions folder: a session's keypoints from the `.npz` (keypoints, skeleton
+//! and, since it is stored, confidence), else from the anipose pose-3d CSV (keypoints, `score`
+//! as confidence) with `skeleton.toml`; or only the keypoints of one such file.
 
-use pose::PoseSequence;
+use crate::SKELETON;
+use pose::{FormatError, PoseSequence};
 use std::path::{Path, PathBuf};
 
-/// What the videos draw for one session.
+/// The per-session files keypoints are read from, by extension, in the order preferred: the
+/// NumPy archive (full precision, the skeleton, the confidence), then the anipose pose-3d CSV.
+pub const READ_EXTENSIONS: [&str; 2] = ["npz", "csv"];
+
+/// One session's keypoints as a predictions folder holds them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SessionKeypoints {
     /// The file the keypoints were read from.
@@ -14,8 +19,18 @@ pub struct SessionKeypoints {
     pub poses: PoseSequence,
     /// `[T * J]` confidence of each keypoint, when the files hold it.
     pub confidence: Option<Vec<f64>>,
-    /// The skeleton's edges, weights divided by the largest (so in [0, 1]; 1 where unknown).
-    pub edges: Vec<([usize; 2], f64)>,
+    /// The learned skeleton's keypoint pairs (none when the folder has no skeleton).
+    pub edges: Vec<[usize; 2]>,
+    /// The weight of each of [`SessionKeypoints::edges`].
+    pub edge_weights: Vec<f64>,
+}
+
+impl SessionKeypoints {
+    /// The skeleton's edges with their weights divided by the largest (so in [0, 1]; 1 where
+    /// a weight is unknown): how strongly each is drawn.
+    pub fn drawn_edges(&self) -> Vec<([usize; 2], f64)> {
+        normalized(&self.edges, &self.edge_weights)
+    }
 }
 
 /// Edges with weights divided by the largest finite one (1 where the weight is unknown).
@@ -41,7 +56,7 @@ fn normalized(edges: &[[usize; 2]], weights: &[f64]) -> Vec<([usize; 2], f64)> {
 
 /// The pose-3d CSV's `score` when it holds the same frames and keypoints as `poses` and at
 /// least one known value.
-fn csv_scores(path: &Path, poses: &PoseSequence) -> Result<Option<Vec<f64>>, pose::FormatError> {
+fn csv_scores(path: &Path, poses: &PoseSequence) -> Result<Option<Vec<f64>>, FormatError> {
     if !path.is_file() {
         return Ok(None);
     }
@@ -50,14 +65,10 @@ fn csv_scores(path: &Path, poses: &PoseSequence) -> Result<Option<Vec<f64>>, pos
     Ok((same && table.score.iter().any(|s| s.is_finite())).then_some(table.score))
 }
 
-/// The keypoints of `session` in `folder`; `None` when the folder has neither
-/// `<session>.npz` nor `<session>.csv`.
-pub fn read_session(
-    folder: &Path,
-    session: &str,
-) -> Result<Option<SessionKeypoints>, pose::FormatError> {
-    let npz = folder.join(format!("{session}.npz"));
-    let csv = folder.join(format!("{session}.csv"));
+/// The keypoints of `session` in the predictions folder `folder`; `None` when the folder has
+/// none of its files ([`READ_EXTENSIONS`]).
+pub fn read_session(folder: &Path, session: &str) -> Result<Option<SessionKeypoints>, FormatError> {
+    let [npz, csv] = READ_EXTENSIONS.map(|ext| folder.join(format!("{session}.{ext}")));
     if npz.is_file() {
         let (archive, confidence) = pose::npz::read_scored_keypoint_archive(&npz)?;
         let confidence = match confidence {
@@ -66,28 +77,27 @@ pub fn read_session(
         };
         return Ok(Some(SessionKeypoints {
             source: npz,
-            edges: normalized(&archive.edges, &archive.edge_weights),
             poses: archive.keypoints,
             confidence,
+            edges: archive.edges,
+            edge_weights: archive.edge_weights,
         }));
     }
     if !csv.is_file() {
         return Ok(None);
     }
     let table = pose::read_pose3d_csv(&csv)?;
-    let skeleton = folder.join(model::predictions::SKELETON);
-    let mut edges = Vec::new();
+    let skeleton = folder.join(SKELETON);
+    let (mut edges, mut edge_weights) = (Vec::new(), Vec::new());
     if skeleton.is_file() {
         let learned = pose::read_skeleton(&skeleton)?;
         let index = |name: &str| table.poses.joint_names.iter().position(|k| k == name);
-        let (mut pairs, mut weights) = (Vec::new(), Vec::new());
         for edge in &learned.edges {
             if let (Some(a), Some(b)) = (index(&edge.a), index(&edge.b)) {
-                pairs.push([a, b]);
-                weights.push(edge.weight);
+                edges.push([a, b]);
+                edge_weights.push(edge.weight);
             }
         }
-        edges = normalized(&pairs, &weights);
     }
     let confidence = table
         .score
@@ -99,7 +109,18 @@ pub fn read_session(
         poses: table.poses,
         confidence,
         edges,
+        edge_weights,
     }))
+}
+
+/// Only the keypoints of one predictions file: a keypoint `.npz`, else a pose CSV (anipose
+/// pose-3d or the ground-truth layout).
+pub fn read_poses(file: &Path) -> Result<PoseSequence, FormatError> {
+    if file.extension().is_some_and(|e| e == "npz") {
+        Ok(pose::read_keypoint_archive(file)?.keypoints)
+    } else {
+        pose::read_pose_csv(file)
+    }
 }
 
 #[cfg(test)]

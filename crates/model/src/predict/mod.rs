@@ -1,6 +1,9 @@
 //! Inference with a trained run: the network rebuilt from the run's resolved preset and
 //! final (or latest) weights, 3D keypoints for every frame of a session from any subset of
-//! the cameras, and the learned skeleton (active edges and their weights).
+//! the cameras, and the learned skeleton (active edges and their weights); [`dataset`] runs
+//! it over every session of a dataset into a predictions folder.
+
+pub mod dataset;
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::frames::{frame_set_tensor, BatchError};
@@ -36,49 +39,15 @@ pub enum PredictError {
     #[error("interrupted")]
     Interrupted,
     /// A request that does not fit the run or the dataset (unknown or repeated camera names,
-    /// fewer than two cameras, skeleton edges out of range), with no underlying error.
+    /// fewer than two cameras, a session without a subject track), with no underlying error.
     #[error("{0}")]
     Input(String),
-    /// A predictions manifest that is not valid TOML or lacks a field.
-    #[error("{}: not a predictions manifest: {}", .path.display(), .source.message())]
-    Manifest {
-        /// The `manifest.toml` read.
-        path: PathBuf,
-        /// The TOML error.
-        #[source]
-        source: toml::de::Error,
-    },
-    /// The manifest could not be written as TOML.
-    #[error("manifest: {0}")]
-    ManifestText(#[source] toml::ser::Error),
     /// The network's output could not be copied out of its tensor.
     #[error("reading network output: {0}")]
     Output(#[source] tch::TchError),
-    /// Predicted keypoints that do not form a pose sequence (`what`: the session, or the
-    /// keypoints of all sessions pooled).
-    #[error("{what}: {source}")]
-    Poses {
-        /// Which keypoints: `session <name>` or `pooled keypoints`.
-        what: String,
-        /// Why they are not a sequence.
-        #[source]
-        source: pose::ShapeError,
-    },
-    /// A file could not be read.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A predictions file or folder could not be written.
+    /// The predictions folder could not be written.
     #[error(transparent)]
-    Write(#[from] files::WriteError),
-    /// A pose CSV, keypoint archive or skeleton file could not be written.
-    #[error(transparent)]
-    Format(#[from] pose::FormatError),
+    Predictions(#[from] predictions::PredictionsError),
     /// The dataset could not be opened.
     #[error(transparent)]
     Data(#[from] data::DataError),
