@@ -18,8 +18,8 @@ pub const BATCH: usize = 16;
 /// Predicts every session of `dataset` from the cameras `views` and writes the predictions
 /// folder `out` (replacing an old one only once the new one is complete) in the file
 /// `formats` asked for (at least one; repeats ignored). `progress(done, total)` counts frame
-/// sets; `run` and `data` are recorded in the manifest. A set `stop` ends it before the
-/// next batch with [`PredictError::Interrupted`], the old folder untouched.
+/// sets; `run` and the dataset's folder are recorded in the manifest. A set `stop` ends it
+/// before the next batch with [`PredictError::Interrupted`], the old folder untouched.
 #[allow(clippy::too_many_arguments)]
 pub fn write_predictions_as(
     predictor: &Predictor,
