@@ -5,15 +5,16 @@
 //! encoder starts from the ImageNet weights, with its frozen blocks out of the optimizer; the
 //! heatmaps follow the pixel-centre convention.
 
-use model::bench::flops;
-use model::loss::perceptual::{tap_index, Vgg16};
-use model::network::config::{EncoderConfig, ModelConfig};
+use model::flops;
 use model::network::decoder::Decoder;
 use model::network::encoder::Encoder;
 use model::network::head::{shift_maps, GeometryHead, HeadOptions};
 use model::network::v2v::V2v;
 use model::network::Bkind3d;
-use model::preset::Preset;
+use model::vgg16::Vgg16;
+use preset::loss::tap_index;
+use preset::model::{EncoderConfig, ModelConfig};
+use preset::Preset;
 use tch::nn::{self, Init};
 use tch::{Device, Kind, Tensor};
 

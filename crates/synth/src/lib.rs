@@ -39,6 +39,7 @@ pub mod contact_sheet;
 pub mod generator;
 pub mod kinematics;
 pub mod motion;
+pub mod realism;
 pub mod render;
 pub mod rig_builder;
 pub mod skeleton;

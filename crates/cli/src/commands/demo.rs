@@ -10,8 +10,10 @@ use crate::training::{announce_duration, train_to_end};
 use anyhow::{Context, Result};
 use data::OpenOptions;
 use eval::EvaluationOptions;
-use model::{predict_run, PredictRun, Preset, RunPaths, Trainer};
+use model::{predict_run, PredictRun, Trainer};
+use preset::Preset;
 use report::{score_dataset, write_run_report, RunReportOptions};
+use run::RunPaths;
 use std::path::PathBuf;
 use synth::SynthConfig;
 
@@ -112,7 +114,7 @@ pub fn run(args: Args) -> Result<()> {
         data_options: None,
         cameras: None,
         out: None,
-        batch_size: model::predictions::BATCH,
+        batch_size: model::predict::dataset::BATCH,
         stop: Some(crate::interrupt::stop_flag()),
     };
     let predicted = predict_run(

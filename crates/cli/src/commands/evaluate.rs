@@ -7,7 +7,8 @@ use crate::progress;
 use anyhow::{bail, Context, Result};
 use eval::input::{read_prediction, read_truth};
 use eval::{evaluate_with_validation, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
-use model::{predict_run, PredictRun, RunConfig};
+use model::{predict_run, PredictRun};
+use run::RunConfig;
 use std::path::PathBuf;
 
 /// Which regressor maps the predicted keypoints to the ground-truth joints.
@@ -122,7 +123,7 @@ pub fn run(args: Args) -> Result<()> {
                 data_options: Some(args.data_args.apply(&config.data_options)),
                 cameras: None,
                 out: None,
-                batch_size: model::predictions::BATCH,
+                batch_size: model::predict::dataset::BATCH,
                 stop: Some(crate::interrupt::stop_flag()),
             };
             let predicted = predict_run(

@@ -1,9 +1,9 @@
 //! Volume-to-volume network rho (after V2V-PoseNet): 3D residual blocks, max-pool down,
 //! transposed-convolution up, residual skip connections, 1x1x1 output to J channels.
 
-use crate::bench::flops;
-use crate::network::config::{ConvInit, V2vConfig};
+use crate::flops;
 use crate::network::encoder::{batch_norm_config, ConvBnOf};
+use preset::model::{ConvInit, V2vConfig};
 use tch::nn::{self, ModuleT};
 use tch::Tensor;
 

@@ -21,7 +21,6 @@
 //! predictions, every camera exists, no video is shorter than its predictions.
 
 pub mod draw;
-pub mod input;
 pub mod turn;
 
 use crate::page::overlay::{enlarge, EDGE_COLOUR};
@@ -32,8 +31,8 @@ use geometry::nalgebra::Point3;
 use geometry::pixel::rescale_pixel;
 use geometry::Camera;
 use image::RgbImage;
-use input::SessionKeypoints;
-use model::{Manifest, RunConfig, RunPaths};
+use predictions::{Manifest, SessionKeypoints};
+use run::{RunConfig, RunPaths};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
@@ -131,7 +130,7 @@ pub enum LabelError {
     Format(#[from] pose::FormatError),
     /// The run folder could not be read.
     #[error(transparent)]
-    Run(#[from] model::PresetError),
+    Run(#[from] run::RunConfigError),
     /// An output folder could not be made.
     #[error(transparent)]
     Write(#[from] files::WriteError),
@@ -285,7 +284,7 @@ fn plan<'a>(
             dataset: dataset.root.clone(),
             available: dataset.sessions.iter().map(|s| s.name.clone()).collect(),
         })?;
-    let keypoints = input::read_session(&options.predictions, name)?.ok_or_else(|| {
+    let keypoints = predictions::read_session(&options.predictions, name)?.ok_or_else(|| {
         LabelError::NoPredictions {
             session: name.to_string(),
             folder: options.predictions.clone(),
@@ -549,7 +548,7 @@ fn write_video(
 ) -> Result<LabelledVideo, LabelError> {
     let session = plan.session;
     let fps = dataset.scene.fps;
-    let edges = &plan.keypoints.edges;
+    let edges = &plan.keypoints.drawn_edges()[..];
     let frames = session.frame_count;
     let (camera_name, path, size) = match job {
         Job::Camera(view) => {
@@ -698,21 +697,10 @@ pub fn label_run(
     let data_root = request
         .data
         .clone()
-        .or_else(|| Manifest::read(&predictions).ok().map(|m| m.data))
-        .unwrap_or_else(|| config.data.clone());
-    let data_options = request
-        .data_options
-        .clone()
-        .unwrap_or_else(|| config.data_options.clone());
-    let mut dataset = Dataset::open_with(&data_root, &data_options)?;
-    let mut notes = std::mem::take(&mut dataset.warnings);
-    if let Some(scene) = &config.scene {
-        notes.extend(model::train::inputs::keep_run_scene(
-            &mut dataset,
-            scene,
-            &data_options,
-        ));
-    }
+        .or_else(|| Manifest::read(&predictions).ok().map(|m| m.data));
+    let source = config.dataset(data_root.as_deref(), request.data_options.as_ref());
+    let mut dataset = source.open()?;
+    let notes = std::mem::take(&mut dataset.warnings);
     announce(&notes);
     let out = request
         .out

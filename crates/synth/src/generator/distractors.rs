@@ -3,9 +3,9 @@
 //! that reaches into the arena now and then. Drawn once per session from its own random
 //! stream, then placed in every frame.
 
-use super::realism::Distractors;
 use crate::arena::Arena;
 use crate::motion::Motion;
+use crate::realism::Distractors;
 use crate::render::body::Primitive;
 use crate::render::primitives::{Shape, V3};
 use crate::skeleton::{Skeleton, Texture};

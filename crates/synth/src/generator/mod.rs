@@ -19,12 +19,11 @@ use std::path::{Path, PathBuf};
 pub mod distractors;
 pub mod photometry;
 mod readme;
-pub mod realism;
 mod write;
 
+pub use crate::realism::Realism;
 use distractors::Distractions;
 use photometry::Photometry;
-pub use realism::Realism;
 
 /// Everything that determines a synthetic dataset.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,7 +4,7 @@
 //! (shot noise growing with brightness, read noise in the dark). Deterministic in the seed:
 //! the noise of a pixel is a hash of (seed, camera, frame, pixel, channel).
 
-use super::realism::Imaging;
+use crate::realism::Imaging;
 use data::rng::Rng;
 use image::RgbImage;
 use std::f64::consts::TAU;
@@ -127,7 +127,7 @@ fn gaussian(stream: u64, index: u64) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generator::Realism;
+    use crate::realism::Realism;
 
     #[test]
     fn the_flicker_is_the_mains_ripple_aliased_by_the_frame_rate() {

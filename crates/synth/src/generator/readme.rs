@@ -38,7 +38,7 @@ pub(crate) struct Description<'a> {
     pub png: bool,
     /// Whether videos are written.
     pub video: bool,
-    /// One line per group of realism settings ([`crate::generator::Realism::describe`]).
+    /// One line per group of realism settings ([`crate::realism::Realism::describe`]).
     pub realism: Vec<String>,
 }
 

@@ -3,7 +3,7 @@
 //! path through waypoints covering the arena, speed and direction of travel (forwards,
 //! backwards or sideways), gait phase, rearing, gaze, grooming and lateral bends.
 
-use crate::generator::realism::MotionRealism;
+use crate::realism::MotionRealism;
 use crate::skeleton::MotionParams;
 use data::rng::Rng;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};

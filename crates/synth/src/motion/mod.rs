@@ -5,8 +5,8 @@
 pub mod behaviour;
 
 use crate::arena::Arena;
-use crate::generator::realism::MotionRealism;
 use crate::kinematics::{forward_kinematics, Pose};
+use crate::realism::MotionRealism;
 use crate::skeleton::Skeleton;
 use crate::subject::Subject;
 use behaviour::Signals;
