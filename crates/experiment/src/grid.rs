@@ -95,6 +95,8 @@ pub struct DatasetPlan {
     /// Its folder: `OUT/datasets/NAME` when made, else the given path (relative to the
     /// experiment file).
     pub path: PathBuf,
+    /// Whether a made dataset gets the localiser's tracks right after `synth`.
+    pub locate: bool,
 }
 
 impl DatasetPlan {
@@ -106,6 +108,15 @@ impl DatasetPlan {
         args.push("--out".into());
         args.push(self.path.clone().into());
         Some(args)
+    }
+
+    /// The `bkind3d locate` arguments run on a made dataset, when it asks for tracks.
+    pub fn locate_args(&self) -> Option<Vec<OsString>> {
+        (self.locate && self.synth.is_some()).then(|| {
+            let mut args = strings(&["locate", "--data"]);
+            args.push(self.path.clone().into());
+            args
+        })
     }
 }
 
@@ -190,6 +201,7 @@ fn dataset_plan(spec: &DatasetSpec, base: &Path, out: &Path) -> DatasetPlan {
         name: spec.name.clone(),
         synth: spec.synth.clone(),
         path,
+        locate: spec.locate,
     }
 }
 
@@ -317,9 +329,11 @@ mod tests {
         [[datasets]]
         name = "made"
         synth = ["--arena", "500"]
+        locate = true
         [[datasets]]
         name = "given"
         path = "../data/rat"
+        locate = true
         [[variants]]
         name = "room"
         dataset = "made"
@@ -406,6 +420,15 @@ mod tests {
             "bkind3d synth --arena 500 --out out/datasets/made"
         );
         assert_eq!(plan.dataset("given").unwrap().synth_args(), None);
+        assert_eq!(
+            line(plan.dataset("made").unwrap().locate_args().unwrap()),
+            "bkind3d locate --data out/datasets/made"
+        );
+        assert_eq!(
+            plan.dataset("given").unwrap().locate_args(),
+            None,
+            "an existing dataset is not written to"
+        );
         assert_eq!(
             command_line("x", &["a b".into(), "it's".into()]),
             r#"x 'a b' 'it'\''s'"#

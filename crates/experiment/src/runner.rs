@@ -282,9 +282,16 @@ fn make_datasets(
             command: &command,
         });
         let started = Instant::now();
-        let end = open_log(&log, false, &command).and_then(|(out, err)| {
+        let mut end = open_log(&log, false, &command).and_then(|(out, err)| {
             run_child(&options.program, &args, None, out, err, options.stop)
         });
+        if let (Ok(ChildEnd::Success), Some(locate)) = (&end, dataset.locate_args()) {
+            // The localiser's output goes to the same log, after synth's.
+            let command = command_line("bkind3d", &locate);
+            end = open_log(&log, true, &command).and_then(|(out, err)| {
+                run_child(&options.program, &locate, None, out, err, options.stop)
+            });
+        }
         match end {
             Ok(ChildEnd::Success) => {
                 write_synth_record(dataset)?;

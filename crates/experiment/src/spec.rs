@@ -59,6 +59,10 @@ pub struct DatasetSpec {
     pub synth: Option<Vec<String>>,
     /// An existing dataset folder, relative to the experiment file.
     pub path: Option<PathBuf>,
+    /// Run `bkind3d locate` on a made dataset once, right after `synth`: subject-centred
+    /// variants need the subject's tracks, and runs side by side must not each make them.
+    #[serde(default)]
+    pub locate: bool,
 }
 
 /// `[[variants]]`: one setting to train, once per seed.

@@ -408,6 +408,7 @@ mod tests {
             name: "m".into(),
             synth: None,
             path: dir.path().join("nowhere"),
+            locate: false,
         };
         assert!(dataset_action(&missing)
             .unwrap_err()
