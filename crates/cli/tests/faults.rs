@@ -376,6 +376,14 @@ fn cases() -> Vec<Case> {
             args(&["data", "info", &s(&ds)])
         }
     };
+    // Ground truth is read by `data info` only to warn; --strict makes a warning an error.
+    let data_info_strict = |damage: fn(&Path)| {
+        move |c: &Ctx| {
+            let ds = c.dataset();
+            damage(&ds);
+            args(&["data", "info", "--strict", &s(&ds)])
+        }
+    };
     let train_on = |damage: fn(&Path)| {
         move |c: &Ctx| {
             let ds = c.dataset();
@@ -704,27 +712,27 @@ fn cases() -> Vec<Case> {
             }),
         ),
         case(
-            "data info: ground truth missing a coordinate column",
+            "data info --strict: ground truth missing a coordinate column",
             &["s01-d1.csv", "line 1", "spine_mid_y"],
-            data_info(|ds| {
+            data_info_strict(|ds| {
                 edit_file(&ds.join("ground-truth/s01-d1.csv"), |t| {
                     drop_column(&t, "spine_mid_y")
                 })
             }),
         ),
         case(
-            "data info: ground truth with a repeated column",
+            "data info --strict: ground truth with a repeated column",
             &["s01-d1.csv", "appears twice"],
-            data_info(|ds| {
+            data_info_strict(|ds| {
                 edit_file(&ds.join("ground-truth/s01-d1.csv"), |t| {
                     edit(&t, "neck_y", "neck_x")
                 })
             }),
         ),
         case(
-            "data info: ground truth with a word for a number",
+            "data info --strict: ground truth with a word for a number",
             &["s02-d1.csv", "line 3", "not a number"],
-            data_info(|ds| {
+            data_info_strict(|ds| {
                 edit_file(&ds.join("ground-truth/s02-d1.csv"), |t| {
                     let mut lines: Vec<String> = t.lines().map(str::to_string).collect();
                     let mut cells: Vec<&str> = lines[2].split(',').collect();
@@ -735,9 +743,9 @@ fn cases() -> Vec<Case> {
             }),
         ),
         case(
-            "data info: ground truth beyond the frames",
+            "data info --strict: ground truth beyond the frames",
             &["s01-d1.csv", "has frame 99"],
-            data_info(|ds| {
+            data_info_strict(|ds| {
                 edit_file(&ds.join("ground-truth/s01-d1.csv"), |t| {
                     let last = t.lines().last().unwrap().to_string();
                     let (_, rest) = last.split_once(',').unwrap();
@@ -746,9 +754,9 @@ fn cases() -> Vec<Case> {
             }),
         ),
         case(
-            "data info: empty ground truth",
+            "data info --strict: empty ground truth",
             &["s02-d1.csv", "empty file"],
-            data_info(|ds| std::fs::write(ds.join("ground-truth/s02-d1.csv"), "").unwrap()),
+            data_info_strict(|ds| std::fs::write(ds.join("ground-truth/s02-d1.csv"), "").unwrap()),
         ),
         case(
             "data info: split naming a missing session",
@@ -1135,15 +1143,6 @@ fn cases() -> Vec<Case> {
                 let path = frame(ds, "s01-d1", "cam_2", 2);
                 let bytes = std::fs::read(&path).unwrap();
                 std::fs::write(&path, &bytes[..bytes.len() / 3]).unwrap();
-            }),
-        ),
-        case(
-            "train: a dataset with a broken ground truth header",
-            &["s02-d1.csv", "neck_z"],
-            train_on(|ds| {
-                edit_file(&ds.join("ground-truth/s02-d1.csv"), |t| {
-                    drop_column(&t, "neck_z")
-                })
             }),
         ),
         case(

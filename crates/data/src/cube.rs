@@ -38,9 +38,11 @@ pub fn cube_picture(
     frame: usize,
 ) -> Result<CubePicture, DataError> {
     let session = &dataset.sessions[session];
+    // The picture is `data info`'s: true joints are drawn where they can be read.
     let truth: Vec<[f64; 3]> = session
-        .ground_truth
-        .as_ref()
+        .ground_truth()
+        .ok()
+        .flatten()
         .and_then(|t| t.row_of_frame(frame).map(|row| t.pose(row).to_vec()))
         .unwrap_or_default();
     let mut images = Vec::with_capacity(session.view_count());
@@ -91,7 +93,7 @@ pub fn joints_outside(dataset: &Dataset, scene: &Scene) -> Option<(usize, usize)
     for truth in dataset
         .sessions
         .iter()
-        .filter_map(|s| s.ground_truth.as_ref())
+        .filter_map(|s| s.ground_truth().ok().flatten())
     {
         let (outside, all) = counts.get_or_insert((0, 0));
         for p in truth

@@ -6,6 +6,7 @@ use crate::error::DataError;
 use crate::frame_source::FrameSource;
 use crate::options::Layout;
 use crate::project::Split;
+use crate::truth::GroundTruth;
 use geometry::units::LengthUnit;
 use geometry::Rig;
 use image::RgbImage;
@@ -49,9 +50,9 @@ pub struct Session {
     pub name: String,
     /// Frames of every view (frame sets `0..frame_count`).
     pub frame_count: usize,
-    /// Ground truth; its `frames` are session frame indices (what [`Session::load_frame`]
-    /// takes).
-    pub ground_truth: Option<PoseSequence>,
+    /// Where the ground truth is (read only by [`Session::ground_truth`]); its `frames` are
+    /// session frame indices (what [`Session::load_frame`] takes).
+    pub truth: GroundTruth,
     /// This session's cameras, sized like the frames [`Session::load_frame`] returns (layouts
     /// with one calibration per recording day, such as Rat7M, differ between sessions).
     pub rig: Rig,
@@ -64,6 +65,12 @@ pub struct Session {
 }
 
 impl Session {
+    /// The session's ground truth, read now: only evaluation, reports and the warnings of
+    /// `data info` ask for it. An error names the file and its problem.
+    pub fn ground_truth(&self) -> Result<Option<PoseSequence>, DataError> {
+        self.truth.load(&self.name)
+    }
+
     /// Frame `t` of view `view` (rig order).
     pub fn load_frame(&self, view: usize, t: usize) -> Result<RgbImage, DataError> {
         let out_of_range = || DataError::FrameOutOfRange {

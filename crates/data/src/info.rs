@@ -128,7 +128,7 @@ fn split_problems(dataset: &Dataset, problems: &mut Vec<String>) -> Vec<String> 
     };
     let known: Vec<&str> = dataset.sessions.iter().map(|s| s.name.as_str()).collect();
     let mut errors = Vec::new();
-    for (list, names) in [("train", &split.train), ("test", &split.test)] {
+    for (list, names) in split.lists() {
         for name in names {
             let left_out = problems
                 .iter()
@@ -321,10 +321,16 @@ fn crc32(bytes: &[u8]) -> u32 {
 /// The report of an opened dataset.
 pub fn describe(dataset: &Dataset) -> DataInfo {
     let relative = |p: &Path| p.strip_prefix(&dataset.root).unwrap_or(p).to_path_buf();
+    let truths: Vec<_> = dataset
+        .sessions
+        .iter()
+        .map(|s| s.truth.load_with_warning(&s.name))
+        .collect();
     let sessions = dataset
         .sessions
         .iter()
-        .map(|session| {
+        .enumerate()
+        .map(|(index, session)| {
             let cameras = session
                 .rig
                 .cameras()
@@ -371,14 +377,26 @@ pub fn describe(dataset: &Dataset) -> DataInfo {
                 name: session.name.clone(),
                 frame_count: session.frame_count,
                 cameras,
-                ground_truth: session
-                    .ground_truth
+                ground_truth: truths[index]
                     .as_ref()
+                    .ok()
+                    .and_then(|(t, _)| t.as_ref())
                     .map(|t| (t.joint_names.len(), t.frames.len())),
             }
         })
         .collect();
     let mut problems: Vec<String> = dataset.warnings.iter().map(|w| plain_warning(w)).collect();
+    // Ground truth is read here only to warn: locating, training and predicting never read it.
+    for (session, truth) in dataset.sessions.iter().zip(&truths) {
+        match truth {
+            Err(error) => problems.push(format!(
+                "the ground truth of session {} cannot be read (evaluation will fail; \
+                 training does not read it): {error}",
+                session.name
+            )),
+            Ok((_, warning)) => problems.extend(warning.clone()),
+        }
+    }
     problems.extend(crate::cube::outside_warning(dataset, &dataset.scene));
     let errors = problems.iter().filter(|p| stops_training(p)).count();
     problems.sort_by_key(|p| !stops_training(p));
@@ -425,7 +443,11 @@ impl fmt::Display for DataInfo {
             )?;
         }
         match &self.split {
-            Some(split) => writeln!(f, "split: train {:?}, test {:?}", split.train, split.test)?,
+            Some(split) => writeln!(
+                f,
+                "split: train {:?}, validation {:?}, test {:?}",
+                split.train, split.validation, split.test
+            )?,
             None if self.layout.is_some() => writeln!(f, "split: none (all sessions train)")?,
             None => {}
         }

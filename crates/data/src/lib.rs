@@ -53,6 +53,7 @@ mod readers;
 pub mod resample;
 pub mod rng;
 pub mod track;
+pub mod truth;
 pub mod video;
 pub mod window;
 

@@ -59,7 +59,7 @@ fn png_frames_and_videos_of_a_synthetic_dataset_load_alike() {
     assert_eq!(frames.sessions.len(), 2);
     for (f, v) in frames.sessions.iter().zip(&videos.sessions) {
         assert_eq!((&f.name, f.frame_count), (&v.name, v.frame_count));
-        assert_eq!(f.ground_truth, v.ground_truth);
+        assert_eq!(f.ground_truth().unwrap(), v.ground_truth().unwrap());
         assert_eq!(f.rig, v.rig);
         assert!(!f.is_video() && v.is_video());
         for t in [0, 13, FRAMES - 1] {
@@ -182,7 +182,7 @@ fn nested_sessions_find_the_nearest_calibration_and_cropped_cameras_match_the_vi
     assert!((cropped.k[(0, 2)] - (full.k[(0, 2)] - 8.0)).abs() < 1e-12);
     assert!((cropped.k[(1, 2)] - (full.k[(1, 2)] - 4.0)).abs() < 1e-12);
     assert_eq!(day1.frame_count, FRAMES);
-    assert!(day1.ground_truth.is_none());
+    assert!(!day1.truth.is_present());
     for t in [0, 11, FRAMES - 1] {
         let crop = image::imageops::crop_imm(&walk[1][t], 8, 4, 48, 56).to_image();
         assert!(mean_abs_diff(&day1.load_frame(1, t).unwrap(), &crop) < 3.0);
@@ -309,14 +309,19 @@ fn ground_truth_follows_the_common_range_and_info_lists_sessions_left_out() {
     encode(&cam_2, &short, 30.0);
     let cut = Dataset::open(&root).unwrap();
     let (truth, before) = (
-        cut.sessions[0].ground_truth.as_ref().unwrap(),
-        full.sessions[0].ground_truth.as_ref().unwrap(),
+        cut.sessions[0].ground_truth().unwrap().unwrap(),
+        full.sessions[0].ground_truth().unwrap().unwrap(),
     );
     assert_eq!(truth.frames, (0..20).collect::<Vec<_>>());
     let joints = truth.joint_names.len();
     assert_eq!(truth.positions[..], before.positions[..20 * joints]);
-    assert!(cut
-        .warnings
+    assert!(
+        cut.warnings.iter().all(|w| !w.contains("ground truth")),
+        "opening reads no ground truth"
+    );
+    let warned = data::info::inspect(&root, &OpenOptions::default());
+    assert!(warned
+        .warnings()
         .iter()
         .any(|w| w.contains("s01-d1.csv") && w.contains("cut")));
 

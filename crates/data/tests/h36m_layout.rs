@@ -117,7 +117,7 @@ fn sessions_keep_frames_seen_by_every_camera_with_world_ground_truth() {
         .any(|w| w.contains("2 annotated frames left out")));
     let image = root.join("S1/Directions-1/imageSequence/55011271/img_000005.jpg");
     assert!(session.load_frame(1, 3).unwrap() == image::open(image).unwrap().into_rgb8());
-    let truth = session.ground_truth.as_ref().unwrap();
+    let truth = session.ground_truth().unwrap().unwrap();
     assert_eq!(truth.joint_names.len(), 17);
     assert_eq!(
         (

@@ -191,7 +191,7 @@ fn sessions_follow_the_frame_maps_across_chunks_with_ground_truth_and_split() {
             );
         }
     }
-    let truth = session.ground_truth.as_ref().unwrap();
+    let truth = session.ground_truth().unwrap().unwrap();
     assert_eq!(truth.joint_names, MARKERS);
     assert_eq!(truth.frames, (0..kept.len()).collect::<Vec<_>>());
     for (t, &i) in kept.iter().enumerate() {
@@ -220,7 +220,7 @@ fn sessions_follow_the_frame_maps_across_chunks_with_ground_truth_and_split() {
     .unwrap();
     let sub = every_third.session("s1-d1").unwrap();
     assert_eq!(sub.frame_count, 10);
-    let truth = sub.ground_truth.as_ref().unwrap();
+    let truth = sub.ground_truth().unwrap().unwrap();
     assert_eq!(truth.positions[4 * 20], marker(0, 12));
     assert!(sub.load_frame(0, 4).unwrap() == frames[0][12]);
     assert!(every_third.split.unwrap().test.is_empty());

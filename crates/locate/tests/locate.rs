@@ -31,7 +31,7 @@ fn synth(dir: &Path, arena: f64, frames: usize, size: [u32; 2], video: bool) -> 
 
 /// The mean of the finite true joints of `frame` (tests only: the localiser never sees it).
 fn true_centroid(session: &Session, frame: usize) -> Option<[f64; 3]> {
-    let truth = session.ground_truth.as_ref()?;
+    let truth = session.ground_truth().ok()??;
     let row = truth.row_of_frame(frame)?;
     let finite: Vec<&[f64; 3]> = truth
         .pose(row)
@@ -68,7 +68,7 @@ fn percentile(values: &[f64], p: f64) -> f64 {
 /// Fraction of frames whose every true joint lies inside the cube of the suggested side
 /// centred on the track.
 fn cube_coverage(session: &Session, track: &SubjectTrack) -> f64 {
-    let truth = session.ground_truth.as_ref().expect("truth");
+    let truth = session.ground_truth().unwrap().expect("truth");
     let half = track.suggested_side / 2.0;
     let mut inside = 0;
     for (&t, c) in track.frames.iter().zip(&track.centres) {
@@ -85,7 +85,7 @@ fn cube_coverage(session: &Session, track: &SubjectTrack) -> f64 {
 
 /// The largest distance between two true joints, median over frames (the body length).
 fn body_length(session: &Session) -> f64 {
-    let truth = session.ground_truth.as_ref().expect("truth");
+    let truth = session.ground_truth().unwrap().expect("truth");
     let lengths: Vec<f64> = (0..truth.num_frames())
         .map(|row| {
             let pose = truth.pose(row);
@@ -269,7 +269,7 @@ fn the_localiser_never_reads_ground_truth_and_reports_progress() {
     })
     .expect("locate");
     let mut blind = session.clone();
-    blind.ground_truth = None;
+    blind.truth = data::truth::GroundTruth::Absent;
     let without =
         locate_session(&blind, &LocateOptions::default(), &mut |_, _| {}).expect("locate");
     assert_eq!(with_truth, without);
@@ -666,7 +666,7 @@ fn compare_variants() {
             let mut views = [0usize; 5];
             let mut need = Vec::new();
             for session in &dataset.sessions {
-                let truth = session.ground_truth.as_ref().expect("truth");
+                let truth = session.ground_truth().unwrap().expect("truth");
                 let track = locate_session(session, options, &mut |_, _| {}).expect("locate");
                 all.extend(errors(session, &track));
                 let backgrounds = estimate_backgrounds(session, options).expect("backgrounds");

@@ -57,7 +57,7 @@ fn the_subject_cube_holds_the_subject_in_every_view_and_a_run_trains_and_predict
     let sessions: Vec<usize> = (0..dataset.sessions.len()).collect();
     let volumes = SubjectVolumes::new(&dataset, &sessions, &dataset.scene).unwrap();
     for (i, session) in dataset.sessions.iter().enumerate() {
-        let truth = session.ground_truth.as_ref().unwrap();
+        let truth = session.ground_truth().unwrap().unwrap();
         let (mut inside, mut all) = (0, 0);
         for t in (0..session.frame_count).step_by(7) {
             let cube = volumes.cube(i, t).unwrap();
@@ -118,7 +118,7 @@ fn silhouette_fit(dataset: &Dataset, zoom: f64) -> (usize, usize, Vec<f32>) {
     let (mut views_found, mut views_all) = (0, 0);
     let mut joint_distances = Vec::new();
     for (i, session) in dataset.sessions.iter().enumerate() {
-        let truth = session.ground_truth.as_ref().unwrap();
+        let truth = session.ground_truth().unwrap().unwrap();
         let views: Vec<usize> = (0..session.rig.len()).collect();
         for t in (0..session.frame_count).step_by(11) {
             let cube = volumes.shrunk_cube(i, t, zoom).unwrap();

@@ -87,7 +87,7 @@ fn two_rigs_train_together_and_the_cube_follows_the_subject_on_each() {
     let side = dataset.scene.subject_side.unwrap();
     for (session, prediction) in dataset.sessions.iter().zip(&predicted.sessions) {
         let track = session.track.as_ref().unwrap();
-        let truth = session.ground_truth.as_ref().unwrap();
+        let truth = session.ground_truth().unwrap().unwrap();
         let mut errors = Vec::new();
         for (t, pose) in prediction
             .poses

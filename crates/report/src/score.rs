@@ -29,7 +29,7 @@ pub fn score_dataset(
                         "{root}: the split names session {name}, which it does not have"
                     ))
                 })?;
-                let truth = session.ground_truth.clone().ok_or_else(|| {
+                let truth = session.ground_truth()?.ok_or_else(|| {
                     ReportError::Missing(format!("{root}: session {name} has no ground truth"))
                 })?;
                 let prediction = predictions

@@ -195,7 +195,7 @@ fn demo_like_report(out: &Path) -> PathBuf {
         .sessions
         .iter()
         .map(|s| {
-            let truth = s.ground_truth.as_ref().unwrap();
+            let truth = s.ground_truth().unwrap().unwrap();
             let positions = (0..truth.num_frames())
                 .flat_map(|t| keypoints.map(|j| truth.pose(t)[j]))
                 .collect();
@@ -231,7 +231,7 @@ fn demo_like_report(out: &Path) -> PathBuf {
             .collect()
     };
     let frame_set = |t: usize| {
-        let truth = session.ground_truth.as_ref().unwrap();
+        let truth = session.ground_truth().unwrap().unwrap();
         let kp = poses[index].1.pose(t).to_vec();
         FrameSet {
             caption: format!("session {}, frame {t}", session.name),
@@ -292,7 +292,7 @@ fn demo_like_report(out: &Path) -> PathBuf {
                     Pose3dView {
                         keypoints: poses[index].1.pose(t).to_vec(),
                         edges: edges.clone(),
-                        truth: session.ground_truth.as_ref().unwrap().pose(t).to_vec(),
+                        truth: session.ground_truth().unwrap().unwrap().pose(t).to_vec(),
                     },
                 )
             })

@@ -71,7 +71,7 @@ fn fixture() -> Fixture {
 /// (the truth of the last frame repeated past the end); keypoint 0 always confident,
 /// keypoint 1 at a tenth of its usual confidence in frame [`FADED`], keypoint 2 missing there.
 fn by_hand(dataset: &Dataset, index: usize, extra: usize) -> (KeypointArchive, Vec<f64>) {
-    let truth = dataset.sessions[index].ground_truth.as_ref().unwrap();
+    let truth = dataset.sessions[index].ground_truth().unwrap().unwrap();
     let mut positions = Vec::new();
     let mut confidence = Vec::new();
     for t in 0..FRAMES + extra {
@@ -178,7 +178,7 @@ fn keypoints_are_drawn_at_their_projected_pixels_in_their_colours() {
         for t in [0, FADED, FRAMES - 1] {
             let original = report::page::overlay::enlarge(&session.load_frame(view, t).unwrap(), 3);
             for (k, p) in archive.keypoints.pose(t).iter().enumerate() {
-                let truth = session.ground_truth.as_ref().unwrap();
+                let truth = session.ground_truth().unwrap().unwrap();
                 let joint = truth.pose(truth.row_of_frame(t).unwrap())[JOINTS[k]];
                 let Some(px) = camera.project(&Point3::from(joint)) else {
                     continue;

@@ -28,7 +28,7 @@ fn projected_ground_truth_lands_inside_the_rendered_silhouette() {
         generator.write(&out, false, &no_progress).unwrap();
         let dataset = Dataset::open(&out).unwrap();
         let session = &dataset.sessions[0];
-        let truth = session.ground_truth.as_ref().unwrap();
+        let truth = session.ground_truth().unwrap().unwrap();
         let recording = generator.recording(0);
         let (mut visible, mut inside) = (0usize, 0usize);
         for t in (0..150).step_by(2) {

@@ -11,13 +11,11 @@ use crate::options::OpenOptions;
 use crate::project;
 use crate::readers::anipose_config::{self, AniposeConfig};
 use crate::readers::ending::{finish, no_sessions, Read, SceneFrom, SplitFrom};
-use crate::readers::{
-    check_truth_frames, fit_rig, keep_session, sorted_entries, truth_before, Layout,
-};
+use crate::readers::{fit_rig, keep_session, sorted_entries, Layout};
+use crate::truth::GroundTruth;
 use crate::video::{FrameCache, VideoStream};
 use geometry::rig::DuplicateCamera;
 use geometry::{Camera, Rig};
-use pose::{read_pose_csv, PoseSequence};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -289,11 +287,15 @@ fn open_session(
             ));
         }
     }
-    let ground_truth = session_truth(root, &name, frame_count, longest, warnings)?;
+    let truth = GroundTruth::csv_if_present(
+        &project::ground_truth_path(root, &name),
+        frame_count,
+        longest,
+    );
     Ok(Session {
         name,
         frame_count,
-        ground_truth,
+        truth,
         rig,
         calibration: calibration.path.to_path_buf(),
         track: None,
@@ -376,29 +378,4 @@ fn common_length(
         ));
     }
     (frame_count, counts.iter().copied().max().unwrap_or(0))
-}
-
-/// The ground truth of session `name`, when `ground-truth/<name>.csv` exists: an error for
-/// frames beyond the longest video, cut (with a warning) to the first `frame_count` frames.
-fn session_truth(
-    root: &Path,
-    name: &str,
-    frame_count: usize,
-    longest: usize,
-    warnings: &mut Vec<String>,
-) -> Result<Option<PoseSequence>, DataError> {
-    let truth_path = project::ground_truth_path(root, name);
-    if !truth_path.is_file() {
-        return Ok(None);
-    }
-    let mut truth = read_pose_csv(&truth_path)?;
-    check_truth_frames(&truth, longest, &truth_path, name)?;
-    if truth.frames.iter().any(|&f| f >= frame_count) {
-        truth = truth_before(&truth, frame_count);
-        warnings.push(format!(
-            "{}: ground truth cut to the common first {frame_count} frames",
-            truth_path.display()
-        ));
-    }
-    Ok(Some(truth))
 }

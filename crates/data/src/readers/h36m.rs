@@ -13,6 +13,7 @@ use crate::frame_source::FrameSource;
 use crate::options::OpenOptions;
 use crate::readers::ending::{finish, Read, SceneFrom, SplitFrom};
 use crate::readers::{fit_rig, keep_session, sorted_entries, Layout};
+use crate::truth::GroundTruth;
 use geometry::nalgebra::Vector3;
 use geometry::units::LengthUnit;
 use geometry::Rig;
@@ -167,7 +168,7 @@ fn open_session(
     Ok(Session {
         name: name.to_string(),
         frame_count: frames.len(),
-        ground_truth: Some(truth),
+        truth: GroundTruth::Loaded(truth),
         rig,
         calibration,
         track: None,

@@ -17,7 +17,6 @@ use crate::options::{Layout, OpenOptions};
 use crate::project;
 use geometry::rig::{natural_cmp, DuplicateCamera};
 use geometry::Rig;
-use pose::PoseSequence;
 use std::path::Path;
 
 impl Dataset {
@@ -158,22 +157,6 @@ pub(crate) fn fit_rig(
     })
 }
 
-/// Checks that ground truth read from `path` stays within the session's frames.
-pub(crate) fn check_truth_frames(
-    truth: &PoseSequence,
-    frame_count: usize,
-    path: &Path,
-    session: &str,
-) -> Result<(), DataError> {
-    match truth.frames.iter().max() {
-        Some(&last) if last >= frame_count => Err(DataError::layout(
-            path,
-            format!("has frame {last}, session {session} has {frame_count} frames"),
-        )),
-        _ => Ok(()),
-    }
-}
-
 /// Adds a session read to `sessions`; a failure is returned, or recorded in `warnings` when
 /// the options skip bad sessions.
 pub(crate) fn keep_session(
@@ -191,24 +174,4 @@ pub(crate) fn keep_session(
         Err(error) => return Err(error),
     }
     Ok(())
-}
-
-/// `truth` without its frames at or after `frame_count`.
-pub(crate) fn truth_before(truth: &PoseSequence, frame_count: usize) -> PoseSequence {
-    let joints = truth.joint_names.len();
-    let rows: Vec<usize> = (0..truth.frames.len())
-        .filter(|&r| truth.frames[r] < frame_count)
-        .collect();
-    PoseSequence {
-        joint_names: truth.joint_names.clone(),
-        frames: rows.iter().map(|&r| truth.frames[r]).collect(),
-        positions: rows
-            .iter()
-            .flat_map(|&r| {
-                truth.positions[r * joints..(r + 1) * joints]
-                    .iter()
-                    .copied()
-            })
-            .collect(),
-    }
 }

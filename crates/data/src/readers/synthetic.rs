@@ -8,9 +8,9 @@ use crate::frame_source::FrameSource;
 use crate::options::OpenOptions;
 use crate::project;
 use crate::readers::ending::{finish, Read, SceneFrom, SplitFrom};
-use crate::readers::{anipose, check_truth_frames, fit_rig, sorted_entries, Layout};
+use crate::readers::{anipose, fit_rig, sorted_entries, Layout};
+use crate::truth::GroundTruth;
 use geometry::Rig;
-use pose::read_pose_csv;
 use std::path::{Path, PathBuf};
 
 /// Opens the synthetic dataset at `root` (from its `videos-raw/` as an anipose project when
@@ -58,17 +58,10 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
     for (name, views) in files {
         let frame_count = views[0].len();
         let truth_path = project::ground_truth_path(root, &name);
-        let ground_truth = if truth_path.is_file() {
-            let truth = read_pose_csv(&truth_path)?;
-            check_truth_frames(&truth, frame_count, &truth_path, &name)?;
-            Some(truth)
-        } else {
-            None
-        };
         sessions.push(Session {
+            truth: GroundTruth::csv_if_present(&truth_path, frame_count, frame_count),
             name,
             frame_count,
-            ground_truth,
             rig: rig.clone(),
             calibration: calibration.clone(),
             track: None,

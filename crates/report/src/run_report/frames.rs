@@ -42,11 +42,10 @@ fn project(
         .collect()
 }
 
-/// Keypoints `[K]` and true joints `[J]` of frame `t` of session `index`.
+/// Keypoints `[K]` and true joints `[J]` (none without `truth`) of frame `t`.
 fn pose_at(
-    dataset: &Dataset,
     prediction: &SessionKeypoints,
-    index: usize,
+    truth: Option<&PoseSequence>,
     t: usize,
 ) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
     let pose_of = |poses: &PoseSequence| {
@@ -56,23 +55,30 @@ fn pose_at(
             .unwrap_or_default()
     };
     let keypoints = pose_of(&prediction.poses);
-    let truth = dataset.sessions[index]
-        .ground_truth
-        .as_ref()
-        .map(pose_of)
-        .unwrap_or_default();
-    (keypoints, truth)
+    (keypoints, truth.map(pose_of).unwrap_or_default())
+}
+
+/// The ground truth of session `index`, read once for the report's pictures (a session
+/// without one, or whose file cannot be read, shows none; the latter with a note).
+fn session_truth(dataset: &Dataset, index: usize, notes: &mut Vec<String>) -> Option<PoseSequence> {
+    dataset.sessions[index]
+        .ground_truth()
+        .unwrap_or_else(|error| {
+            notes.push(format!("true joints not shown: {error}"));
+            None
+        })
 }
 
 /// Frame `t` of session `index` over every camera.
 fn frame_set(
     dataset: &Dataset,
     prediction: &SessionKeypoints,
+    truth: Option<&PoseSequence>,
     index: usize,
     t: usize,
 ) -> Result<FrameSet, ReportError> {
     let session = &dataset.sessions[index];
-    let (keypoints, truth) = pose_at(dataset, prediction, index, t);
+    let (keypoints, truth) = pose_at(prediction, truth, t);
     let views = (0..session.view_count())
         .map(|view| {
             Ok(ViewOverlay {
@@ -102,13 +108,14 @@ pub(super) fn add_frames(
     let Some(prediction) = predicted[index].as_ref() else {
         return;
     };
+    let truth = session_truth(dataset, index, &mut input.notes);
     let frames = dataset.sessions[index].frame_count;
     let count = count.min(frames);
     for i in 0..count {
         let t = (2 * i + 1) * frames / (2 * count);
-        match frame_set(dataset, prediction, index, t) {
+        match frame_set(dataset, prediction, truth.as_ref(), index, t) {
             Ok(set) => {
-                let (keypoints, truth) = pose_at(dataset, prediction, index, t);
+                let (keypoints, truth) = pose_at(prediction, truth.as_ref(), t);
                 let caption = set.caption.clone();
                 input.frames.push(set);
                 input.poses.push((
@@ -141,9 +148,14 @@ pub(super) fn make_video(
     };
     let path = files::temporary_path(&out.with_extension("overlay.mp4"));
     let session = &dataset.sessions[index];
+    // Its notes are add_frames': the same session and file.
+    let truth = session_truth(dataset, index, &mut Vec::new());
     let mut writer: Option<VideoWriter> = None;
     for t in 0..session.frame_count {
-        let strip = frame_strip(&frame_set(dataset, prediction, index, t)?, edges);
+        let strip = frame_strip(
+            &frame_set(dataset, prediction, truth.as_ref(), index, t)?,
+            edges,
+        );
         let writer = match &mut writer {
             Some(writer) => writer,
             None => writer.insert(VideoWriter::spawn(

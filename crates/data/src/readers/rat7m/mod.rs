@@ -13,6 +13,7 @@ use crate::frame_source::{FrameSource, VideoFrames, VideoView};
 use crate::options::OpenOptions;
 use crate::readers::ending::{finish, no_sessions, Read, SceneFrom, SplitFrom};
 use crate::readers::{fit_rig, keep_session, sorted_entries, Layout};
+use crate::truth::GroundTruth;
 use crate::video::{probe, FrameCache, VideoInfo, VideoStream};
 use geometry::matv5::{self, MatFile};
 use geometry::units::LengthUnit;
@@ -199,7 +200,7 @@ fn open_session(
     Ok(Session {
         name,
         frame_count: kept.len(),
-        ground_truth: Some(ground_truth),
+        truth: GroundTruth::Loaded(ground_truth),
         rig,
         calibration: mat_path.to_path_buf(),
         track: None,
