@@ -1,7 +1,8 @@
 //! The static background of every view: the per-pixel, per-channel median of frames sampled
-//! evenly over the session at the work size, and each view's foreground threshold from the
+//! evenly over the session at the work size (their light matched to one another's), and each view's foreground threshold from the
 //! differences of those same frames to it.
 
+use super::light::matched_to;
 use super::options::LocateOptions;
 use super::threshold::Histogram;
 use data::dataset::Session;
@@ -116,13 +117,24 @@ pub fn estimate_backgrounds(
 impl Background {
     /// The background of one view from frames sampled over its session (same size each, at
     /// least one): their per-pixel median, and the threshold `options` choose from their
-    /// differences to it. `full_size` is the size of the view's frames before any resizing.
+    /// differences to it. With `options.correct_light`, each sample's light is first matched
+    /// to the plain median's, and the background is the median of the matched samples (a
+    /// frame taken while the lamp was bright then votes for the same grey levels as the
+    /// others). `full_size` is the size of the view's frames before any resizing.
     pub fn from_samples(
         samples: &[RgbImage],
         full_size: [u32; 2],
         options: &LocateOptions,
     ) -> Self {
-        let image = median_image(samples);
+        let mut image = median_image(samples);
+        let matched: Vec<RgbImage>;
+        let samples = if options.correct_light {
+            matched = samples.iter().map(|s| matched_to(s, &image)).collect();
+            image = median_image(&matched);
+            &matched
+        } else {
+            samples
+        };
         let mut histogram = Histogram::default();
         for sample in samples {
             histogram.add(&difference(sample, &image));

@@ -1,15 +1,18 @@
-//! The subject in one view of one frame: `|frame - background|` (largest channel) above the
-//! view's threshold, cast shadows removed, a morphological opening against speckle, the thin
-//! parts of the surviving blobs restored (reconstruction), and the largest connected
-//! component (or the whole mask), reported in full-resolution pixels with a confidence.
+//! The subject in one view of one frame: `|frame - background|` (largest channel, the frame's
+//! light first matched to the background's) above the view's threshold, cast shadows
+//! removed, a morphological opening against speckle, the thin parts of the surviving blobs
+//! restored (reconstruction), and the largest connected component (or the whole mask),
+//! reported in full-resolution pixels with a confidence.
 
 use super::background::{difference, Background};
 use super::components::{label, Component};
+use super::light::matched_to;
 use super::morphology::Mask;
 use super::options::{CentreMethod, LocateOptions, ShadowModel};
 use data::resample::downscale;
 use geometry::pixel::rescale_pixel;
 use image::RgbImage;
+use std::borrow::Cow;
 
 /// Where a view saw the subject in one frame. Coordinates follow the geometry crate's
 /// convention (pixel centres at integers) in the full-resolution frame.
@@ -78,14 +81,20 @@ impl ForegroundMasks {
     }
 }
 
-/// The foreground masks of a work-size frame (thresholded, shadows removed, opened, thin
-/// parts reconstructed, as `options` say) and its per-pixel differences.
+/// The foreground masks of a work-size frame (its light matched to the background's,
+/// thresholded, shadows removed, opened, thin parts reconstructed, as `options` say) and its
+/// per-pixel differences.
 pub fn foreground_masks(
     work: &RgbImage,
     background: &Background,
     options: &LocateOptions,
 ) -> ForegroundMasks {
-    let diff = difference(work, &background.image);
+    let work = if options.correct_light {
+        Cow::Owned(matched_to(work, &background.image))
+    } else {
+        Cow::Borrowed(work)
+    };
+    let diff = difference(&work, &background.image);
     let data = diff
         .iter()
         .zip(work.as_raw().chunks_exact(3))

@@ -63,6 +63,7 @@ pub mod components;
 pub mod distance;
 pub mod draw;
 pub mod foreground;
+pub mod light;
 pub mod morphology;
 pub mod options;
 pub mod size;

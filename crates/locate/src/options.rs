@@ -88,6 +88,16 @@ pub struct LocateOptions {
     pub threshold: ThresholdMethod,
     /// Lowest threshold allowed, grey levels (0-255) of the largest channel difference.
     pub min_threshold: f64,
+    /// Bring each frame's brightness to its background's, channel by channel, before they
+    /// are compared, and the sampled frames to one another's before their median is taken
+    /// ([`crate::light`]): auto-exposure, gain, flicker and drifting room light otherwise
+    /// turn the whole static scene into foreground. Measured on the synthetic rodent with
+    /// `bkind3d synth --arena 1000`'s default benchmark (8 sessions of 900 frames, light,
+    /// sensor, motion and distractors as it makes them), the distance to the true joints'
+    /// mean is 14.7 mm at the median and 27.9 mm at the 90th percentile of frames with it,
+    /// 33.6 and 114.7 mm without (when 13 % of the frames found no subject and its size
+    /// came out at half the body's).
+    pub correct_light: bool,
     /// Cast-shadow suppression (`None`: shadows count as foreground).
     pub shadows: Option<ShadowModel>,
     /// Radius, in work pixels, of the square structuring element of the morphological
@@ -142,6 +152,7 @@ impl Default for LocateOptions {
             work_size: 160,
             threshold: ThresholdMethod::Noise { k: 6.0 },
             min_threshold: 15.0,
+            correct_light: true,
             shadows: Some(ShadowModel::default()),
             opening_radius: 1,
             reconstruct: true,

@@ -475,6 +475,67 @@ fn sensor_noise_raises_the_threshold_and_the_subject_is_still_found() {
     assert!(median < 20.0, "median {median:.1} mm");
 }
 
+/// Per-frame errors of the sessions of a 1000 mm arena with the benchmark's default light and
+/// sensor (auto-exposure, white balance, drift, flicker, noise, tinted shadows; clean motion,
+/// no distractors), localised with and without light correction.
+#[test]
+fn changing_light_is_matched_before_the_background_is_subtracted() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = SynthConfig {
+        realism: synth::Realism {
+            imaging: synth::Realism::default().imaging,
+            ..synth::Realism::clean()
+        },
+        sessions: 2,
+        frames: Some(150),
+        size: [128, 128],
+        arena: Some(1000.0),
+        png: true,
+        video: false,
+        ..SynthConfig::default()
+    };
+    let root = dir.path().join("light");
+    synth::generate(&config, &root, false, &|_, _| {}).expect("generate");
+    let dataset = Dataset::open(&root).expect("open");
+    let measure = |correct_light: bool| {
+        let options = LocateOptions {
+            correct_light,
+            ..LocateOptions::default()
+        };
+        let tracks = locate_dataset(&dataset, &options, &mut |_, _, _| {}).expect("locate");
+        let mut all = Vec::new();
+        let mut measured = 0;
+        for (session, track) in dataset.sessions.iter().zip(&tracks) {
+            all.extend(errors(session, track));
+            measured += track.measured;
+        }
+        let frames: usize = tracks.iter().map(|t| t.processed).sum();
+        (
+            percentile(&all, 50.0),
+            percentile(&all, 90.0),
+            measured,
+            frames,
+        )
+    };
+    let (median, p90, measured, frames) = measure(true);
+    let (plain_median, plain_p90, plain_measured, _) = measure(false);
+    eprintln!(
+        "changing light, 1000 mm arena: corrected median {median:.1} mm, p90 {p90:.1} mm, \
+         {measured}/{frames} frames measured; uncorrected median {plain_median:.1} mm, p90 \
+         {plain_p90:.1} mm, {plain_measured}/{frames}"
+    );
+    assert!(median < 20.0, "median {median:.1} mm");
+    assert!(
+        measured * 100 >= frames * 95,
+        "{measured}/{frames} frames measured"
+    );
+    assert!(
+        p90 < 0.75 * plain_p90 || measured > plain_measured + frames / 20,
+        "the correction should matter here: p90 {p90:.1} against {plain_p90:.1} mm, \
+         {measured} against {plain_measured} frames"
+    );
+}
+
 #[test]
 fn bad_options_are_refused_with_their_name() {
     let dir = tempfile::tempdir().expect("tempdir");

@@ -27,6 +27,10 @@ pub struct Args {
     /// Also draw each track over its views into `<out>/<session>.png`.
     #[arg(long)]
     pictures: bool,
+    /// Compare each frame with the background as it is, without first matching its
+    /// brightness to the background's (for cameras with fixed exposure under steady light).
+    #[arg(long)]
+    no_light_correction: bool,
     #[command(flatten)]
     data_args: DataArgs,
 }
@@ -42,6 +46,7 @@ pub fn run(args: Args) -> Result<()> {
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let locate = LocateOptions {
         frame_step: args.frame_step as usize,
+        correct_light: !args.no_light_correction,
         ..LocateOptions::default()
     };
     for session in &dataset.sessions {
