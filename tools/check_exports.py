@@ -15,7 +15,7 @@ fixture.
 
     python3 -m venv /work/scratch/export/venv
     /work/scratch/export/venv/bin/pip install pynwb==4.2.0 hdmf==6.2.0 ndx-pose==0.4.0 \
-        pandas==3.1.2 nwbinspector==0.7.2
+        pandas==3.1.2 nwbinspector==0.7.2 dandi==0.83.0
     cargo run -p bkind3d-export --example write_export_samples -- /work/scratch/export/samples
     /work/scratch/export/venv/bin/python tools/check_exports.py /work/scratch/export/samples
 
@@ -34,7 +34,7 @@ from importlib import metadata
 
 FIXTURES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "crates", "export",
                         "tests", "fixtures")
-NWB_FILES = ["sample.nwb", "sample_one_camera.nwb"]  # sample_many_keypoints.nwb: validated only
+NWB_FILES = ["sample.nwb", "sample_one_camera.nwb", "sample_regular.nwb"]  # sample_many_keypoints.nwb: validated only
 
 
 def number(value):
@@ -60,7 +60,7 @@ def text(value):
 
 
 def versions():
-    names = ["pynwb", "hdmf", "ndx-pose", "h5py", "numpy", "pandas", "nwbinspector"]
+    names = ["pynwb", "hdmf", "ndx-pose", "h5py", "numpy", "pandas", "nwbinspector", "dandi"]
     found = {"python": sys.version.split()[0]}
     for name in names:
         try:
@@ -99,7 +99,9 @@ def read_nwb(path, generic):
                 "confidence": numbers(s.confidence[:]),
                 "confidence_definition": field(s, "confidence_definition",
                                                "confidence__definition"),
-                "timestamps": numbers(s.timestamps[:]),
+                "timestamps": numbers(s.timestamps[:]) if s.timestamps is not None else None,
+                "starting_time": number(s.starting_time) if s.timestamps is None else None,
+                "rate": number(s.rate) if s.rate is not None else None,
                 "conversion": float(s.conversion),
                 "offset": float(s.offset),
                 "resolution": float(s.resolution),
@@ -107,6 +109,9 @@ def read_nwb(path, generic):
             }
         devices = {}
         for name, device in nwb.devices.items():
+            if type(device).__name__ == "Device":
+                devices[name] = {"neurodata_type": "Device", "description": device.description}
+                continue
             devices[name] = {
                 "neurodata_type": type(device).__name__,
                 "description": device.description,
@@ -122,6 +127,13 @@ def read_nwb(path, generic):
         read = {
             "identifier": nwb.identifier,
             "session_description": nwb.session_description,
+            "session_id": nwb.session_id,
+            "experimenter": list(nwb.experimenter) if nwb.experimenter is not None else [],
+            "institution": nwb.institution,
+            "lab": nwb.lab,
+            "experiment_description": nwb.experiment_description,
+            "keywords": [text(k) for k in nwb.keywords[:]] if nwb.keywords is not None else [],
+            "notes": nwb.notes,
             "session_start_time": nwb.session_start_time.isoformat(),
             "timestamps_reference_time": nwb.timestamps_reference_time.isoformat(),
             "subject": {
@@ -227,14 +239,16 @@ def validate(path):
     }
 
 
-def inspect(path):
-    """nwbinspector's best-practice findings (informational: none fails the check)."""
+def inspect(path, config=None):
+    """nwbinspector's findings, with its default configuration or a named one ("dandi": the
+    importance DANDI gives each check, as `nwbinspector PATH --config dandi` reports them)."""
     try:
-        from nwbinspector import inspect_nwbfile
+        from nwbinspector import inspect_nwbfile, load_config
     except ImportError:
         return None
+    kwargs = {"config": load_config(config)} if config else {}
     return sorted(f"{m.importance.name} {m.check_function_name} {m.location}: {m.message}"
-                  for m in inspect_nwbfile(nwbfile_path=path))
+                  for m in inspect_nwbfile(nwbfile_path=path, **kwargs))
 
 
 def differences(expected, got, where=""):
@@ -377,6 +391,7 @@ def main():
             "checks_without_ndx_pose": generic["checks"],
             "validation": validation,
             "nwbinspector": inspect(path),
+            "nwbinspector_dandi": inspect(path, "dandi"),
             "specloc": specloc,
             "structure": lines,
         }
@@ -418,6 +433,8 @@ def main():
               f"{len(v['errors'])} errors; {v['cli_output'].strip()}")
         for finding in checked["files"][name]["nwbinspector"] or []:
             print("   nwbinspector:", finding)
+        for finding in checked["files"][name]["nwbinspector_dandi"] or []:
+            print("   nwbinspector --config dandi:", finding)
     print(f"sample_dlc3d.csv: pandas read it back equal; to_csv identical: "
           f"{dlc['to_csv_identical']}")
     print("versions:", json.dumps(checked["versions"]))

@@ -7,8 +7,10 @@
 //! python tools/check_exports_moseq.py /work/scratch/export/samples
 //! ```
 //!
-//! Files: `sample.nwb` (fps, two cameras, edge weights), `sample_one_camera.nwb` (given
-//! timestamps, one camera linked as `device`), `sample_many_keypoints.nwb` (300 keypoints:
+//! Files: `sample.nwb` (fps with a frame missing, two cameras, edge weights, every field),
+//! `sample_one_camera.nwb` (given timestamps, one camera linked as `device`),
+//! `sample_regular.nwb` (consecutive frames: `starting_time` and `rate`; no session start),
+//! `sample_many_keypoints.nwb` (300 keypoints:
 //! uint16 edges), `sample_pose3d.csv` (anipose pose-3d, by
 //! `pose::write_pose3d_csv`), `sample_dlc3d.csv` (DeepLabCut 3D), `expected.json`.
 
@@ -31,6 +33,9 @@ fn main() {
     let rig = common::one_camera_rig(&sample);
     let one = common::one_camera_input(&sample, &rig);
     export::write_nwb(&folder.join("sample_one_camera.nwb"), &one).unwrap();
+    let regular_poses = common::regular_poses(&sample);
+    let regular = common::regular_input(&sample, &regular_poses);
+    export::write_nwb(&folder.join("sample_regular.nwb"), &regular).unwrap();
     let (many, many_confidence, many_edges) = common::many_keypoints();
     let many_input = common::many_keypoints_input(&many, &many_confidence, &many_edges);
     export::write_nwb(&folder.join("sample_many_keypoints.nwb"), &many_input).unwrap();
@@ -42,6 +47,7 @@ fn main() {
         "nwb": {
             "sample.nwb": common::expected_nwb(&full),
             "sample_one_camera.nwb": common::expected_nwb(&one),
+            "sample_regular.nwb": common::expected_nwb(&regular),
         },
         "keypoints": poses.joint_names,
         "frames": poses.frames,

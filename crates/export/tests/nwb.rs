@@ -20,6 +20,12 @@ fn write_samples(sample: &common::Sample, rig: &geometry::Rig) -> tempfile::Temp
         &common::one_camera_input(sample, rig),
     )
     .unwrap();
+    let regular = common::regular_poses(sample);
+    write_nwb(
+        &dir.path().join("sample_regular.nwb"),
+        &common::regular_input(sample, &regular),
+    )
+    .unwrap();
     dir
 }
 
@@ -29,11 +35,16 @@ fn the_files_hold_what_pynwb_read_back_with_and_without_ndx_pose() {
     let sample = common::sample();
     let rig = common::one_camera_rig(&sample);
     let dir = write_samples(&sample, &rig);
+    let regular = common::regular_poses(&sample);
     for (name, input) in [
         ("sample.nwb", common::full_input(&sample)),
         (
             "sample_one_camera.nwb",
             common::one_camera_input(&sample, &rig),
+        ),
+        (
+            "sample_regular.nwb",
+            common::regular_input(&sample, &regular),
         ),
     ] {
         let file = &checked["files"][name];
@@ -61,19 +72,60 @@ fn the_files_hold_what_pynwb_read_back_with_and_without_ndx_pose() {
         }
         assert_eq!(file["checks_with_ndx_pose"]["edges_dtype"], "uint8");
     }
-    // With the subject's species, sex and age given, nwbinspector only suggests session
-    // metadata bkind3d does not know (experimenter, institution, keywords, ...).
-    let findings = checked["files"]["sample.nwb"]["nwbinspector"]
-        .as_array()
-        .unwrap();
-    assert!(!findings.is_empty());
-    for finding in findings {
-        let finding = finding.as_str().unwrap();
-        assert!(finding.starts_with("BEST_PRACTICE_SUGGESTION"), "{finding}");
+    // nwbinspector, with DANDI's configuration as with its own, found only what the input
+    // left out: nothing at all for the file with every field given.
+    assert_eq!(
+        checked["files"]["sample.nwb"]["nwbinspector_dandi"],
+        serde_json::json!([])
+    );
+    for (name, input) in [
+        ("sample.nwb", common::full_input(&sample)),
+        (
+            "sample_one_camera.nwb",
+            common::one_camera_input(&sample, &rig),
+        ),
+        (
+            "sample_regular.nwb",
+            common::regular_input(&sample, &regular),
+        ),
+    ] {
+        for config in ["nwbinspector", "nwbinspector_dandi"] {
+            let mut found: Vec<&str> = checked["files"][name][config]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|f| f.as_str().unwrap().split(' ').nth(1).unwrap())
+                .collect();
+            found.sort();
+            assert_eq!(found, left_out(&input), "{name} {config}");
+        }
     }
     assert_eq!(checked["versions"]["pynwb"], "4.2.0");
     assert_eq!(checked["versions"]["hdmf"], "6.2.0");
     assert_eq!(checked["versions"]["ndx-pose"], "0.4.0");
+}
+
+/// The nwbinspector checks that report a field of `input` left out, sorted.
+fn left_out(input: &NwbInput) -> Vec<&'static str> {
+    let mut checks: Vec<&str> = [
+        ("check_description", input.subject_description.is_none()),
+        (
+            "check_experiment_description",
+            input.experiment_description.is_none(),
+        ),
+        ("check_experimenter_exists", input.experimenter.is_empty()),
+        ("check_institution", input.institution.is_none()),
+        ("check_keywords", input.keywords.is_empty()),
+        ("check_subject_age", input.age.is_none()),
+        ("check_subject_sex", input.sex.is_none()),
+        ("check_subject_species_exists", input.species.is_none()),
+    ]
+    .into_iter()
+    .filter(|(_, missing)| *missing)
+    .map(|(check, _)| check)
+    .collect();
+    checks.sort();
+    checks
 }
 
 #[test]
@@ -82,7 +134,7 @@ fn the_layout_is_the_one_pynwb_validated() {
     let sample = common::sample();
     let rig = common::one_camera_rig(&sample);
     let dir = write_samples(&sample, &rig);
-    for name in ["sample.nwb", "sample_one_camera.nwb"] {
+    for name in ["sample.nwb", "sample_one_camera.nwb", "sample_regular.nwb"] {
         let validated: Vec<String> = checked["files"][name]["structure"]
             .as_array()
             .unwrap()
@@ -145,9 +197,9 @@ fn every_typed_object_has_its_own_uuid_and_the_root_its_version() {
             }
         })
         .collect();
-    // NWBFile, Subject, 2 cameras, ProcessingModule, Skeletons, Skeleton, PoseEstimation,
-    // 3 PoseEstimationSeries.
-    assert_eq!(ids.len(), 11);
+    // NWBFile, Subject, 2 cameras, the rig's Device, ProcessingModule, Skeletons, Skeleton,
+    // PoseEstimation, 3 PoseEstimationSeries.
+    assert_eq!(ids.len(), 12);
     for id in &ids {
         let b = id.as_bytes();
         assert!(
@@ -157,7 +209,7 @@ fn every_typed_object_has_its_own_uuid_and_the_root_its_version() {
     }
     ids.sort();
     ids.dedup();
-    assert_eq!(ids.len(), 11, "object ids repeat");
+    assert_eq!(ids.len(), 12, "object ids repeat");
     // A second file gets other ids.
     let again = dir.path().join("again.nwb");
     write_nwb(&again, &common::full_input(&sample)).unwrap();
@@ -242,15 +294,17 @@ fn missing_values_stay_nan_and_defaults_fill_the_rest() {
         .read_raw::<f64>()
         .unwrap();
     assert_eq!(timestamps, [0.4, 0.44, 0.48, 0.52, 0.6]);
-    // The session starts when the file was made; the identifier is a fresh UUID; no
-    // cameras, no devices group; the crate's version; millimeters.
+    // An unknown session start is the fixed placeholder, said so in the notes, never the
+    // time of writing; the identifier is a fresh UUID; no session id; no cameras, no
+    // devices group; the crate's version; millimeters.
     let start = common::read_ascii(&file.dataset("session_start_time").unwrap());
-    let created = file
-        .dataset("file_create_date")
-        .unwrap()
-        .read_raw::<VarLenAscii>()
-        .unwrap();
-    assert_eq!(start, created[0].as_str());
+    assert_eq!(start, export::nwb::UNKNOWN_SESSION_START);
+    assert_eq!(
+        read_text(&file.dataset("general/notes").unwrap()),
+        export::nwb::UNKNOWN_SESSION_START_NOTE
+    );
+    assert!(file.dataset("general/session_id").is_err());
+    assert!(file.dataset("general/experimenter").is_err());
     assert_eq!(
         common::read_ascii(&file.dataset("timestamps_reference_time").unwrap()),
         start
@@ -295,8 +349,17 @@ fn the_description_names_the_cameras_and_lists_the_edge_weights() {
     assert!(text.starts_with(export::nwb::DESCRIPTION), "{text}");
     assert!(text.contains("Cameras: cam_1, cam_2"), "{text}");
     assert!(
+        text.contains("linked as `device`") || text.contains("`device` links the Device camera_rig"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\nSkeleton edges: the maximum spanning tree of the learned weights.\n"),
+        "{text}"
+    );
+    assert!(
         text.ends_with(
-            "Learned skeleton edge weights: nose-ear_left: 0.93, ear_left-tail_base: 0.41."
+            "Learned skeleton edge weights: nose-ear_left: 0.93, ear_left-tail_base: 0.41, \
+             nose-tail_base: 0.05."
         ),
         "{text}"
     );
@@ -391,10 +454,38 @@ fn bad_input_is_refused_with_the_reason_and_writes_nothing() {
     );
     refused(
         &NwbInput {
-            edge_weights: Some(&[0.5]),
+            edge_weights: Some(&[([0, 5], 0.5)]),
             ..base()
         },
-        "1 edge weights for 2 edges",
+        "edge [0, 5] names a keypoint past the 3",
+    );
+    refused(
+        &NwbInput {
+            session_id: Some("S9/Walking-1".into()),
+            ..base()
+        },
+        "the session id \"S9/Walking-1\" holds a `/`",
+    );
+    refused(
+        &NwbInput {
+            subject_id: "lab/mouse".into(),
+            ..base()
+        },
+        "the subject id \"lab/mouse\" holds a `/`",
+    );
+    refused(
+        &NwbInput {
+            session_id: Some("".into()),
+            ..base()
+        },
+        "the session id is empty",
+    );
+    refused(
+        &NwbInput {
+            experimenter: vec!["a\0b".into()],
+            ..base()
+        },
+        "the experimenter holds a NUL character",
     );
     refused(
         &NwbInput {
@@ -515,6 +606,41 @@ fn bad_input_is_refused_with_the_reason_and_writes_nothing() {
         },
         "camera name \"left/top\"",
     );
+    let mut named_as_rig = sample.rig.cameras().to_vec();
+    named_as_rig[0].name = export::nwb::RIG_DEVICE.into();
+    let rig = geometry::Rig::new(named_as_rig).unwrap();
+    refused(
+        &NwbInput {
+            rig: Some(&rig),
+            ..base()
+        },
+        "camera name \"camera_rig\" is the name of the rig's own device",
+    );
+}
+
+#[test]
+fn regular_frames_are_stored_as_a_starting_time_and_a_rate() {
+    let sample = common::sample();
+    let regular = common::regular_poses(&sample);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("regular.nwb");
+    write_nwb(&path, &common::regular_input(&sample, &regular)).unwrap();
+    let file = File::open(&path).unwrap();
+    let estimation = file.group("processing/behavior/PoseEstimation").unwrap();
+    for name in &regular.joint_names {
+        let series = estimation.group(name).unwrap();
+        assert!(!series.link_exists("timestamps"), "{name}");
+        let starting = series.dataset("starting_time").unwrap();
+        assert_eq!(starting.read_scalar::<f64>().unwrap(), 10.0 / 30.0);
+        let rate = starting.attr("rate").unwrap().read_scalar::<f64>().unwrap();
+        assert_eq!(rate, 30.0);
+        assert_eq!(read_attr(&starting, "unit"), "seconds");
+    }
+    // Several cameras: the PoseEstimation links the rig's Device, which names them.
+    let device = file.group("general/devices/camera_rig").unwrap();
+    assert_eq!(read_attr(&device, "neurodata_type"), "Device");
+    assert!(read_attr(&device, "description").contains("cam_1, cam_2"));
+    assert!(estimation.link_exists("device"));
 }
 
 #[test]

@@ -38,8 +38,8 @@ pub struct Sample {
     pub rig: Rig,
     /// Skeleton edges.
     pub edges: Vec<[usize; 2]>,
-    /// Learned edge weights.
-    pub weights: Vec<f64>,
+    /// Learned weights of every learned edge (more than the skeleton's edges).
+    pub weights: Vec<([usize; 2], f64)>,
     /// Timestamps for the variant with given times.
     pub timestamps: Vec<f64>,
 }
@@ -95,12 +95,13 @@ pub fn sample() -> Sample {
         ncams,
         rig: Rig::new(vec![fisheye, pinhole]).unwrap(),
         edges: vec![[0, 1], [1, 2]],
-        weights: vec![0.93, 0.41],
+        weights: vec![([0, 1], 0.93), ([1, 2], 0.41), ([0, 2], 0.05)],
         timestamps: vec![0.0, 0.04, 0.08, 0.125, 0.2],
     }
 }
 
-/// The full NWB input: fps 30, both cameras, edge weights, every field set.
+/// The full NWB input: fps 30 (a frame missing: timestamps), both cameras (linked through
+/// the rig's device), edge weights, every field set.
 pub fn full_input(sample: &Sample) -> NwbInput<'_> {
     let mut input = NwbInput::new(
         "sample session",
@@ -110,7 +111,14 @@ pub fn full_input(sample: &Sample) -> NwbInput<'_> {
         Timing::Fps(30.0),
     );
     input.identifier = Some("bkind3d-export-sample".into());
+    input.session_id = Some("sample-session".into());
     input.session_start_time = Some("2024-03-01T09:30:00.250+01:00".into());
+    input.experimenter = vec!["Doe, Jane".into(), "Roe, Richard".into()];
+    input.institution = Some("Example Institute".into());
+    input.experiment_description = Some("Mice exploring an open field".into());
+    input.keywords = vec!["behavior".into(), "3D pose".into()];
+    input.lab = Some("Behaviour Lab".into());
+    input.edge_rule = Some("the maximum spanning tree of the learned weights.".into());
     input.species = Some("Mus musculus".into());
     input.sex = Some("F".into());
     input.age = Some("P90D".into());
@@ -118,6 +126,37 @@ pub fn full_input(sample: &Sample) -> NwbInput<'_> {
     input.unit = "mm".into();
     input.edges = &sample.edges;
     input.edge_weights = Some(&sample.weights);
+    input.rig = Some(&sample.rig);
+    input.software_version = "0.1.0".into();
+    input
+}
+
+/// The sample's keypoints renumbered to consecutive frames 10 to 14.
+pub fn regular_poses(sample: &Sample) -> PoseSequence {
+    PoseSequence::new(
+        sample.poses.joint_names.clone(),
+        (10..15).collect(),
+        sample.poses.positions.clone(),
+    )
+    .unwrap()
+}
+
+/// The variant with consecutive frames at 30 fps (`starting_time` and `rate`), both cameras,
+/// no session start (the placeholder and its note), DANDI's subject fields given.
+pub fn regular_input<'a>(sample: &'a Sample, poses: &'a PoseSequence) -> NwbInput<'a> {
+    let mut input = NwbInput::new(
+        "regular frames",
+        "mouse-9",
+        poses,
+        &sample.confidence,
+        Timing::Fps(30.0),
+    );
+    input.identifier = Some("mouse-9_regular".into());
+    input.session_id = Some("regular".into());
+    input.species = Some("Mus musculus".into());
+    input.sex = Some("M".into());
+    input.age = Some("P60D".into());
+    input.edges = &sample.edges;
     input.rig = Some(&sample.rig);
     input.software_version = "0.1.0".into();
     input
@@ -280,15 +319,39 @@ pub fn python_isoformat(text: &str) -> String {
 pub fn expected_nwb(input: &NwbInput) -> Value {
     let poses = input.poses;
     let (frames, joints) = (poses.num_frames(), poses.num_joints());
-    let timestamps: Vec<Value> = match input.timing {
-        Timing::Fps(fps) => poses
-            .frames
-            .iter()
-            .map(|&f| number(f as f64 / fps))
-            .collect(),
-        Timing::Timestamps(times) => times.iter().map(|&t| number(t)).collect(),
+    let consecutive = poses.frames.windows(2).all(|w| w[1] == w[0] + 1);
+    let (timestamps, starting_time, rate) = match input.timing {
+        Timing::Fps(fps) if consecutive => (
+            Value::Null,
+            number(poses.frames[0] as f64 / fps),
+            number(fps),
+        ),
+        Timing::Fps(fps) => (
+            json!(poses
+                .frames
+                .iter()
+                .map(|&f| number(f as f64 / fps))
+                .collect::<Vec<_>>()),
+            Value::Null,
+            Value::Null,
+        ),
+        Timing::Timestamps(times) => (
+            json!(times.iter().map(|&t| number(t)).collect::<Vec<_>>()),
+            Value::Null,
+            Value::Null,
+        ),
     };
-    let start = export::normalize_rfc3339(input.session_start_time.as_deref().unwrap()).unwrap();
+    let start = export::normalize_rfc3339(
+        input
+            .session_start_time
+            .as_deref()
+            .unwrap_or(export::nwb::UNKNOWN_SESSION_START),
+    )
+    .unwrap();
+    let notes = input
+        .session_start_time
+        .is_none()
+        .then_some(export::nwb::UNKNOWN_SESSION_START_NOTE);
     let mut series = Map::new();
     for (j, name) in poses.joint_names.iter().enumerate() {
         let data: Vec<Value> = (0..frames)
@@ -309,6 +372,8 @@ pub fn expected_nwb(input: &NwbInput) -> Value {
                 "confidence": confidence,
                 "confidence_definition": input.confidence_definition,
                 "timestamps": timestamps,
+                "starting_time": starting_time,
+                "rate": rate,
                 "conversion": 1.0,
                 "offset": 0.0,
                 "resolution": -1.0,
@@ -336,9 +401,31 @@ pub fn expected_nwb(input: &NwbInput) -> Value {
             }),
         );
     }
+    if cameras.len() > 1 {
+        let names: Vec<&str> = cameras.iter().map(|c| c.name.as_str()).collect();
+        devices.insert(
+            export::nwb::RIG_DEVICE.into(),
+            json!({
+                "neurodata_type": "Device",
+                "description": export::nwb::rig_summary(&names),
+            }),
+        );
+    }
+    let device = match cameras {
+        [] => Value::Null,
+        [camera] => Value::from(camera.name.clone()),
+        _ => Value::from(export::nwb::RIG_DEVICE),
+    };
     json!({
         "identifier": input.identifier,
         "session_description": input.session_description,
+        "session_id": input.session_id,
+        "experimenter": input.experimenter,
+        "institution": input.institution,
+        "lab": input.lab,
+        "experiment_description": input.experiment_description,
+        "keywords": input.keywords,
+        "notes": notes,
         "session_start_time": python_isoformat(&start),
         "timestamps_reference_time": python_isoformat(&start),
         "subject": {
@@ -357,7 +444,7 @@ pub fn expected_nwb(input: &NwbInput) -> Value {
             "source_software_version": input.software_version,
             "skeleton": "skeleton",
             "skeleton_subject": "subject",
-            "device": if cameras.len() == 1 { Value::from(cameras[0].name.clone()) } else { Value::Null },
+            "device": device,
             "nodes": poses.joint_names,
             "edges": input.edges,
             "series_order": poses.joint_names,
@@ -405,7 +492,15 @@ pub fn read_nwb(path: &Path) -> Value {
         assert_eq!(data.shape()[1], 3);
         let values = data.read_raw::<f64>().unwrap();
         let confidence = group.dataset("confidence").unwrap();
-        let timestamps = group.dataset("timestamps").unwrap();
+        let timestamps = group.dataset("timestamps").ok().map(|t| {
+            json!(t
+                .read_raw::<f64>()
+                .unwrap()
+                .into_iter()
+                .map(number)
+                .collect::<Vec<_>>())
+        });
+        let starting = group.dataset("starting_time").ok();
         let scalar = |d: &Dataset, name: &str| d.attr(name).unwrap().read_scalar::<f64>().unwrap();
         series.insert(
             name.clone(),
@@ -415,7 +510,9 @@ pub fn read_nwb(path: &Path) -> Value {
                 "reference_frame": text(&group, "reference_frame"),
                 "confidence": confidence.read_raw::<f64>().unwrap().into_iter().map(number).collect::<Vec<_>>(),
                 "confidence_definition": read_attr(&confidence, "definition"),
-                "timestamps": timestamps.read_raw::<f64>().unwrap().into_iter().map(number).collect::<Vec<_>>(),
+                "timestamps": timestamps,
+                "starting_time": starting.as_ref().map(|d| number(d.read_scalar::<f64>().unwrap())),
+                "rate": starting.as_ref().map(|d| number(scalar(d, "rate"))),
                 "conversion": scalar(&data, "conversion"),
                 "offset": scalar(&data, "offset"),
                 "resolution": scalar(&data, "resolution"),
@@ -433,6 +530,16 @@ pub fn read_nwb(path: &Path) -> Value {
             };
             let vector =
                 |n: &str| -> Value { json!(camera.dataset(n).unwrap().read_raw::<f64>().unwrap()) };
+            if read_attr(&camera, "neurodata_type") == "Device" {
+                devices.insert(
+                    name.clone(),
+                    json!({
+                        "neurodata_type": "Device",
+                        "description": read_attr(&camera, "description"),
+                    }),
+                );
+                continue;
+            }
             devices.insert(
                 name.clone(),
                 json!({
@@ -448,10 +555,22 @@ pub fn read_nwb(path: &Path) -> Value {
     }
     let software = estimation.dataset("source_software").unwrap();
     let subject = file.group("general/subject").unwrap();
+    let general = file.group("general").unwrap();
     let device = link_target(&file, &estimation, "device");
     json!({
         "identifier": text(&file, "identifier"),
         "session_description": text(&file, "session_description"),
+        "session_id": general.dataset("session_id").ok().map(|d| read_text(&d)),
+        "experimenter": general.dataset("experimenter").ok().map(|d| {
+            d.read_raw::<VarLenUnicode>().unwrap().iter().map(|s| s.as_str().to_string()).collect::<Vec<_>>()
+        }).unwrap_or_default(),
+        "institution": general.dataset("institution").ok().map(|d| read_text(&d)),
+        "lab": general.dataset("lab").ok().map(|d| read_text(&d)),
+        "experiment_description": general.dataset("experiment_description").ok().map(|d| read_text(&d)),
+        "keywords": general.dataset("keywords").ok().map(|d| {
+            d.read_raw::<VarLenUnicode>().unwrap().iter().map(|s| s.as_str().to_string()).collect::<Vec<_>>()
+        }).unwrap_or_default(),
+        "notes": general.dataset("notes").ok().map(|d| read_text(&d)),
         "session_start_time": python_isoformat(&read_ascii(&file.dataset("session_start_time").unwrap())),
         "timestamps_reference_time": python_isoformat(&read_ascii(&file.dataset("timestamps_reference_time").unwrap())),
         "subject": {
