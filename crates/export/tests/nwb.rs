@@ -349,7 +349,8 @@ fn the_description_names_the_cameras_and_lists_the_edge_weights() {
     assert!(text.starts_with(export::nwb::DESCRIPTION), "{text}");
     assert!(text.contains("Cameras: cam_1, cam_2"), "{text}");
     assert!(
-        text.contains("linked as `device`") || text.contains("`device` links the Device camera_rig"),
+        text.contains("linked as `device`")
+            || text.contains("`device` links the Device camera_rig"),
         "{text}"
     );
     assert!(

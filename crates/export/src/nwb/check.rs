@@ -69,7 +69,10 @@ pub(crate) fn check(path: &Path, input: &NwbInput) -> Result<Plan, ExportError> 
         }
     }
     let (start, notes) = match &input.session_start_time {
-        None => (UNKNOWN_SESSION_START.to_string(), Some(UNKNOWN_SESSION_START_NOTE)),
+        None => (
+            UNKNOWN_SESSION_START.to_string(),
+            Some(UNKNOWN_SESSION_START_NOTE),
+        ),
         Some(text) => (
             normalize_rfc3339(text).ok_or_else(|| {
                 invalid(format!(
@@ -141,7 +144,12 @@ fn check_texts(input: &NwbInput) -> Result<(), String> {
             texts.push((field, value));
         }
     }
-    texts.extend(input.experimenter.iter().map(|e| ("experimenter", e.as_str())));
+    texts.extend(
+        input
+            .experimenter
+            .iter()
+            .map(|e| ("experimenter", e.as_str())),
+    );
     texts.extend(input.keywords.iter().map(|k| ("keyword", k.as_str())));
     if let Some((field, _)) = texts.iter().find(|(_, t)| t.contains('\0')) {
         return Err(format!("the {field} holds a NUL character"));
@@ -191,7 +199,11 @@ fn check_shapes(input: &NwbInput) -> Result<(), String> {
             return Err(format!("keypoint name {name:?} appears more than once"));
         }
     }
-    let weighted = input.edge_weights.unwrap_or_default().iter().map(|(e, _)| e);
+    let weighted = input
+        .edge_weights
+        .unwrap_or_default()
+        .iter()
+        .map(|(e, _)| e);
     for &[a, b] in input.edges.iter().chain(weighted) {
         if a >= joints || b >= joints {
             return Err(format!(

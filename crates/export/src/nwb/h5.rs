@@ -6,7 +6,11 @@ use hdf5::types::{VarLenAscii, VarLenUnicode};
 use hdf5::{Group, H5Type, Location};
 
 /// The `namespace`, `neurodata_type` and a fresh `object_id` of a typed NWB object.
-pub(crate) fn typed(location: &Location, namespace: &str, neurodata_type: &str) -> hdf5::Result<()> {
+pub(crate) fn typed(
+    location: &Location,
+    namespace: &str,
+    neurodata_type: &str,
+) -> hdf5::Result<()> {
     text_attr(location, "namespace", namespace)?;
     text_attr(location, "neurodata_type", neurodata_type)?;
     let id = uuid4().map_err(|e| hdf5::Error::from(format!("no random object_id: {e}")))?;

@@ -111,7 +111,10 @@ fn write_series(estimation: &Group, input: &NwbInput, plan: &Plan) -> hdf5::Resu
         text_attr(&confidence, "definition", &input.confidence_definition)?;
         match &plan.sampling {
             Sampling::Regular { start, rate } => {
-                let starting = series.new_dataset::<f64>().shape(()).create("starting_time")?;
+                let starting = series
+                    .new_dataset::<f64>()
+                    .shape(())
+                    .create("starting_time")?;
                 starting.write_scalar(start)?;
                 number_attr(&starting, "rate", *rate)?;
                 text_attr(&starting, "unit", "seconds")?;
