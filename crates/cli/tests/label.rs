@@ -63,6 +63,18 @@ fn predict_writes_every_format_and_label_draws_the_videos() {
         message.contains("parquet") && message.contains("dlc3d"),
         "{message}"
     );
+    let message = fail(&["predict", "--run", "run", "--sex", "female"], root);
+    assert!(
+        message.contains("--sex") && message.contains("\"female\"") && message.contains("M, F"),
+        "{message}"
+    );
+    // The NWB files' metadata: the dataset's metadata.toml, under predict's options.
+    std::fs::write(
+        root.join("synth/metadata.toml"),
+        "institution = \"Example Institute\"\n[subject]\nspecies = \"Rattus norvegicus\"\n\
+         [sessions.s01-d1]\nstart_time = \"2024-03-01T09:30:00+01:00\"\n",
+    )
+    .unwrap();
     succeed(
         &[
             "predict",
@@ -72,6 +84,12 @@ fn predict_writes_every_format_and_label_draws_the_videos() {
             "cpu",
             "--format",
             "anipose,npz,nwb,dlc3d",
+            "--species",
+            "Mus musculus",
+            "--age",
+            "P90D",
+            "--experimenter",
+            "Doe, Jane",
         ],
         root,
     );
@@ -98,8 +116,12 @@ fn predict_writes_every_format_and_label_draws_the_videos() {
         );
         assert_eq!(table.score, confidence, "{name}: score is the confidence");
 
-        // DeepLabCut-3D: scorer / bodyparts / coords header rows, the frame as index column.
-        let dlc = std::fs::read_to_string(predictions.join(format!("dlc3d/{name}.csv"))).unwrap();
+        // DeepLabCut-3D, beside the predictions folder (keypoint-MoSeq's anipose loader reads
+        // every CSV below the folder): scorer / bodyparts / coords header rows, the frame as
+        // index column.
+        let dlc_folder = root.join("run/predictions-dlc3d");
+        assert!(!predictions.join("dlc3d").exists());
+        let dlc = std::fs::read_to_string(dlc_folder.join(format!("{name}.csv"))).unwrap();
         let rows: Vec<Vec<&str>> = dlc.lines().map(|l| l.split(',').collect()).collect();
         assert_eq!(rows.len(), 3 + t);
         assert_eq!(rows[0][0], "scorer");
@@ -133,10 +155,10 @@ fn predict_writes_every_format_and_label_draws_the_videos() {
                 "{name}.nwb: keypoint {k}'s confidence"
             );
         }
-        let times = bytes((0..t).map(|f| f as f64 / fps));
+        // Consecutive frames: NWB's regular sampling, a starting_time and the scene's rate.
         assert!(
-            contains(&nwb, &times),
-            "{name}.nwb: timestamps frame / {fps} fps"
+            contains(&nwb, b"starting_time") && contains(&nwb, &bytes([fps])),
+            "{name}.nwb: starting_time at {fps} fps"
         );
         for text in [
             "millimeters",
@@ -145,9 +167,23 @@ fn predict_writes_every_format_and_label_draws_the_videos() {
             "kp00",
             "bkind3d",
             "ndx-pose",
+            "Mus musculus",
+            "P90D",
+            "Doe, Jane",
+            "Example Institute",
         ] {
             assert!(contains(&nwb, text.as_bytes()), "{name}.nwb lacks {text:?}");
         }
+        assert!(
+            !contains(&nwb, b"Rattus"),
+            "{name}.nwb: --species over metadata.toml"
+        );
+        let start = "2024-03-01T09:30:00+01:00";
+        assert_eq!(
+            contains(&nwb, start.as_bytes()),
+            name == "s01-d1",
+            "{name}.nwb"
+        );
     }
 
     // Labelled videos of one session, two cameras and the 3D view.

@@ -51,6 +51,35 @@ pub enum PredictionsError {
         #[source]
         source: toml::de::Error,
     },
+    /// A dataset's `metadata.toml` that is not valid TOML or holds an unknown field.
+    #[error("{}: not a bkind3d metadata file: {}", .path.display(), .source.message())]
+    Metadata {
+        /// The `metadata.toml` read.
+        path: PathBuf,
+        /// The TOML error.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// A metadata value of the wrong form (a sex, an age, a start time).
+    #[error("{origin}: {field} {value:?} is not {expected}")]
+    MetadataValue {
+        /// Where it came from: the file and table, or the option.
+        origin: String,
+        /// The field.
+        field: &'static str,
+        /// The value given.
+        value: String,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// A `[sessions.<name>]` table of `metadata.toml` naming no session of the dataset.
+    #[error("{}: [sessions.{session}] names no session of the dataset", .path.display())]
+    MetadataSession {
+        /// The `metadata.toml` read.
+        path: PathBuf,
+        /// The session named.
+        session: String,
+    },
     /// The manifest could not be written as TOML.
     #[error("manifest: {0}")]
     ManifestText(#[source] toml::ser::Error),

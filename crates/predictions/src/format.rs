@@ -1,6 +1,5 @@
 //! The per-session files a predictions folder may hold, by name (`--format`, the manifest).
 
-use crate::DLC3D_FOLDER;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -14,7 +13,8 @@ pub enum Format {
     Npz,
     /// `<session>.nwb`: NWB 2 with the ndx-pose extension.
     Nwb,
-    /// `dlc3d/<session>.csv`: DeepLabCut's 3D CSV.
+    /// `<out>-dlc3d/<session>.csv`, beside the predictions folder `<out>`: DeepLabCut's 3D
+    /// CSV.
     Dlc3d,
 }
 
@@ -34,15 +34,41 @@ impl Format {
         }
     }
 
-    /// The file of `session` in this format, relative to the predictions folder.
-    pub fn file(self, session: &str) -> PathBuf {
+    /// The file of `session` in this format for the predictions folder `out`: inside it,
+    /// except the DeepLabCut-3D CSVs, which are in [`dlc3d_folder`] beside it (keypoint-MoSeq's
+    /// anipose loader reads every `.csv` below the folder it is given, and takes a
+    /// DeepLabCut CSV for a broken anipose table).
+    pub fn path(self, out: &Path, session: &str) -> PathBuf {
         match self {
-            Format::Anipose => PathBuf::from(format!("{session}.csv")),
-            Format::Npz => PathBuf::from(format!("{session}.npz")),
-            Format::Nwb => PathBuf::from(format!("{session}.nwb")),
-            Format::Dlc3d => Path::new(DLC3D_FOLDER).join(format!("{session}.csv")),
+            Format::Dlc3d => dlc3d_folder(out).join(self.file(session)),
+            _ => out.join(self.file(session)),
         }
     }
+
+    /// The name of `session`'s file in this format, in the folder that holds it.
+    pub fn file(self, session: &str) -> PathBuf {
+        PathBuf::from(match self {
+            Format::Anipose | Format::Dlc3d => format!("{session}.csv"),
+            Format::Npz => format!("{session}.npz"),
+            Format::Nwb => format!("{session}.nwb"),
+        })
+    }
+}
+
+/// The folder of the DeepLabCut-3D CSVs of the predictions folder `out`: `<out>-dlc3d` beside
+/// it (`RUN/predictions-dlc3d`).
+///
+/// ```
+/// use std::path::Path;
+/// assert_eq!(
+///     predictions::format::dlc3d_folder(Path::new("run/predictions")),
+///     Path::new("run/predictions-dlc3d")
+/// );
+/// ```
+pub fn dlc3d_folder(out: &Path) -> PathBuf {
+    let mut name = out.file_name().unwrap_or(out.as_os_str()).to_os_string();
+    name.push("-dlc3d");
+    out.with_file_name(name)
 }
 
 impl std::fmt::Display for Format {
@@ -84,14 +110,15 @@ mod tests {
             error.contains("parquet") && error.contains("dlc3d"),
             "{error}"
         );
-        assert_eq!(Format::Nwb.file("s01"), PathBuf::from("s01.nwb"));
+        let out = Path::new("run/predictions");
+        assert_eq!(Format::Nwb.path(out, "s01"), out.join("s01.nwb"));
         assert_eq!(
-            Format::Dlc3d.file("s01"),
-            Path::new("dlc3d").join("s01.csv")
+            Format::Dlc3d.path(out, "s01"),
+            Path::new("run/predictions-dlc3d/s01.csv")
         );
         assert_eq!(
-            Format::Anipose.file("S9/Walking-1"),
-            PathBuf::from("S9/Walking-1.csv")
+            Format::Anipose.path(out, "S9/Walking-1"),
+            out.join("S9/Walking-1.csv")
         );
     }
 }

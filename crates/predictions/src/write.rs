@@ -1,11 +1,15 @@
 //! Writing a predictions folder: staged under a temporary name beside its final one, each
 //! session's files written as the session is predicted, then the skeleton and the manifest,
 //! then swapped into place whole (an old folder is replaced only then), so that a failed or
-//! interrupted prediction never leaves a mix of old and new sessions.
+//! interrupted prediction never leaves a mix of old and new sessions. The DeepLabCut-3D
+//! folder beside it ([`crate::format::dlc3d_folder`]) is staged and swapped the same way,
+//! right after.
 
+use crate::metadata::Metadata;
+use crate::nwb::{write_session_nwb, Seen};
 use crate::{Format, Manifest, PredictionsError, MANIFEST, SCORER, SKELETON};
-use geometry::{Camera, Rig};
-use pose::{KeypointArchive, LearnedSkeleton, Pose3d, PoseSequence};
+use geometry::Camera;
+use pose::{KeypointArchive, LearnedSkeleton, PoseSequence};
 use std::path::{Path, PathBuf};
 
 /// What every file of a predictions folder shares: the formats, which weights predicted which
@@ -35,6 +39,8 @@ pub struct FolderSpec {
     pub fps: f64,
     /// Symbol of the world length unit; `None` where the calibration's unit is not known.
     pub unit: Option<String>,
+    /// What the NWB files record beyond the keypoints (people, subjects, session starts).
+    pub metadata: Metadata,
 }
 
 /// One session's keypoints as predicted, and what the files record of the session.
@@ -71,6 +77,8 @@ pub struct SessionPrediction {
 pub struct PredictionsWriter {
     spec: FolderSpec,
     staged: files::StagedDir,
+    /// The DeepLabCut-3D folder, when that format is asked for.
+    dlc3d: Option<files::StagedDir>,
     names: Vec<String>,
     sessions: Vec<SessionPrediction>,
 }
@@ -87,10 +95,15 @@ impl PredictionsWriter {
             return Err(PredictionsError::NoFormat);
         }
         let staged = files::StagedDir::new(out)?;
+        let dlc3d = match spec.formats.contains(&Format::Dlc3d) {
+            true => Some(files::StagedDir::new(&crate::format::dlc3d_folder(out))?),
+            false => None,
+        };
         Ok(PredictionsWriter {
             names: PoseSequence::keypoint_names(spec.keypoints),
             spec,
             staged,
+            dlc3d,
             sessions: Vec::new(),
         })
     }
@@ -112,7 +125,11 @@ impl PredictionsWriter {
             })?;
         let spec = &self.spec;
         for &format in &spec.formats {
-            let path = self.staged.path().join(format.file(&session));
+            let folder = match (format, &self.dlc3d) {
+                (Format::Dlc3d, Some(dlc3d)) => dlc3d.path(),
+                _ => self.staged.path(),
+            };
+            let path = folder.join(format.file(&session));
             if let Some(parent) = path.parent() {
                 std::fs::create_dir_all(parent).map_err(|source| PredictionsError::Io {
                     path: parent.to_path_buf(),
@@ -121,13 +138,8 @@ impl PredictionsWriter {
             }
             match format {
                 Format::Anipose => {
-                    let cells = poses.positions.len();
-                    let table = Pose3d {
-                        poses: poses.clone(),
-                        error: vec![f64::NAN; cells],
-                        ncams: vec![spec.cameras.len() as u32; cells],
-                        score: confidence.clone(),
-                    };
+                    let table =
+                        crate::anipose::pose3d_table(&poses, &confidence, spec.cameras.len());
                     pose::write_pose3d_csv(&path, &table)?;
                 }
                 Format::Npz => {
@@ -160,7 +172,8 @@ impl PredictionsWriter {
     }
 
     /// Writes the skeleton measured over every session and the manifest, then puts the
-    /// folder in place (replacing an old one); returns every session's predictions.
+    /// folder in place (replacing an old one), then the DeepLabCut-3D folder beside it;
+    /// returns every session's predictions.
     pub fn finish(self) -> Result<Vec<SessionPrediction>, PredictionsError> {
         let spec = &self.spec;
         let pooled: Vec<[f64; 3]> = self
@@ -191,48 +204,11 @@ impl PredictionsWriter {
         let text = toml::to_string_pretty(&manifest).map_err(PredictionsError::ManifestText)?;
         files::write_atomic(&self.staged.path().join(MANIFEST), text.as_bytes())?;
         self.staged.commit()?;
+        if let Some(dlc3d) = self.dlc3d {
+            dlc3d.commit()?;
+        }
         Ok(self.sessions)
     }
-}
-
-/// What an NWB file records of how a session was seen.
-struct Seen<'a> {
-    session: &'a str,
-    cameras: &'a [Camera],
-    subject: &'a str,
-}
-
-/// Writes one session's keypoints as an NWB file: timestamps from the frame rate, the length
-/// unit, the session's calibrated cameras, the learned skeleton and its weights, the
-/// confidence of every keypoint.
-fn write_session_nwb(
-    path: &Path,
-    spec: &FolderSpec,
-    seen: &Seen,
-    poses: &PoseSequence,
-    confidence: &[f64],
-) -> Result<(), PredictionsError> {
-    let rig = Rig::new(seen.cameras.to_vec()).map_err(PredictionsError::Cameras)?;
-    let description = format!("session {} of {}", seen.session, spec.data.display());
-    let mut nwb = export::NwbInput::new(
-        &description,
-        seen.subject,
-        poses,
-        confidence,
-        export::Timing::Fps(spec.fps),
-    );
-    nwb.unit = match &spec.unit {
-        Some(symbol) => symbol.clone(),
-        None => "unknown (the calibration's length unit)".to_string(),
-    };
-    // nwbinspector and DANDI ask for the subject's sex; "U" is NWB's "unknown".
-    nwb.sex = Some("U".into());
-    nwb.edges = &spec.edges;
-    nwb.edge_weights = Some(&spec.edge_weights);
-    nwb.rig = Some(&rig);
-    nwb.scorer = SCORER.into();
-    nwb.software_version = env!("CARGO_PKG_VERSION").into();
-    export::write_nwb(path, &nwb).map_err(PredictionsError::Export)
 }
 
 #[cfg(test)]
@@ -271,6 +247,7 @@ mod tests {
             edge_weights: vec![0.5],
             fps: 30.0,
             unit: Some("mm".into()),
+            metadata: Metadata::default(),
         };
         let input = SessionInput {
             session: "s01".into(),
@@ -330,5 +307,48 @@ mod tests {
         };
         let refused = PredictionsWriter::create(&out, none).err().unwrap();
         assert!(matches!(refused, PredictionsError::NoFormat), "{refused}");
+    }
+
+    #[test]
+    fn deeplabcut_csvs_go_beside_the_folder_and_only_when_finished() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("predictions");
+        let cameras = vec![camera("cam_1", -100.0), camera("cam_2", 100.0)];
+        let spec = FolderSpec {
+            formats: vec![Format::Dlc3d],
+            run: "run".into(),
+            weights: "run/final.json".into(),
+            step: 7,
+            data: "data".into(),
+            cameras: cameras.clone(),
+            keypoints: 1,
+            edges: Vec::new(),
+            edge_weights: Vec::new(),
+            fps: 30.0,
+            unit: None,
+            metadata: Metadata::default(),
+        };
+        let input = SessionInput {
+            session: "s01".into(),
+            frames: 2,
+            positions: vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]],
+            confidence: vec![0.5, 0.5],
+            cameras,
+            subject: "s01".into(),
+        };
+        let mut unfinished = PredictionsWriter::create(&out, spec.clone()).unwrap();
+        unfinished.add(input.clone()).unwrap();
+        drop(unfinished);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+
+        let mut writer = PredictionsWriter::create(&out, spec).unwrap();
+        writer.add(input).unwrap();
+        writer.finish().unwrap();
+        let beside = crate::format::dlc3d_folder(&out);
+        assert_eq!(beside, dir.path().join("predictions-dlc3d"));
+        let csv = std::fs::read_to_string(beside.join("s01.csv")).unwrap();
+        assert!(csv.starts_with("scorer,bkind3d"), "{csv}");
+        assert!(out.join(MANIFEST).is_file() && !out.join("s01.csv").exists());
+        assert_eq!(Manifest::read(&out).unwrap().formats, [Format::Dlc3d]);
     }
 }

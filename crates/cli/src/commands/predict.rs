@@ -1,15 +1,16 @@
 //! `bkind3d predict`: 3D keypoints for every frame of every session of a dataset with a
 //! trained run, from all or some of the cameras (`model::predict::dataset::predict_run_as`): per
 //! session the `--format`s asked for (by default an anipose pose-3d CSV and an `.npz`; also an
-//! NWB file with ndx-pose, a DeepLabCut-3D CSV), the discovered `skeleton.toml` and a
-//! `manifest.toml`.
+//! NWB file with ndx-pose, a DeepLabCut-3D CSV beside the folder), the discovered
+//! `skeleton.toml` and a `manifest.toml`; the NWB files' subject details and experimenter
+//! from the options, over the dataset's `metadata.toml`.
 
 use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::Result;
 use model::predict::dataset::{predict_run_as, Outputs, BATCH};
 use model::PredictRun;
-use predictions::Format;
+use predictions::{Format, SubjectDetails};
 use run::RunConfig;
 use std::path::PathBuf;
 
@@ -30,9 +31,26 @@ pub struct Args {
     out: Option<PathBuf>,
     /// Files to write per session, comma-separated: anipose (<session>.csv, the pose-3d CSV
     /// keypoint-MoSeq reads), npz (<session>.npz, what evaluate and report read), nwb
-    /// (<session>.nwb, NWB with ndx-pose), dlc3d (dlc3d/<session>.csv, DeepLabCut-3D).
+    /// (<session>.nwb, NWB with ndx-pose), dlc3d (OUT-dlc3d/<session>.csv beside the output
+    /// folder, DeepLabCut-3D).
     #[arg(long, value_delimiter = ',', default_value = "anipose,npz", value_parser = parse_format)]
     format: Vec<Format>,
+    /// The subjects' species in the NWB files, a Latin binomial (`Mus musculus`) or an NCBI
+    /// taxonomy URL (over the dataset's metadata.toml).
+    #[arg(long)]
+    species: Option<String>,
+    /// The subjects' age in the NWB files, an ISO 8601 duration since birth (`P90D`, `P12W`)
+    /// (over the dataset's metadata.toml).
+    #[arg(long)]
+    age: Option<String>,
+    /// The subjects' sex in the NWB files: M, F, U (unknown) or O (other) (over the
+    /// dataset's metadata.toml; default U).
+    #[arg(long)]
+    sex: Option<String>,
+    /// Who recorded, `Last, First`, for the NWB files; repeat for several (in place of the
+    /// dataset's metadata.toml's).
+    #[arg(long)]
+    experimenter: Vec<String>,
     /// Where to run the network.
     #[arg(long, value_enum, default_value_t)]
     device: Device,
@@ -46,6 +64,13 @@ fn parse_format(text: &str) -> Result<Format, String> {
 
 /// Runs `bkind3d predict`.
 pub fn run(args: Args) -> Result<()> {
+    let subject = SubjectDetails {
+        species: args.species.clone(),
+        sex: args.sex.clone(),
+        age: args.age.clone(),
+        description: None,
+    };
+    subject.check("predict --sex / --age")?;
     let config = RunConfig::read(&args.run)?;
     let request = PredictRun {
         run: args.run.clone(),
@@ -58,6 +83,8 @@ pub fn run(args: Args) -> Result<()> {
     };
     let outputs = Outputs {
         formats: args.format.clone(),
+        subject,
+        experimenter: args.experimenter.clone(),
     };
     let predicted = predict_run_as(
         &request,

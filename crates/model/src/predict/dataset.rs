@@ -5,7 +5,10 @@
 use super::{PredictError, Predictor};
 use data::Dataset;
 use pose::PoseSequence;
-use predictions::{FolderSpec, Format, PredictionsWriter, SessionInput, SessionPrediction};
+use predictions::{
+    FolderSpec, Format, Metadata, PredictionsWriter, SessionInput, SessionPrediction,
+    SubjectDetails,
+};
 use run::{RunData, RunPaths};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -17,8 +20,9 @@ pub const BATCH: usize = 16;
 
 /// Predicts every session of `dataset` from the cameras `views` and writes the predictions
 /// folder `out` (replacing an old one only once the new one is complete) in the file
-/// `formats` asked for (at least one; repeats ignored). `progress(done, total)` counts frame
-/// sets; `run` and the dataset's folder are recorded in the manifest. A set `stop` ends it
+/// formats `outputs` asks for (at least one; repeats ignored), the NWB files with the
+/// dataset's `metadata.toml` under `outputs`' subject details and experimenter (read, and
+/// checked, before the first frame). `progress(done, total)` counts frame sets; `run` and the dataset's folder are recorded in the manifest. A set `stop` ends it
 /// before the next batch with [`PredictError::Interrupted`], the old folder untouched.
 #[allow(clippy::too_many_arguments)]
 pub fn write_predictions_as(
@@ -28,14 +32,17 @@ pub fn write_predictions_as(
     views: &[usize],
     out: &Path,
     batch_size: usize,
-    formats: &[Format],
+    outputs: &Outputs,
     stop: Option<&AtomicBool>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<SessionPrediction>, PredictError> {
     crate::network::memory::check_fits(&predictor.preset.model, batch_size, views.len())?;
     let skeleton = predictor.skeleton();
+    let names: Vec<&str> = dataset.sessions.iter().map(|s| s.name.as_str()).collect();
+    let metadata = Metadata::read(&dataset.root, &names)?
+        .with_overrides(&outputs.subject, &outputs.experimenter);
     let spec = FolderSpec {
-        formats: formats.to_vec(),
+        formats: outputs.formats.clone(),
         run: run.to_path_buf(),
         weights: predictor.weights.clone(),
         step: predictor.step,
@@ -49,6 +56,7 @@ pub fn write_predictions_as(
         edge_weights: skeleton.iter().map(|e| e.weight).collect(),
         fps: dataset.scene.fps,
         unit: dataset.scene.units.map(|unit| unit.symbol().to_string()),
+        metadata,
     };
     let mut writer = PredictionsWriter::create(out, spec)?;
     let total: usize = dataset.sessions.iter().map(|s| s.frame_count).sum();
@@ -115,12 +123,18 @@ pub struct PredictRun {
 pub struct Outputs {
     /// The per-session files (default: [`Format::DEFAULT`]).
     pub formats: Vec<Format>,
+    /// Subject details over those of the dataset's `metadata.toml` (NWB files).
+    pub subject: SubjectDetails,
+    /// Experimenters in place of those of the dataset's `metadata.toml` (when not empty).
+    pub experimenter: Vec<String>,
 }
 
 impl Default for Outputs {
     fn default() -> Self {
         Outputs {
             formats: Format::DEFAULT.to_vec(),
+            subject: SubjectDetails::default(),
+            experimenter: Vec::new(),
         }
     }
 }
@@ -203,7 +217,7 @@ pub fn predict_run_as(
         &views,
         &out,
         request.batch_size,
-        &outputs.formats,
+        outputs,
         request.stop,
         progress,
     )?;
