@@ -1,12 +1,12 @@
 """Checks, once, that the files `bkind3d predict --format anipose,npz,nwb,dlc3d` wrote into a
 predictions folder read back with the values predicted, in the software users hand them to:
 
-- `<session>.nwb` with pynwb + ndx-pose (keypoints, confidence, timestamps = frame / fps, unit,
+- `<session>.nwb` with pynwb + ndx-pose (keypoints, confidence, times = frame / fps, unit,
   skeleton nodes and edges, the cameras as CalibratedCamera devices, subject), pynwb's
   validator and nwbinspector (its findings are printed, not judged);
-- `dlc3d/<session>.csv` with `pandas.read_csv(path, header=[0, 1, 2], index_col=0)`;
-- the folder with keypoint-MoSeq: `load_keypoints(folder, "anipose", recursive=False)` (the
-  DeepLabCut-3D CSVs in `dlc3d/` are skipped so) and `load_keypoints(folder, "nwb")`;
+- `<folder>-dlc3d/<session>.csv` with `pandas.read_csv(path, header=[0, 1, 2], index_col=0)`;
+- the folder with keypoint-MoSeq, with its defaults: `load_keypoints(folder, "anipose")` and
+  `load_keypoints(folder, "nwb")`;
 
 each compared with `<session>.npz` (numpy) and `manifest.toml`. Run with the venvs of
 tools/check_exports.py and tools/check_exports_moseq.py:
@@ -46,7 +46,9 @@ def check_nwb(path, archive, fps, manifest):
             series = estimation.pose_estimation_series[name]
             same(series.data[:], keypoints[:, k], f"{path} {name} data")
             same(series.confidence[:], archive["confidence"][:, k], f"{path} {name} confidence")
-            same(series.timestamps[:], archive["frames"] / fps, f"{path} {name} timestamps")
+            times = (series.timestamps[:] if series.timestamps is not None
+                     else series.starting_time + np.arange(len(series.data)) / series.rate)
+            same(times, archive["frames"] / fps, f"{path} {name} times")
             units.add(series.unit)
         assert [str(n) for n in skeleton.nodes[:]] == names, "skeleton nodes"
         same(skeleton.edges[:], archive["edges"], f"{path} skeleton edges")
@@ -81,13 +83,13 @@ def check_dlc(path, archive):
     same(frame.index.to_numpy(), archive["frames"], f"{path} index")
     values = frame.to_numpy().reshape(len(frame), len(names), 3)
     same(values, archive["keypoints"], f"{path} values")
-    return f"dlc3d/{os.path.basename(path)}: pandas read {frame.shape} equal to the npz"
+    return f"{path}: pandas read {frame.shape} equal to the npz"
 
 
 def check_moseq(folder, archives):
     import keypoint_moseq as kpms
     lines = []
-    for call in [dict(format="anipose", recursive=False), dict(format="nwb")]:
+    for call in [dict(format="anipose"), dict(format="nwb")]:
         coordinates, confidences, bodyparts = kpms.load_keypoints(folder, **call)
         assert sorted(coordinates) == sorted(archives), (sorted(coordinates), sorted(archives))
         for session, archive in archives.items():
@@ -110,7 +112,8 @@ def main():
         return
     for session, archive in archives.items():
         print(check_nwb(os.path.join(folder, f"{session}.nwb"), archive, fps, manifest))
-        print(check_dlc(os.path.join(folder, "dlc3d", f"{session}.csv"), archive))
+        print(check_dlc(os.path.join(folder.rstrip(os.sep) + "-dlc3d", f"{session}.csv"),
+                        archive))
     print(f"checked {len(archives)} session(s) of {folder}: ok")
 
 
