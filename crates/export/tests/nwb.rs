@@ -71,26 +71,10 @@ fn the_files_hold_what_pynwb_read_back_with_and_without_ndx_pose() {
             assert_eq!(file["checks_with_ndx_pose"][flag], true, "{name} {flag}");
         }
         assert_eq!(file["checks_with_ndx_pose"]["edges_dtype"], "uint8");
-    }
-    // nwbinspector, with DANDI's configuration as with its own, found only what the input
-    // left out: nothing at all for the file with every field given.
-    assert_eq!(
-        checked["files"]["sample.nwb"]["nwbinspector_dandi"],
-        serde_json::json!([])
-    );
-    for (name, input) in [
-        ("sample.nwb", common::full_input(&sample)),
-        (
-            "sample_one_camera.nwb",
-            common::one_camera_input(&sample, &rig),
-        ),
-        (
-            "sample_regular.nwb",
-            common::regular_input(&sample, &regular),
-        ),
-    ] {
+        // nwbinspector, with DANDI's configuration as with its own, found only what the
+        // input left out.
         for config in ["nwbinspector", "nwbinspector_dandi"] {
-            let mut found: Vec<&str> = checked["files"][name][config]
+            let mut found: Vec<&str> = file[config]
                 .as_array()
                 .unwrap()
                 .iter()
@@ -100,6 +84,12 @@ fn the_files_hold_what_pynwb_read_back_with_and_without_ndx_pose() {
             assert_eq!(found, left_out(&input), "{name} {config}");
         }
     }
+    // nwbinspector, with DANDI's configuration as with its own, found nothing at all for the
+    // file with every field given.
+    assert_eq!(
+        checked["files"]["sample.nwb"]["nwbinspector_dandi"],
+        serde_json::json!([])
+    );
     assert_eq!(checked["versions"]["pynwb"], "4.2.0");
     assert_eq!(checked["versions"]["hdmf"], "6.2.0");
     assert_eq!(checked["versions"]["ndx-pose"], "0.4.0");

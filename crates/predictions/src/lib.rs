@@ -50,6 +50,7 @@ pub mod manifest;
 pub mod metadata;
 pub mod nwb;
 pub mod read;
+pub mod spec;
 pub mod tree;
 pub mod write;
 
@@ -58,7 +59,8 @@ pub use format::Format;
 pub use manifest::Manifest;
 pub use metadata::{Metadata, SubjectDetails};
 pub use read::{read_poses, read_session, SessionKeypoints, READ_EXTENSIONS};
-pub use write::{FolderSpec, PredictionsWriter, SessionInput, SessionPrediction};
+pub use spec::FolderSpec;
+pub use write::{PredictionsWriter, SessionInput, SessionPrediction};
 
 /// File name of the manifest inside a predictions folder.
 pub const MANIFEST: &str = "manifest.toml";

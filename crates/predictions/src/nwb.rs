@@ -3,8 +3,8 @@
 //! DANDI asks for: a stable identifier, the session id, the start of the recording and the
 //! subject's details where the dataset's `metadata.toml` or `predict`'s options give them.
 
+use crate::spec::FolderSpec;
 use crate::tree::{spanning_tree, TREE_RULE};
-use crate::write::FolderSpec;
 use crate::{PredictionsError, SCORER};
 use geometry::{Camera, Rig};
 use pose::PoseSequence;

@@ -96,16 +96,6 @@ fn write_general(general: &Group, input: &NwbInput, plan: &Plan) -> hdf5::Result
     Ok(())
 }
 
-/// The path of the device a PoseEstimation of keypoints seen by `rig` links: the camera of
-/// a one-camera rig, else the rig's own Device; `None` without cameras.
-pub(crate) fn linked_device(rig: Option<&Rig>) -> Option<String> {
-    match rig.map(Rig::cameras).unwrap_or_default() {
-        [] => None,
-        [camera] => Some(format!("/general/devices/{}", camera.name)),
-        _ => Some(format!("/general/devices/{RIG_DEVICE}")),
-    }
-}
-
 /// A camera as an ndx-pose CalibratedCamera, its calibration also in words.
 fn write_camera(devices: &Group, camera: &Camera, unit: &str) -> hdf5::Result<()> {
     let group = devices.create_group(&camera.name)?;

@@ -2,9 +2,10 @@
 //! PoseEstimation of one PoseEstimationSeries per keypoint.
 
 use super::check::{Plan, Sampling};
+use super::describe::RIG_DEVICE;
 use super::h5::{array, number_attr, text_attr, text_dataset, typed, unicode};
 use super::input::{NwbInput, Timing, SOURCE_SOFTWARE};
-use super::layout::linked_device;
+use geometry::Rig;
 use hdf5::plist::group_create::LinkCreationOrder;
 use hdf5::Group;
 
@@ -135,4 +136,14 @@ fn write_series(estimation: &Group, input: &NwbInput, plan: &Plan) -> hdf5::Resu
         }
     }
     Ok(())
+}
+
+/// The path of the device a PoseEstimation of keypoints seen by `rig` links: the camera of
+/// a one-camera rig, else the rig's own Device; `None` without cameras.
+pub(crate) fn linked_device(rig: Option<&Rig>) -> Option<String> {
+    match rig.map(Rig::cameras).unwrap_or_default() {
+        [] => None,
+        [camera] => Some(format!("/general/devices/{}", camera.name)),
+        _ => Some(format!("/general/devices/{RIG_DEVICE}")),
+    }
 }
