@@ -59,8 +59,11 @@ def text(value):
     return value.decode("utf-8") if isinstance(value, bytes) else str(value)
 
 
-def versions():
-    names = ["pynwb", "hdmf", "ndx-pose", "h5py", "numpy", "pandas", "nwbinspector", "dandi"]
+NWB_PACKAGES = ["pynwb", "hdmf", "ndx-pose", "h5py", "numpy", "pandas", "nwbinspector", "dandi"]
+
+
+def versions(names=NWB_PACKAGES):
+    """Python's version and that of each package of `names` installed."""
     found = {"python": sys.version.split()[0]}
     for name in names:
         try:

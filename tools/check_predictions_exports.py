@@ -36,21 +36,12 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from importlib import metadata
+
+from check_exports import versions  # tools/, the folder of this script
 
 FIXTURES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "crates",
                         "predictions", "tests", "fixtures")
 SESSIONS = ["s01-d1", "S9/Walking-1"]
-
-
-def versions(names):
-    found = {"python": sys.version.split()[0]}
-    for name in names:
-        try:
-            found[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            pass
-    return found
 
 
 def sha256(path):

@@ -22,8 +22,9 @@ pub const BATCH: usize = 16;
 /// folder `out` (replacing an old one only once the new one is complete) in the file
 /// formats `outputs` asks for (at least one; repeats ignored), the NWB files with the
 /// dataset's `metadata.toml` under `outputs`' subject details and experimenter (read, and
-/// checked, before the first frame). `progress(done, total)` counts frame sets; `run` and the dataset's folder are recorded in the manifest. A set `stop` ends it
-/// before the next batch with [`PredictError::Interrupted`], the old folder untouched.
+/// checked, before the first frame). `progress(done, total)` counts frame sets; `run` and
+/// the dataset's folder are recorded in the manifest. A set `stop` ends it before the next
+/// batch with [`PredictError::Interrupted`], the old folder untouched.
 #[allow(clippy::too_many_arguments)]
 pub fn write_predictions_as(
     predictor: &Predictor,
