@@ -242,4 +242,25 @@ fn predict_writes_every_format_and_label_draws_the_videos() {
         message.contains("frame 11") && message.contains("6 frames"),
         "{message}"
     );
+
+    // A broken metadata.toml stops only the predictions that record it, the NWB files, and
+    // is named; the others are written without opening it.
+    std::fs::write(
+        root.join("synth/metadata.toml"),
+        "[subject]\nsex = \"female\"\n",
+    )
+    .unwrap();
+    let message = fail(
+        &[
+            "predict", "--run", "run", "--format", "nwb", "--out", "nwb-only",
+        ],
+        root,
+    );
+    assert!(
+        message.contains("metadata.toml") && message.contains("\"female\""),
+        "{message}"
+    );
+    assert!(!root.join("nwb-only").exists());
+    succeed(&["predict", "--run", "run", "--out", "plain"], root);
+    assert!(root.join("plain").join(format!("{first}.npz")).is_file());
 }

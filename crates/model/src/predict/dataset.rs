@@ -22,9 +22,10 @@ pub const BATCH: usize = 16;
 /// folder `out` (replacing an old one only once the new one is complete) in the file
 /// formats `outputs` asks for (at least one; repeats ignored), the NWB files with the
 /// dataset's `metadata.toml` under `outputs`' subject details and experimenter (read, and
-/// checked, before the first frame). `progress(done, total)` counts frame sets; `run` and
-/// the dataset's folder are recorded in the manifest. A set `stop` ends it before the next
-/// batch with [`PredictError::Interrupted`], the old folder untouched.
+/// checked, before the first frame, and only when NWB files are asked for).
+/// `progress(done, total)` counts frame sets; `run` and the dataset's folder are recorded in
+/// the manifest. A set `stop` ends it before the next batch with
+/// [`PredictError::Interrupted`], the old folder untouched.
 #[allow(clippy::too_many_arguments)]
 pub fn write_predictions_as(
     predictor: &Predictor,
@@ -39,9 +40,15 @@ pub fn write_predictions_as(
 ) -> Result<Vec<SessionPrediction>, PredictError> {
     crate::network::memory::check_fits(&predictor.preset.model, batch_size, views.len())?;
     let skeleton = predictor.skeleton();
-    let names: Vec<&str> = dataset.sessions.iter().map(|s| s.name.as_str()).collect();
-    let metadata = Metadata::read(&dataset.root, &names)?
-        .with_overrides(&outputs.subject, &outputs.experimenter);
+    // Only the NWB files record the metadata: without them, metadata.toml is not opened.
+    let metadata = match outputs.formats.contains(&Format::Nwb) {
+        true => {
+            let names: Vec<&str> = dataset.sessions.iter().map(|s| s.name.as_str()).collect();
+            Metadata::read(&dataset.root, &names)?
+                .with_overrides(&outputs.subject, &outputs.experimenter)
+        }
+        false => Metadata::default(),
+    };
     let spec = FolderSpec {
         formats: outputs.formats.clone(),
         run: run.to_path_buf(),
