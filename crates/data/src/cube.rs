@@ -6,18 +6,19 @@
 
 use crate::dataset::{Dataset, Scene};
 use crate::error::DataError;
-use crate::picture::{draw_cube, draw_disc, pixel_of, side_by_side, view_panel};
+use crate::picture::{draw_cube, pixel_of, view_panel, PANELS};
+use draw::{disc, side_by_side, Ink};
 use geometry::Camera;
 use image::{Rgb, RgbImage};
 
 /// The cube's edges.
 pub const CUBE_COLOUR: Rgb<u8> = Rgb([80, 200, 255]);
 /// The cube's centre.
-const CENTRE_COLOUR: Rgb<u8> = Rgb([240, 40, 40]);
+const CENTRE_COLOUR: [u8; 3] = [240, 40, 40];
 /// A true joint inside the cube.
-const INSIDE_COLOUR: Rgb<u8> = Rgb([60, 230, 90]);
+const INSIDE_COLOUR: [u8; 3] = [60, 230, 90];
 /// A true joint outside the cube.
-const OUTSIDE_COLOUR: Rgb<u8> = Rgb([255, 120, 0]);
+const OUTSIDE_COLOUR: [u8; 3] = [255, 120, 0];
 
 /// The picture and where each view sits in it.
 pub struct CubePicture {
@@ -45,7 +46,7 @@ pub fn cube_picture(
         .unwrap_or_default();
     let mut images = Vec::with_capacity(session.view_count());
     let mut panels = Vec::with_capacity(session.view_count());
-    let mut x0 = 4;
+    let mut x0 = PANELS.border;
     for (view, camera) in session.rig.cameras().iter().enumerate() {
         let (mut panel, shown) = view_panel(&session.load_frame(view, frame)?, camera);
         for joint in truth.iter().filter(|p| p.iter().all(|v| v.is_finite())) {
@@ -55,7 +56,7 @@ pub fn cube_picture(
                 OUTSIDE_COLOUR
             };
             if let Some(p) = pixel_of(&shown, *joint) {
-                draw_disc(&mut panel, p, 2.0, colour);
+                disc(&mut panel, p, 2.0, Ink::sharp(colour));
             }
         }
         draw_cube(
@@ -63,18 +64,18 @@ pub fn cube_picture(
             &shown,
             scene.cube_centre,
             scene.cube_side,
-            CUBE_COLOUR,
+            CUBE_COLOUR.0,
         );
         if let Some(p) = pixel_of(&shown, scene.cube_centre) {
-            draw_disc(&mut panel, p, 4.0, Rgb([255, 255, 255]));
-            draw_disc(&mut panel, p, 2.5, CENTRE_COLOUR);
+            disc(&mut panel, p, 4.0, Ink::sharp([255, 255, 255]));
+            disc(&mut panel, p, 2.5, Ink::sharp(CENTRE_COLOUR));
         }
         panels.push((x0, shown));
-        x0 += panel.width() + 4;
+        x0 += panel.width() + PANELS.gap;
         images.push(panel);
     }
     Ok(CubePicture {
-        image: side_by_side(&images),
+        image: side_by_side(&images, &PANELS),
         panels,
     })
 }

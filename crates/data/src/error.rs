@@ -239,3 +239,12 @@ impl DataError {
         }
     }
 }
+
+impl From<draw::PngError> for DataError {
+    fn from(error: draw::PngError) -> DataError {
+        match error {
+            draw::PngError::Encode { path, source } => DataError::Image { path, source },
+            draw::PngError::Write(error) => DataError::Write(error),
+        }
+    }
+}

@@ -10,7 +10,7 @@
 //! foreground ([`triangulation`]); the per-frame centres are median-filtered, averaged and
 //! interpolated over gaps ([`smooth`]); the bounding boxes back-projected at the subject's
 //! depth give its size and the suggested cube ([`size`]). The result is a [`SubjectTrack`]
-//! (`data::track`, CSV on disk, where datasets read it back) and a picture of it ([`draw`]).
+//! (`data::track`, CSV on disk, where datasets read it back) and a picture of it ([`picture`]).
 //!
 //! Measured on the synthetic rodent (`tests/locate.rs`: 2 sessions x 120 frames, 4 cameras,
 //! 128 px), the median distance to the mean of the true joints is 8.2 / 7.4 / 16.5 mm in
@@ -61,19 +61,19 @@
 pub mod background;
 pub mod components;
 pub mod distance;
-pub mod draw;
 pub mod foreground;
 pub mod morphology;
 pub mod options;
+pub mod picture;
 pub mod size;
 pub mod smooth;
 pub mod threshold;
 pub mod triangulation;
 
 pub use background::{estimate_backgrounds, Background};
-pub use draw::{draw_track, track_picture};
 pub use foreground::{detect, ViewDetection};
 pub use options::{CentreMethod, LocateOptions, ShadowModel, ThresholdMethod};
+pub use picture::{draw_track, track_picture};
 pub use triangulation::{triangulate_frame, Triangulated};
 
 use data::dataset::{Dataset, Session};

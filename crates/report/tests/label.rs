@@ -6,11 +6,12 @@
 
 use data::video::{decode_range, probe};
 use data::Dataset;
+use draw::mix;
 use geometry::nalgebra::Point3;
 use geometry::pixel::rescale_pixel;
 use image::RgbImage;
 use pose::{KeypointArchive, PoseSequence};
-use report::label::draw::{keypoint_colour, mix};
+use report::label::marks::keypoint_colour;
 use report::label::turn::BACKGROUND;
 use report::label::{write_labelled_videos, LabelError, LabelOptions, LabelStyle};
 use std::path::{Path, PathBuf};
@@ -176,7 +177,7 @@ fn keypoints_are_drawn_at_their_projected_pixels_in_their_colours() {
         // 96 px frames are enlarged 3x to reach 256 px.
         assert_eq!([frames[0].width(), frames[0].height()], [288, 192]);
         for t in [0, FADED, FRAMES - 1] {
-            let original = report::page::overlay::enlarge(&session.load_frame(view, t).unwrap(), 3);
+            let original = draw::enlarge(&session.load_frame(view, t).unwrap(), 3);
             for (k, p) in archive.keypoints.pose(t).iter().enumerate() {
                 let truth = session.ground_truth.as_ref().unwrap();
                 let joint = truth.pose(truth.row_of_frame(t).unwrap())[JOINTS[k]];

@@ -1,4 +1,4 @@
-//! The report page: overlay drawing touches exactly the expected pixels, the heat map's
+//! The report page: a view's overlay puts each keypoint where it projects, the heat map's
 //! colours follow the weights, text renders with the embedded font, and the written page
 //! links every PNG it wrote, escapes names and replaces only a previous report.
 
@@ -7,55 +7,11 @@ use eval::metrics::{ErrorTable, Metrics};
 use eval::Evaluation;
 use image::{Rgb, RgbImage};
 use report::page::html::escape;
-use report::page::overlay::{draw_disc, draw_segment, draw_view, ViewOverlay};
+use report::page::overlay::{draw_view, ViewOverlay};
 use report::page::plots::{heat_colour, heat_map, loss_curves, Curve, Pose3dView};
 use report::page::{write_report, FrameSet, ReportInput, ReportPageError};
 
 const BLACK: Rgb<u8> = Rgb([0, 0, 0]);
-
-fn changed(image: &RgbImage) -> Vec<(u32, u32)> {
-    image
-        .enumerate_pixels()
-        .filter(|(_, _, p)| **p != BLACK)
-        .map(|(x, y, _)| (x, y))
-        .collect()
-}
-
-#[test]
-fn disc_of_radius_one_sets_the_pixel_and_its_four_neighbours() {
-    let mut image = RgbImage::new(20, 20);
-    draw_disc(&mut image, [7.0, 11.0], 1.0, [255, 0, 0]);
-    assert_eq!(
-        changed(&image),
-        vec![(7, 10), (6, 11), (7, 11), (8, 11), (7, 12)]
-    );
-    assert_eq!(*image.get_pixel(7, 11), Rgb([255, 0, 0]));
-}
-
-#[test]
-fn disc_between_pixel_centres_covers_the_four_nearest() {
-    let mut image = RgbImage::new(10, 10);
-    draw_disc(&mut image, [3.5, 4.5], 0.75, [1, 2, 3]);
-    assert_eq!(changed(&image), vec![(3, 4), (4, 4), (3, 5), (4, 5)]);
-}
-
-#[test]
-fn points_outside_or_not_finite_draw_nothing_and_edges_clip() {
-    let mut image = RgbImage::new(8, 8);
-    draw_disc(&mut image, [-5.0, 3.0], 1.0, [9, 9, 9]);
-    draw_disc(&mut image, [f64::NAN, 3.0], 1.0, [9, 9, 9]);
-    assert!(changed(&image).is_empty());
-    draw_disc(&mut image, [0.0, 0.0], 1.0, [9, 9, 9]);
-    assert_eq!(changed(&image), vec![(0, 0), (1, 0), (0, 1)]);
-}
-
-#[test]
-fn horizontal_segment_of_width_one_fills_one_row() {
-    let mut image = RgbImage::new(12, 6);
-    draw_segment(&mut image, [2.0, 3.0], [9.0, 3.0], 1.0, [0, 255, 0]);
-    let expected: Vec<(u32, u32)> = (2..=9).map(|x| (x, 3)).collect();
-    assert_eq!(changed(&image), expected);
-}
 
 #[test]
 fn view_overlay_puts_the_keypoint_colour_at_the_enlarged_projection() {

@@ -77,7 +77,7 @@ pub fn run(command: Command) -> Result<()> {
             );
         }
         let drawn = cube_picture(&dataset, &dataset.scene, index, frame)?;
-        data::picture::save_png(&drawn.image, &path)?;
+        draw::save_png(&drawn.image, &path)?;
         eprintln!(
             "wrote {}: the cube over frame {frame} of session {}",
             path.display(),

@@ -1,8 +1,8 @@
 //! Labelled videos, as anipose's `label-2d` / `label-3d` make them: per session and camera an
 //! mp4 of the recording with the predicted keypoints projected into it (each camera's own
 //! calibration, lens distortion included) and the learned skeleton drawn over them (line width
-//! by edge weight), a fixed colour per keypoint ([`draw::keypoint_colour`], the report's
-//! colours), keypoints faded where their confidence is low ([`draw::opacity`]); optionally one
+//! by edge weight), a fixed colour per keypoint ([`marks::keypoint_colour`], the report's
+//! colours), keypoints faded where their confidence is low ([`marks::opacity`]); optionally one
 //! mp4 per session of the 3D skeleton turning ([`turn::Turntable`]).
 //!
 //! ```text
@@ -20,17 +20,18 @@
 //! Everything is checked before the first frame: every session asked for exists and has
 //! predictions, every camera exists, no video is shorter than its predictions.
 
-pub mod draw;
+pub mod marks;
 pub mod turn;
 
-use crate::page::overlay::{enlarge, EDGE_COLOUR};
+use crate::page::overlay::EDGE_COLOUR;
 use data::video::{OddSize, VideoWriter};
 use data::{DataError, Dataset, OpenOptions, Session};
-use draw::{draw_labels, keypoint_colour, opacity, Mark};
+use draw::enlarge;
 use geometry::nalgebra::Point3;
 use geometry::pixel::rescale_pixel;
 use geometry::Camera;
 use image::RgbImage;
+use marks::{draw_labels, keypoint_colour, opacity, Mark};
 use predictions::{Manifest, SessionKeypoints};
 use run::{RunConfig, RunPaths};
 use std::path::{Path, PathBuf};

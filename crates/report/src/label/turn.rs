@@ -4,7 +4,8 @@
 //! shows as the grid sliding under it). "Up" is the cameras' mean up direction, which is the
 //! world's vertical for a rig of upright cameras, whatever the calibration's axes.
 
-use super::draw::{blend_disc, blend_segment, Mark};
+use super::marks::{draw_edge, draw_keypoint, Mark};
+use draw::{segment, Ink};
 use geometry::nalgebra::Vector3;
 use geometry::Camera;
 use image::{Rgb, RgbImage};
@@ -220,7 +221,7 @@ impl Turntable {
                 let a = k as f64 * self.spacing;
                 let ends = [c_across - self.reach, c_across + self.reach]
                     .map(|b| screen(base + along * a + across * b).0);
-                blend_segment(&mut image, ends[0], ends[1], 1.2, GRID, 0.55);
+                segment(&mut image, ends[0], ends[1], 1.2, Ink::smooth(GRID, 0.55));
             }
         }
         // Edges and keypoints, farthest first.
@@ -255,18 +256,15 @@ impl Turntable {
                     let (Some((pa, _)), Some((pb, _))) = (projected[a], projected[b]) else {
                         continue;
                     };
-                    let width = radius * (0.3 + 0.9 * weight.clamp(0.0, 1.0));
-                    let alpha = 0.9 * opacity(a).min(opacity(b));
-                    blend_segment(&mut image, pa, pb, width, edge_colour, alpha);
+                    let ink = Ink::smooth(edge_colour, opacity(a).min(opacity(b)));
+                    draw_edge(&mut image, [pa, pb], weight, radius, ink);
                 }
                 Item::Point(k) => {
                     let Some((at, _)) = projected[k] else {
                         continue;
                     };
                     let colour = marks.get(k).map_or([255; 3], |m| m.colour);
-                    let alpha = opacity(k);
-                    blend_disc(&mut image, at, radius + 1.0, [0, 0, 0], 0.6 * alpha);
-                    blend_disc(&mut image, at, radius, colour, alpha);
+                    draw_keypoint(&mut image, at, radius, Ink::smooth(colour, opacity(k)));
                 }
             }
         }

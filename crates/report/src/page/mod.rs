@@ -26,15 +26,9 @@ pub enum ReportPageError {
         #[source]
         source: std::io::Error,
     },
-    /// A PNG that could not be encoded.
-    #[error("{}: {source}", path.display())]
-    Image {
-        /// The file.
-        path: PathBuf,
-        /// What the encoder said.
-        #[source]
-        source: image::ImageError,
-    },
+    /// A PNG that could not be encoded or written.
+    #[error(transparent)]
+    Png(#[from] draw::PngError),
     /// Plotting failed.
     #[error("drawing a chart: {0}")]
     Draw(String),
@@ -112,7 +106,7 @@ pub fn frame_strip(frame_set: &FrameSet, edges: &[([usize; 2], f64)]) -> RgbImag
         .iter()
         .map(|v| overlay::draw_view(v, edges, &plots::PALETTE, enlargement(v.frame.width())))
         .collect();
-    overlay::side_by_side(&drawn, 8)
+    draw::side_by_side(&drawn, &overlay::STRIP)
 }
 
 /// Draws every part of `input` and writes `out/index.html` with its PNGs. The page is built
@@ -135,10 +129,7 @@ pub fn write_report(out: &Path, input: &ReportInput) -> Result<WrittenReport, Re
 }
 
 fn save(dir: &Path, file: &str, image: &RgbImage) -> Result<String, ReportPageError> {
-    let path = dir.join(file);
-    image
-        .save(&path)
-        .map_err(|source| ReportPageError::Image { path, source })?;
+    draw::save_png(image, &dir.join(file))?;
     Ok(file.to_string())
 }
 

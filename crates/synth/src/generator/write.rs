@@ -123,9 +123,7 @@ impl Generator {
         });
         let sheet = contact_sheet(&sheet_rows, overlay);
         let sheet_path = root.join(project::CONTACT_SHEET);
-        sheet
-            .save(&sheet_path)
-            .map_err(|e| DataError::image(&sheet_path, e))?;
+        draw::save_png(&sheet, &sheet_path)?;
         let scene = self.scene_section();
         project::write_config(
             root,

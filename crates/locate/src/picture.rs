@@ -3,26 +3,26 @@
 //! around it.
 
 use data::dataset::Session;
-use data::picture::{
-    draw_cube, draw_disc, draw_line, pixel_of, save_png, side_by_side, view_panel,
-};
+use data::picture::{draw_cube, pixel_of, view_panel, PANELS};
 use data::track::SubjectTrack;
 use data::DataError;
+use draw::{disc, save_png, segment, side_by_side, Ink};
 use geometry::Camera;
-use image::{Rgb, RgbImage};
+use image::RgbImage;
 use std::path::Path;
+
 /// The track where a frame was measured.
-const MEASURED: Rgb<u8> = Rgb([255, 220, 40]);
+const MEASURED: [u8; 3] = [255, 220, 40];
 /// The track where a frame was filled in.
-const FILLED: Rgb<u8> = Rgb([150, 150, 160]);
+const FILLED: [u8; 3] = [150, 150, 160];
 /// The current centre.
-const CENTRE: Rgb<u8> = Rgb([240, 40, 40]);
+const CENTRE: [u8; 3] = [240, 40, 40];
 /// The suggested cube.
-const CUBE: Rgb<u8> = Rgb([80, 200, 255]);
+const CUBE: [u8; 3] = [80, 200, 255];
 
 /// Writes [`track_picture`] to `path` as PNG, atomically.
 pub fn draw_track(session: &Session, track: &SubjectTrack, path: &Path) -> Result<(), DataError> {
-    save_png(&track_picture(session, track)?, path)
+    Ok(save_png(&track_picture(session, track)?, path)?)
 }
 
 /// The middle frame of the track in every view of `session`, side by side: the whole track
@@ -43,7 +43,7 @@ pub fn track_picture(session: &Session, track: &SubjectTrack) -> Result<RgbImage
         draw_overlay(&mut panel, &shown, track, frame);
         panels.push(panel);
     }
-    Ok(side_by_side(&panels))
+    Ok(side_by_side(&panels, &PANELS))
 }
 
 /// Draws the track, the centre of `frame` and the cube around it with `camera` (sized like
@@ -60,11 +60,11 @@ fn draw_overlay(image: &mut RgbImage, camera: &Camera, track: &SubjectTrack, fra
             FILLED
         };
         if let (Some(p), Some(q)) = (pixel(track.centres[i - 1]), pixel(track.centres[i])) {
-            draw_line(image, p, q, 2, colour);
+            segment(image, p, q, 2.0, Ink::stepped(colour));
         }
     }
     if let Some(p) = track.centre_at(frame).and_then(pixel) {
-        draw_disc(image, p, 5.0, Rgb([255, 255, 255]));
-        draw_disc(image, p, 3.5, CENTRE);
+        disc(image, p, 5.0, Ink::sharp([255, 255, 255]));
+        disc(image, p, 3.5, Ink::sharp(CENTRE));
     }
 }
