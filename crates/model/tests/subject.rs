@@ -11,8 +11,8 @@ use data::track::track_path;
 use data::Dataset;
 use locate::{locate_session, LocateOptions};
 use model::frames::frame_set_tensor;
-use model::silhouette::{FrameOrigin, Silhouettes};
-use model::subject::SubjectVolumes;
+use model::loss::silhouette::maps::{FrameOrigin, Silhouettes};
+use model::tracked_cube::TrackedCubes;
 use std::sync::atomic::AtomicBool;
 
 use std::path::{Path, PathBuf};
@@ -55,7 +55,7 @@ fn the_subject_cube_holds_the_subject_in_every_view_and_a_run_trains_and_predict
         .expect("the tracks suggest a side");
     assert!(side > 100.0 && side < 1000.0, "suggested side {side}");
     let sessions: Vec<usize> = (0..dataset.sessions.len()).collect();
-    let volumes = SubjectVolumes::new(&dataset, &sessions, &dataset.scene).unwrap();
+    let volumes = TrackedCubes::new(&dataset, &sessions, &dataset.scene).unwrap();
     for (i, session) in dataset.sessions.iter().enumerate() {
         let truth = session.ground_truth.as_ref().unwrap();
         let (mut inside, mut all) = (0, 0);
@@ -112,7 +112,7 @@ const SIZE: u32 = 64;
 /// each true joint, projected by the cube's cameras, lies from it.
 fn silhouette_fit(dataset: &Dataset, zoom: f64) -> (usize, usize, Vec<f32>) {
     let sessions: Vec<usize> = (0..dataset.sessions.len()).collect();
-    let volumes = SubjectVolumes::new(dataset, &sessions, &dataset.scene).unwrap();
+    let volumes = TrackedCubes::new(dataset, &sessions, &dataset.scene).unwrap();
     let silhouettes = Silhouettes::from_videos(dataset, &sessions, SIZE).unwrap();
     let stored_size = model::train::zoom::stored_size(SIZE, zoom - 1.0);
     let (mut views_found, mut views_all) = (0, 0);
@@ -219,7 +219,7 @@ fn zoomed_frames_and_cameras_agree_and_a_zoomed_run_trains() {
     assert_joints_on_silhouettes(&dataset, 1.25);
     // The shrunk cube's windows are smaller than the stored ones, which they lie in.
     let sessions: Vec<usize> = (0..dataset.sessions.len()).collect();
-    let volumes = SubjectVolumes::new(&dataset, &sessions, &dataset.scene).unwrap();
+    let volumes = TrackedCubes::new(&dataset, &sessions, &dataset.scene).unwrap();
     let (shrunk, whole) = (
         volumes.shrunk_cube(0, 30, 1.25).unwrap(),
         volumes.cube(0, 30).unwrap(),

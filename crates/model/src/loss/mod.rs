@@ -8,10 +8,10 @@ pub mod silhouette;
 pub mod ssim;
 
 use crate::loss::forward::{forward_loss, ForwardAverages};
+use crate::loss::silhouette::maps::PairSilhouettes;
 use crate::loss::silhouette::silhouette_loss;
 use crate::loss::ssim::frame_pair_target;
 use crate::network::{Bkind3d, FramePair, TrainOutput};
-use crate::silhouette::PairSilhouettes;
 use crate::vgg16::Vgg16;
 use crate::ModelError;
 use preset::loss::tap_index;

@@ -8,7 +8,7 @@ pub mod dataset;
 use crate::checkpoint::{self, CheckpointError};
 use crate::frames::{frame_set_tensor, BatchError};
 use crate::network::Bkind3d;
-use crate::subject::SubjectCube;
+use crate::tracked_cube::TrackedCubes;
 use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
 use data::{Dataset, OpenOptions};
@@ -191,7 +191,7 @@ impl Predictor {
             CubeMode::Subject => None,
         };
         let subject = match self.preset.model.cube {
-            CubeMode::Subject => Some(SubjectPlacement::of(&dataset.sessions[session], scene)?),
+            CubeMode::Subject => Some(TrackedCubes::new(dataset, &[session], scene)?),
             CubeMode::Room => None,
         };
         let count = dataset.sessions[session].frame_count;
@@ -203,8 +203,8 @@ impl Predictor {
             }
             let end = (start + batch_size.max(1)).min(count);
             let cubes = match &subject {
-                Some(placement) => (start..end)
-                    .map(|t| placement.cube(&rig, t))
+                Some(tracked) => (start..end)
+                    .map(|t| tracked.cube_seen_by(&rig, 0, t, 1.0))
                     .collect::<Result<Vec<_>, _>>()?,
                 None => Vec::new(),
             };
@@ -258,46 +258,6 @@ impl Predictor {
                 weight: *weight,
             })
             .collect()
-    }
-}
-
-/// Where a session's subject-centred cubes go: its track and the cube side.
-struct SubjectPlacement<'a> {
-    name: &'a str,
-    track: &'a data::track::SubjectTrack,
-    side: f64,
-}
-
-impl<'a> SubjectPlacement<'a> {
-    /// The placement of `session`'s cubes; an error when it has no track or the scene no
-    /// subject side.
-    fn of(session: &'a data::Session, scene: &data::Scene) -> Result<Self, PredictError> {
-        let track = session.track.as_ref().ok_or_else(|| {
-            PredictError::Input(format!(
-                "session {} has no subject track: run `bkind3d locate --data DIR` first (the run \
-                 centres its cube on the subject)",
-                session.name
-            ))
-        })?;
-        let side = scene.subject_side.ok_or_else(|| {
-            PredictError::Input(
-                "the run's scene has no subject side (a subject-centred run needs one)".into(),
-            )
-        })?;
-        Ok(SubjectPlacement {
-            name: &session.name,
-            track,
-            side,
-        })
-    }
-
-    /// The cube at frame `t` seen by `rig`.
-    fn cube(&self, rig: &geometry::Rig, t: usize) -> Result<SubjectCube, PredictError> {
-        let centre = self.track.centre_at(t).ok_or_else(|| {
-            PredictError::Input(format!("session {}: the track has no frame {t}", self.name))
-        })?;
-        let what = format!("session {} frame {t}", self.name);
-        Ok(SubjectCube::new(rig, centre, self.side, &what)?)
     }
 }
 

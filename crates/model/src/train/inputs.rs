@@ -6,7 +6,7 @@
 use super::sampling::Pair;
 use super::TrainError;
 use crate::frames::{frame_set_tensor, FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
-use crate::subject::{SubjectCube, SubjectVolumes};
+use crate::tracked_cube::{TrackedCube, TrackedCubes};
 use crate::volume::cameras::CameraTensors;
 use data::Dataset;
 use run::RunData;
@@ -38,7 +38,7 @@ pub fn open_frames(
     planned: &[Vec<usize>],
     gap: usize,
     size: u32,
-    subject: Option<&SubjectVolumes>,
+    subject: Option<&TrackedCubes>,
     dir: &Path,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(FrameStore, StoreStatus), TrainError> {
@@ -227,7 +227,7 @@ pub enum Volumes {
         session_cameras: Vec<usize>,
     },
     /// A cube on the subject's track at each pair's first frame.
-    Subject(SubjectVolumes),
+    Subject(TrackedCubes),
 }
 
 impl Volumes {
@@ -237,7 +237,7 @@ impl Volumes {
         &self,
         batch: &[Pair],
         zoom: f64,
-    ) -> Result<Option<Vec<SubjectCube>>, TrainError> {
+    ) -> Result<Option<Vec<TrackedCube>>, TrainError> {
         match self {
             Volumes::Room { .. } => Ok(None),
             Volumes::Subject(volumes) => batch
@@ -254,7 +254,7 @@ impl Volumes {
     pub fn cameras(
         &self,
         batch: &[Pair],
-        cubes: Option<&[SubjectCube]>,
+        cubes: Option<&[TrackedCube]>,
         input_size: u32,
         device: Device,
     ) -> Result<BatchCameras<'_>, TrainError> {

@@ -9,10 +9,10 @@ use super::TrainError;
 use super::{colour, zoom};
 use crate::checkpoint::{Checkpoint, CheckpointError};
 use crate::frames::{pixels_tensor, FrameStore, StoreStatus};
+use crate::loss::silhouette::maps::{FrameOrigin, PairSilhouettes, Silhouettes};
 use crate::loss::{LossState, LossTerms, Losses};
 use crate::network::{Bkind3d, FramePair};
-use crate::silhouette::{FrameOrigin, PairSilhouettes, Silhouettes};
-use crate::subject::{SubjectCube, SubjectVolumes};
+use crate::tracked_cube::{TrackedCube, TrackedCubes};
 use data::window::Window;
 use data::Scene;
 use preset::model::CubeMode;
@@ -87,7 +87,7 @@ impl Setup {
                 }
             }
             CubeMode::Subject => {
-                Volumes::Subject(SubjectVolumes::new(&dataset, &sessions, &dataset.scene)?)
+                Volumes::Subject(TrackedCubes::new(&dataset, &sessions, &dataset.scene)?)
             }
         };
         let gap = preset
@@ -200,7 +200,7 @@ impl Setup {
         let zoom = zoom::factor(train.zoom_in, train.seed, step);
         let cubes = self.volumes.subject_cubes(batch, zoom)?;
         if let (true, Some(zoomed)) = (train.zoom_in > 0.0, &cubes) {
-            let windows = |cubes: &[SubjectCube]| -> Vec<Vec<Window>> {
+            let windows = |cubes: &[TrackedCube]| -> Vec<Vec<Window>> {
                 cubes.iter().map(|c| c.windows.clone()).collect()
             };
             let stored = self.volumes.subject_cubes(batch, 1.0)?.unwrap_or_default();

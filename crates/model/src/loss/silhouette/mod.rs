@@ -1,9 +1,12 @@
 //! The silhouette loss (ours, off in the paper's presets): how far each keypoint's
 //! projection lies from the subject's silhouette in every view that draws it. A keypoint
 //! that the reconstruction leaves off the body (under the floor, in the air) is pulled back
-//! to where the views see the subject; one on it feels nothing.
+//! to where the views see the subject; one on it feels nothing. The silhouettes it is measured
+//! against (backgrounds and per-batch distance maps) are made in [`maps`].
 
-use crate::silhouette::SilhouetteMaps;
+pub mod maps;
+
+use maps::SilhouetteMaps;
 use tch::{Kind, Tensor};
 
 /// Mean, over the keypoints drawn in a view with a silhouette, of the distance (normalized

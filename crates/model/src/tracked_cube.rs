@@ -1,11 +1,14 @@
-//! Subject-centred volumes (`model.cube = "subject"`): at every frame a cube of the scene's
-//! subject side centred on the label-free localiser's track, each view cut to the square
+//! Subject-centred volumes (`model.cube = "subject"`), for training and inference alike: at
+//! every frame a cube of the scene's subject side centred on the label-free localiser's track
+//! ([`TrackedCubes`]: where the cubes of some sessions go; [`TrackedCube`]: one), each view
+//! cut to the square
 //! window around the cube's projection (`data::window`) and resized to the network input,
 //! with the cameras cropped and resized the same way. Keypoints come out in world
 //! coordinates, as with the room cube.
 
 use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
+use data::track::SubjectTrack;
 use data::window::Window;
 use data::{Dataset, Scene};
 use geometry::Rig;
@@ -13,7 +16,7 @@ use tch::Device;
 
 /// The cube of one frame, and the windows of its views.
 #[derive(Clone, Debug)]
-pub struct SubjectCube {
+pub struct TrackedCube {
     /// Cube centre, world units (the track's centre at the frame).
     pub centre: [f64; 3],
     /// Cube side, world units.
@@ -24,7 +27,7 @@ pub struct SubjectCube {
     pub rig: Rig,
 }
 
-impl SubjectCube {
+impl TrackedCube {
     /// The cube (`centre`, `side`) seen by `rig`; an error naming the camera when the cube is
     /// behind it (`what` says which frame, for the message).
     pub fn new(rig: &Rig, centre: [f64; 3], side: f64, what: &str) -> Result<Self, ModelError> {
@@ -40,7 +43,7 @@ impl SubjectCube {
             cropped.push(window.camera(camera));
             windows.push(window);
         }
-        Ok(SubjectCube {
+        Ok(TrackedCube {
             centre,
             side,
             windows,
@@ -57,13 +60,13 @@ impl SubjectCube {
 /// What placing the subject's cube needs for some sessions of a dataset: their rigs and
 /// tracks, and the cube side.
 #[derive(Clone, Debug)]
-pub struct SubjectVolumes {
+pub struct TrackedCubes {
     side: f64,
-    /// Per session: its name, rig and track centres (one per frame).
-    sessions: Vec<(String, Rig, Vec<[f64; 3]>)>,
+    /// Per session: its name, rig and track.
+    sessions: Vec<(String, Rig, SubjectTrack)>,
 }
 
-impl SubjectVolumes {
+impl TrackedCubes {
     /// The volumes of `sessions` (indices into `dataset.sessions`) with the side `scene`
     /// states; an error when a session has no track or the scene no subject side.
     pub fn new(dataset: &Dataset, sessions: &[usize], scene: &Scene) -> Result<Self, ModelError> {
@@ -87,14 +90,10 @@ impl SubjectVolumes {
                         dataset.root.display()
                     ))
                 })?;
-                Ok((
-                    session.name.clone(),
-                    session.rig.clone(),
-                    track.centres.clone(),
-                ))
+                Ok((session.name.clone(), session.rig.clone(), track.clone()))
             })
             .collect::<Result<_, ModelError>>()?;
-        Ok(SubjectVolumes { side, sessions })
+        Ok(TrackedCubes { side, sessions })
     }
 
     /// The cube side, world units.
@@ -103,26 +102,38 @@ impl SubjectVolumes {
     }
 
     /// The cube at frame `t` of the `i`-th session.
-    pub fn cube(&self, i: usize, t: usize) -> Result<SubjectCube, ModelError> {
+    pub fn cube(&self, i: usize, t: usize) -> Result<TrackedCube, ModelError> {
         self.shrunk_cube(i, t, 1.0)
     }
 
     /// The cube at frame `t` of the `i`-th session with its side divided by `zoom` (>= 1: the
     /// zoom augmentation), on the same centre.
-    pub fn shrunk_cube(&self, i: usize, t: usize, zoom: f64) -> Result<SubjectCube, ModelError> {
-        let (name, rig, centres) = &self.sessions[i];
-        let centre = *centres.get(t).ok_or_else(|| {
+    pub fn shrunk_cube(&self, i: usize, t: usize, zoom: f64) -> Result<TrackedCube, ModelError> {
+        self.cube_seen_by(&self.sessions[i].1, i, t, zoom)
+    }
+
+    /// The cube at frame `t` of the `i`-th session, its side divided by `zoom`, seen by `rig`
+    /// (some of the session's cameras: those inference runs on).
+    pub fn cube_seen_by(
+        &self,
+        rig: &Rig,
+        i: usize,
+        t: usize,
+        zoom: f64,
+    ) -> Result<TrackedCube, ModelError> {
+        let (name, _, track) = &self.sessions[i];
+        let centre = track.centre_at(t).ok_or_else(|| {
             ModelError::Input(format!("session {name}: the track has no frame {t}"))
         })?;
         let what = format!("session {name} frame {t}");
-        SubjectCube::new(rig, centre, self.side / zoom, &what)
+        TrackedCube::new(rig, centre, self.side / zoom, &what)
     }
 
     /// Text that changes when a track or the side does (for the frame store's fingerprint).
     pub fn fingerprint(&self) -> String {
         let mut text = format!("subject side {}\n", self.side);
-        for (name, _, centres) in &self.sessions {
-            text.push_str(&format!("{name} {centres:?}\n"));
+        for (name, _, track) in &self.sessions {
+            text.push_str(&format!("{name} {:?}\n", track.centres));
         }
         text
     }
