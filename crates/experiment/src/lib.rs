@@ -58,6 +58,7 @@
 
 #![warn(missing_docs)]
 
+mod child;
 pub mod error;
 pub mod grid;
 pub mod results;

@@ -1,0 +1,99 @@
+//! Why labelled videos could not be made: every error names the session, camera or file at
+//! fault.
+
+use data::DataError;
+use std::path::PathBuf;
+
+/// Why labelled videos could not be made. Each names the session, camera or file at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum LabelError {
+    /// A session asked for is not in the dataset.
+    #[error(
+        "no session {session:?} in the dataset {}: its sessions are {}",
+        dataset.display(),
+        available.join(", ")
+    )]
+    UnknownSession {
+        /// The name asked for.
+        session: String,
+        /// The dataset folder.
+        dataset: PathBuf,
+        /// The dataset's sessions.
+        available: Vec<String>,
+    },
+    /// A session has no keypoints in the predictions folder.
+    #[error(
+        "session {session:?} has no predictions in {} (no {session}.npz, no {session}.csv): \
+         run `bkind3d predict` on this dataset, or choose sessions with --session",
+        folder.display()
+    )]
+    NoPredictions {
+        /// The session.
+        session: String,
+        /// The predictions folder.
+        folder: PathBuf,
+    },
+    /// A camera asked for is not in a session's rig.
+    #[error(
+        "no camera {camera:?} in session {session:?}: its cameras are {}",
+        available.join(", ")
+    )]
+    UnknownCamera {
+        /// The name asked for.
+        camera: String,
+        /// The session.
+        session: String,
+        /// The session's cameras.
+        available: Vec<String>,
+    },
+    /// The recording has fewer frames than the predictions.
+    #[error(
+        "session {session:?}: the predictions in {} run to frame {last}, but {what} holds \
+         only {frames} frames (frames 0 to {}): were they predicted from another recording?",
+        file.display(),
+        frames.saturating_sub(1)
+    )]
+    VideoTooShort {
+        /// The session.
+        session: String,
+        /// The predictions file.
+        file: PathBuf,
+        /// The last predicted frame.
+        last: usize,
+        /// Frames the recording holds.
+        frames: usize,
+        /// Which recording: a camera's video, or the session.
+        what: String,
+    },
+    /// A frame could not be read.
+    #[error("session {session:?}, camera {camera}, frame {frame}: {source}")]
+    Frame {
+        /// The session.
+        session: String,
+        /// The camera.
+        camera: String,
+        /// The frame.
+        frame: usize,
+        /// What decoding said.
+        #[source]
+        source: Box<DataError>,
+    },
+    /// Predictions that do not fit together (lengths, names).
+    #[error("{0}")]
+    Input(String),
+    /// Stopped by the caller (Ctrl-C); the unfinished videos were removed.
+    #[error("interrupted")]
+    Interrupted,
+    /// A video could not be encoded, or the dataset could not be read.
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// A predictions file could not be read.
+    #[error(transparent)]
+    Format(#[from] pose::FormatError),
+    /// The run folder could not be read.
+    #[error(transparent)]
+    Run(#[from] run::RunConfigError),
+    /// An output folder could not be made.
+    #[error(transparent)]
+    Write(#[from] files::WriteError),
+}

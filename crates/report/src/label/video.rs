@@ -1,0 +1,253 @@
+//! Writing the videos: every session checked first, then each session's videos streamed in
+//! parallel threads (one per camera, and the 3D view), frame by frame, each into a temporary
+//! renamed into place when complete; an interrupt or an error in one video stops the others
+//! and leaves no partial video.
+
+use super::frame::{enlargement, label_frame, marks, pixel_of, radius_for};
+use super::plan::{plan, Plan};
+use super::{turn, LabelError, LabelOptions, LabelledVideo, SKELETON_3D};
+use crate::page::overlay::EDGE_COLOUR;
+use data::video::{OddSize, VideoWriter};
+use data::Dataset;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+/// Writes the labelled videos of `dataset`'s sessions (all, or `options.sessions`) into
+/// `options.out`; `progress(done, total)` counts frames written over all videos. `stop`, when
+/// set (a Ctrl-C handler's flag), ends the work at the next frame, removing the unfinished
+/// videos ([`LabelError::Interrupted`]).
+pub fn write_labelled_videos(
+    dataset: &Dataset,
+    options: &LabelOptions,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<LabelledVideo>, LabelError> {
+    let names: Vec<String> = match &options.sessions {
+        Some(names) => {
+            let mut unique: Vec<String> = Vec::new();
+            for name in names {
+                if !unique.contains(name) {
+                    unique.push(name.clone());
+                }
+            }
+            unique
+        }
+        None => dataset.sessions.iter().map(|s| s.name.clone()).collect(),
+    };
+    if names.is_empty() {
+        return Err(LabelError::Input("no session to label".into()));
+    }
+    let plans = names
+        .iter()
+        .map(|name| plan(dataset, name, options))
+        .collect::<Result<Vec<_>, _>>()?;
+    let total: usize = plans
+        .iter()
+        .map(|p| p.session.frame_count * (p.views.len() + usize::from(options.skeleton_3d)))
+        .sum();
+    let counter = AtomicUsize::new(0);
+    let never = AtomicBool::new(false);
+    let stop = stop.unwrap_or(&never);
+    let mut written = Vec::new();
+    progress(0, total);
+    for plan in &plans {
+        written.extend(label_session(
+            dataset, plan, options, stop, &counter, total, progress,
+        )?);
+    }
+    progress(total, total);
+    Ok(written)
+}
+
+/// What one thread writes: a camera's video, or the 3D one.
+#[derive(Clone, Copy)]
+enum Job {
+    Camera(usize),
+    Skeleton3d,
+}
+
+/// Writes one session's videos, one thread per video; the calling thread reports progress.
+fn label_session(
+    dataset: &Dataset,
+    plan: &Plan,
+    options: &LabelOptions,
+    stop: &AtomicBool,
+    counter: &AtomicUsize,
+    total: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<LabelledVideo>, LabelError> {
+    let folder = options.out.join(&plan.session.name);
+    std::fs::create_dir_all(&folder).map_err(|e| files::WriteError::new(&folder, e))?;
+    files::remove_stale(&folder)?;
+    let mut jobs: Vec<Job> = plan.views.iter().map(|&v| Job::Camera(v)).collect();
+    if options.skeleton_3d {
+        jobs.push(Job::Skeleton3d);
+    }
+    let failed = AtomicBool::new(false);
+    let done = AtomicUsize::new(0);
+    let results: Vec<Result<LabelledVideo, LabelError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = jobs
+            .iter()
+            .map(|&job| {
+                let (failed, folder) = (&failed, &folder);
+                scope.spawn(move || {
+                    let halt = || stop.load(Ordering::SeqCst) || failed.load(Ordering::SeqCst);
+                    let result = write_video(dataset, plan, options, job, folder, &halt, counter);
+                    if result.is_err() {
+                        failed.store(true, Ordering::SeqCst);
+                    }
+                    result
+                })
+            })
+            .collect();
+        while done.load(Ordering::SeqCst) < handles.len() {
+            progress(counter.load(Ordering::SeqCst).min(total), total);
+            let finished = handles.iter().filter(|h| h.is_finished()).count();
+            done.store(finished, Ordering::SeqCst);
+            if finished < handles.len() {
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        }
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(LabelError::Input(format!(
+                        "session {:?}: a labelling thread panicked",
+                        plan.session.name
+                    )))
+                })
+            })
+            .collect()
+    });
+    // The first real error, rather than the "interrupted" of the threads it stopped.
+    let mut videos = Vec::new();
+    let mut interrupted = false;
+    let mut first_error = None;
+    for result in results {
+        match result {
+            Ok(video) => videos.push(video),
+            Err(LabelError::Interrupted) => interrupted = true,
+            Err(error) => {
+                first_error.get_or_insert(error);
+            }
+        }
+    }
+    match (first_error, interrupted) {
+        (Some(error), _) => Err(error),
+        (None, true) => Err(LabelError::Interrupted),
+        (None, false) => Ok(videos),
+    }
+}
+
+/// Streams one video of a session: a camera's frames with labels, or the 3D view; stops
+/// (removing the unfinished video) once `halt()` says so: an interrupt, or another video of
+/// the session failed.
+fn write_video(
+    dataset: &Dataset,
+    plan: &Plan,
+    options: &LabelOptions,
+    job: Job,
+    folder: &Path,
+    halt: &dyn Fn() -> bool,
+    counter: &AtomicUsize,
+) -> Result<LabelledVideo, LabelError> {
+    let session = plan.session;
+    let fps = dataset.scene.fps;
+    let edges = &plan.keypoints.drawn_edges()[..];
+    let frames = session.frame_count;
+    let (camera_name, path, size) = match job {
+        Job::Camera(view) => {
+            let camera = &session.rig.cameras()[view];
+            let factor = enlargement(camera.size[0], options.style.min_width);
+            (
+                Some(camera.name.clone()),
+                folder.join(format!("{}.mp4", camera.name)),
+                camera.size.map(|s| s * factor),
+            )
+        }
+        Job::Skeleton3d => {
+            let side = options.style.size_3d.max(16).div_ceil(2) * 2;
+            (
+                None,
+                folder.join(format!("{SKELETON_3D}.mp4")),
+                [side, side],
+            )
+        }
+    };
+    let mut writer = VideoWriter::spawn(&path, size, fps, OddSize::PadWhite)?;
+    match job {
+        Job::Camera(view) => {
+            let camera = &session.rig.cameras()[view];
+            let factor = size[0] / camera.size[0].max(1);
+            for t in 0..frames {
+                if halt() {
+                    return Err(LabelError::Interrupted);
+                }
+                let frame = session
+                    .load_frame(view, t)
+                    .map_err(|source| LabelError::Frame {
+                        session: session.name.clone(),
+                        camera: camera.name.clone(),
+                        frame: t,
+                        source: Box::new(source),
+                    })?;
+                if [frame.width(), frame.height()] != camera.size {
+                    return Err(LabelError::Input(format!(
+                        "session {:?}, camera {}, frame {t}: the frame is {}x{} pixels, the \
+                         calibration {}x{}",
+                        session.name,
+                        camera.name,
+                        frame.width(),
+                        frame.height(),
+                        camera.size[0],
+                        camera.size[1]
+                    )));
+                }
+                let marks = match plan.rows[t] {
+                    Some(row) => marks(plan, row, |p| pixel_of(camera, p, factor)),
+                    None => Vec::new(),
+                };
+                writer.push(&label_frame(&frame, factor, &marks, edges))?;
+                counter.fetch_add(1, Ordering::SeqCst);
+            }
+        }
+        Job::Skeleton3d => {
+            let up = turn::up_direction(session.rig.cameras());
+            let table = turn::Turntable::new(
+                &plan.keypoints.poses,
+                up,
+                size[0],
+                options.style.turn_seconds * fps,
+            );
+            let radius = radius_for(size[0]) * 1.2;
+            for t in 0..frames {
+                if halt() {
+                    return Err(LabelError::Interrupted);
+                }
+                let image = match plan.rows[t] {
+                    Some(row) => table.render(
+                        t,
+                        plan.keypoints.poses.pose(row),
+                        &marks(plan, row, |_| None),
+                        edges,
+                        radius,
+                        EDGE_COLOUR,
+                    ),
+                    None => table.render(t, &[], &[], &[], radius, EDGE_COLOUR),
+                };
+                writer.push(&image)?;
+                counter.fetch_add(1, Ordering::SeqCst);
+            }
+        }
+    }
+    let path = writer.finish()?;
+    Ok(LabelledVideo {
+        session: session.name.clone(),
+        camera: camera_name,
+        path,
+        frames,
+        size,
+    })
+}
