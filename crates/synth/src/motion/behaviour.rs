@@ -3,6 +3,8 @@
 //! path through waypoints covering the arena, speed and direction of travel (forwards,
 //! backwards or sideways), gait phase, rearing, gaze, grooming and lateral bends.
 
+use super::travel::{Leg, TravelModes};
+use super::waypoints::WaypointTour;
 use crate::realism::MotionRealism;
 use crate::skeleton::MotionParams;
 use data::rng::Rng;
@@ -263,111 +265,6 @@ pub fn generate(
     out
 }
 
-/// Seconds of a leg lost to its speed building up from a stop, as measured: with it the
-/// shares of travel come out about as asked for.
-const SPEED_RAMP: f64 = 0.55;
-
-/// How a leg of a walking bout travels relative to the heading.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum TravelMode {
-    Forward,
-    Backward,
-    Sideways,
-}
-
-impl TravelMode {
-    /// Mean distance of a leg over the top speed, for the numbers of legs: mean speed times
-    /// mean duration less the time the speed takes to build up (forward legs are the
-    /// skeleton's walks).
-    fn mean_leg(self) -> f64 {
-        let (speed, duration) = match self {
-            TravelMode::Forward => (0.85, 3.25),
-            TravelMode::Backward => (0.475, 1.65),
-            TravelMode::Sideways => (0.35, 1.1),
-        };
-        speed * (duration - SPEED_RAMP)
-    }
-
-    /// Travel angle relative to the heading: backwards the turn nearer to `current`, sideways
-    /// either side.
-    fn angle(self, current: f64, rng: &mut Rng) -> f64 {
-        match self {
-            TravelMode::Forward => 0.0,
-            TravelMode::Backward => PI.copysign(current),
-            TravelMode::Sideways => {
-                if rng.uniform() < 0.5 {
-                    FRAC_PI_2
-                } else {
-                    -FRAC_PI_2
-                }
-            }
-        }
-    }
-}
-
-/// One leg of a walking bout.
-#[derive(Clone, Copy, Debug)]
-struct Leg {
-    mode: TravelMode,
-    duration: f64,
-    speed: f64,
-}
-
-/// How walking bouts are made of legs: before the walk forwards, legs backwards (backing
-/// away) and sideways (sidesteps), as many on average as give the shares of the distance
-/// travelled that were asked for.
-struct TravelModes {
-    /// Mean number of backward and sideways legs per walking bout.
-    legs: f64,
-    /// Chance that such a leg goes backwards.
-    backward: f64,
-}
-
-impl TravelModes {
-    fn new(realism: &MotionRealism) -> TravelModes {
-        let forward_share = 1.0 - realism.backward - realism.sideways;
-        // Distance of a whole bout over the top speed, when its forward leg is the given share.
-        let bout = TravelMode::Forward.mean_leg() / forward_share;
-        let backward = realism.backward * bout / TravelMode::Backward.mean_leg();
-        let sideways = realism.sideways * bout / TravelMode::Sideways.mean_leg();
-        let legs = backward + sideways;
-        TravelModes {
-            legs,
-            backward: if legs > 0.0 { backward / legs } else { 0.0 },
-        }
-    }
-
-    fn forward_only(&self) -> bool {
-        self.legs == 0.0
-    }
-
-    /// The legs of a bout whose forward walk lasts `duration` at `speed`, last first.
-    fn plan(&self, duration: f64, speed: f64, rng: &mut Rng) -> Vec<Leg> {
-        let count = (self.legs + rng.uniform()).floor() as usize;
-        let mut legs = vec![Leg {
-            mode: TravelMode::Forward,
-            duration,
-            speed,
-        }];
-        for _ in 0..count {
-            legs.push(if rng.uniform() < self.backward {
-                Leg {
-                    mode: TravelMode::Backward,
-                    duration: rng.range(0.8, 2.5),
-                    speed: rng.range(0.35, 0.6),
-                }
-            } else {
-                Leg {
-                    mode: TravelMode::Sideways,
-                    duration: rng.range(0.6, 1.6),
-                    speed: rng.range(0.25, 0.45),
-                }
-            });
-        }
-        legs
-    }
-}
-
 /// Wraps an angle to (-pi, pi].
 fn wrap_angle(a: f64) -> f64 {
     let wrapped = (a + PI).rem_euclid(TAU) - PI;
@@ -457,68 +354,6 @@ fn next_behaviour(
         pick -= weight;
     }
     Behaviour::Walk
-}
-
-/// Waypoints: every cell of a grid over the roaming square once per tour, tours ordered
-/// greedily (nearest next cell) so the agent sweeps the arena without long crossings.
-struct WaypointTour {
-    grid: usize,
-    roam: f64,
-    pending: Vec<usize>,
-}
-
-impl WaypointTour {
-    fn new(grid: usize, roam: f64) -> WaypointTour {
-        WaypointTour {
-            grid,
-            roam,
-            pending: Vec::new(),
-        }
-    }
-
-    fn cells(&self) -> usize {
-        self.grid * self.grid
-    }
-
-    fn cell_centre(&self, cell: usize) -> [f64; 2] {
-        let side = self.roam / self.grid as f64;
-        let centre = |i: usize| -self.roam / 2.0 + (i as f64 + 0.5) * side;
-        [centre(cell % self.grid), centre(cell / self.grid)]
-    }
-
-    fn random_point_in_cell(&self, cell: usize, rng: &mut Rng) -> [f64; 2] {
-        let spread = self.roam / self.grid as f64 / 6.0;
-        let [x, y] = self.cell_centre(cell);
-        [
-            x + rng.range(-spread, spread),
-            y + rng.range(-spread, spread),
-        ]
-    }
-
-    fn next(&mut self, from: [f64; 2], rng: &mut Rng) -> [f64; 2] {
-        if self.pending.is_empty() {
-            self.pending = (0..self.cells()).collect();
-            rng.shuffle(&mut self.pending);
-        }
-        let distance = |cell: usize| {
-            let c = self.cell_centre(cell);
-            (c[0] - from[0]).powi(2) + (c[1] - from[1]).powi(2)
-        };
-        // Nearest pending cell, skipping the one the agent stands in; ties keep shuffled order.
-        let side = self.roam / self.grid as f64;
-        let candidates: Vec<usize> = (0..self.pending.len())
-            .filter(|&i| {
-                self.pending.len() == 1 || distance(self.pending[i]) > (0.5 * side).powi(2)
-            })
-            .collect();
-        let pick = candidates
-            .iter()
-            .copied()
-            .min_by(|&a, &b| distance(self.pending[a]).total_cmp(&distance(self.pending[b])))
-            .unwrap_or(0);
-        let cell = self.pending.swap_remove(pick);
-        self.random_point_in_cell(cell, rng)
-    }
 }
 
 #[cfg(test)]

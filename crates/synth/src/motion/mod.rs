@@ -3,6 +3,8 @@
 //! kept on its path and the lowest feet on the floor.
 
 pub mod behaviour;
+mod travel;
+mod waypoints;
 
 use crate::arena::Arena;
 use crate::kinematics::{forward_kinematics, Pose};
