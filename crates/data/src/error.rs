@@ -70,9 +70,46 @@ pub enum DataError {
     /// A skeleton name that is neither built in nor an existing file.
     #[error("unknown skeleton `{0}`: use `rodent`, `human` or the path of a skeleton TOML file")]
     UnknownSkeleton(String),
-    /// A generator setting is out of range.
-    #[error("invalid setting: {0}")]
-    Config(String),
+    /// A setting (of the generator, the localiser, the reader) is out of range or unknown.
+    #[error("invalid setting: {problem}")]
+    Setting {
+        /// The setting at fault, named as its option or field is (`sessions`, `work_size`).
+        setting: &'static str,
+        /// What is wrong with it and what it may be, naming it.
+        problem: String,
+    },
+    /// A session's recording does not allow the work asked of it (too few frames or views,
+    /// frames of another size than their calibration's).
+    #[error("session {session}: {problem}")]
+    Session {
+        /// The session's name.
+        session: String,
+        /// What does not fit.
+        problem: String,
+    },
+    /// An output folder already exists and was not to be replaced.
+    #[error("{} already exists (choose another folder, or allow overwriting: `--force`)", .0.display())]
+    OutputExists(PathBuf),
+    /// An output folder's path is a file.
+    #[error("{} is a file, not a dataset folder: choose another --out", .0.display())]
+    OutputIsAFile(PathBuf),
+    /// A program the work needs is not on `PATH`.
+    #[error("{needed_for} needs the `{tool}` binary on PATH (e.g. `apt-get install ffmpeg`)")]
+    ToolNotOnPath {
+        /// `ffmpeg` or `ffprobe`.
+        tool: &'static str,
+        /// What needs it.
+        needed_for: &'static str,
+    },
+    /// A value that cannot be written to its file as it is (a name with a line break, columns
+    /// of different lengths).
+    #[error("{}: {problem}", path.display())]
+    Unwritable {
+        /// The file it was for.
+        path: PathBuf,
+        /// What is wrong with the value.
+        problem: String,
+    },
     /// An image could not be decoded or encoded.
     #[error("{path}: {source}")]
     Image {
@@ -196,6 +233,22 @@ impl DataError {
         DataError::Io {
             path: path.into(),
             source,
+        }
+    }
+
+    /// The setting `setting` is wrong as `problem` says.
+    pub fn setting(setting: &'static str, problem: impl Into<String>) -> DataError {
+        DataError::Setting {
+            setting,
+            problem: problem.into(),
+        }
+    }
+
+    /// Session `session` does not allow the work, as `problem` says.
+    pub fn session(session: &str, problem: impl Into<String>) -> DataError {
+        DataError::Session {
+            session: session.to_string(),
+            problem: problem.into(),
         }
     }
 

@@ -52,9 +52,10 @@ impl FromStr for Layout {
             "anipose" => Ok(Layout::Anipose),
             "rat7m" => Ok(Layout::Rat7m),
             "h36m" | "human36m" => Ok(Layout::H36m),
-            other => Err(DataError::Config(format!(
-                "unknown layout `{other}`: use auto, synthetic, anipose, rat7m or h36m"
-            ))),
+            other => Err(DataError::setting(
+                "layout",
+                format!("unknown layout `{other}`: use auto, synthetic, anipose, rat7m or h36m"),
+            )),
         }
     }
 }

@@ -65,18 +65,23 @@ pub(super) fn check_size(
     image: &RgbImage,
 ) -> Result<[u32; 2], DataError> {
     let camera = session.rig.cameras().get(view).ok_or_else(|| {
-        DataError::Config(format!(
-            "session {}: no camera for view {view} (the rig has {})",
-            session.name,
-            session.rig.len()
-        ))
+        DataError::session(
+            &session.name,
+            format!(
+                "no camera for view {view} (the rig has {})",
+                session.rig.len()
+            ),
+        )
     })?;
     let size = [image.width(), image.height()];
     if size != camera.size {
-        return Err(DataError::Config(format!(
-            "session {}: frame {frame} of view {view} ({}) is {}x{}, its calibration says {}x{}",
-            session.name, camera.name, size[0], size[1], camera.size[0], camera.size[1]
-        )));
+        return Err(DataError::session(
+            &session.name,
+            format!(
+                "frame {frame} of view {view} ({}) is {}x{}, its calibration says {}x{}",
+                camera.name, size[0], size[1], camera.size[0], camera.size[1]
+            ),
+        ));
     }
     Ok(size)
 }
@@ -92,10 +97,13 @@ pub fn estimate_backgrounds(
     options.validate()?;
     let frames = sample_frames(session.frame_count, options.background_frames);
     if frames.len() < 3 {
-        return Err(DataError::Config(format!(
-            "session {}: {} frames are too few for a background (at least 3)",
-            session.name, session.frame_count
-        )));
+        return Err(DataError::session(
+            &session.name,
+            format!(
+                "{} frames are too few for a background (at least 3)",
+                session.frame_count
+            ),
+        ));
     }
     (0..session.view_count())
         .into_par_iter()

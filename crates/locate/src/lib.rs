@@ -135,17 +135,16 @@ pub fn locate_session(
     options.validate()?;
     let views = session.view_count();
     if views != session.rig.len() {
-        return Err(DataError::Config(format!(
-            "session {}: {views} views of frames but {} cameras",
-            session.name,
-            session.rig.len()
-        )));
+        return Err(DataError::session(
+            &session.name,
+            format!("{views} views of frames but {} cameras", session.rig.len()),
+        ));
     }
     if views < 2 {
-        return Err(DataError::Config(format!(
-            "session {}: localisation needs at least 2 views, it has {views}",
-            session.name
-        )));
+        return Err(DataError::session(
+            &session.name,
+            format!("localisation needs at least 2 views, it has {views}"),
+        ));
     }
     let frames = processed_frames(session.frame_count, options.frame_step);
     let samples = background::sample_frames(session.frame_count, options.background_frames).len();

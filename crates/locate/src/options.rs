@@ -161,81 +161,107 @@ impl Default for LocateOptions {
 impl LocateOptions {
     /// Checks every setting; the error names the one that is out of range.
     pub fn validate(&self) -> Result<(), DataError> {
-        let bad = |what: String| Err(DataError::Config(format!("locate: {what}")));
+        let bad = |setting: &'static str, what: String| {
+            Err(DataError::setting(setting, format!("locate: {what}")))
+        };
         if self.background_frames < 3 {
-            return bad(format!(
-                "background_frames must be at least 3 (a median needs several frames), got {}",
-                self.background_frames
-            ));
+            return bad(
+                "background_frames",
+                format!(
+                    "background_frames must be at least 3 (a median needs several frames), got {}",
+                    self.background_frames
+                ),
+            );
         }
         if self.work_size < 16 {
-            return bad(format!(
-                "work_size must be at least 16 pixels, got {}",
-                self.work_size
-            ));
+            return bad(
+                "work_size",
+                format!(
+                    "work_size must be at least 16 pixels, got {}",
+                    self.work_size
+                ),
+            );
         }
         if let ThresholdMethod::Noise { k } = self.threshold {
             if !(k.is_finite() && k > 0.0) {
-                return bad(format!("the noise threshold's k must be positive, got {k}"));
+                return bad(
+                    "threshold",
+                    format!("the noise threshold's k must be positive, got {k}"),
+                );
             }
         }
         if !(self.min_threshold.is_finite() && (0.0..255.0).contains(&self.min_threshold)) {
-            return bad(format!(
-                "min_threshold must be in [0, 255), got {}",
-                self.min_threshold
-            ));
+            return bad(
+                "min_threshold",
+                format!(
+                    "min_threshold must be in [0, 255), got {}",
+                    self.min_threshold
+                ),
+            );
         }
         if let Some(shadows) = self.shadows {
             if !((0.0..1.0).contains(&shadows.darkest) && shadows.chroma >= 0.0) {
-                return bad(format!(
-                    "shadows: darkest must be in [0, 1) and chroma at least 0, got {} and {}",
-                    shadows.darkest, shadows.chroma
-                ));
+                return bad(
+                    "shadows",
+                    format!(
+                        "shadows: darkest must be in [0, 1) and chroma at least 0, got {} and {}",
+                        shadows.darkest, shadows.chroma
+                    ),
+                );
             }
         }
         if self.opening_radius > 8 {
-            return bad(format!(
-                "opening_radius must be at most 8 work pixels, got {}",
-                self.opening_radius
-            ));
+            return bad(
+                "opening_radius",
+                format!(
+                    "opening_radius must be at most 8 work pixels, got {}",
+                    self.opening_radius
+                ),
+            );
         }
         if self.min_area == 0 {
-            return bad("min_area must be at least 1 pixel".into());
+            return bad("min_area", "min_area must be at least 1 pixel".into());
         }
         if !(self.max_foreground_fraction > 0.0 && self.max_foreground_fraction <= 1.0) {
-            return bad(format!(
-                "max_foreground_fraction must be in (0, 1], got {}",
-                self.max_foreground_fraction
-            ));
+            return bad(
+                "max_foreground_fraction",
+                format!(
+                    "max_foreground_fraction must be in (0, 1], got {}",
+                    self.max_foreground_fraction
+                ),
+            );
         }
         if !(self.max_residual.is_finite() && self.max_residual > 0.0) {
-            return bad(format!(
-                "max_residual must be positive, got {}",
-                self.max_residual
-            ));
+            return bad(
+                "max_residual",
+                format!("max_residual must be positive, got {}", self.max_residual),
+            );
         }
         for (name, window) in [
             ("median_window", self.median_window),
             ("mean_window", self.mean_window),
         ] {
             if window == 0 || window % 2 == 0 {
-                return bad(format!("{name} must be odd (1: off), got {window}"));
+                return bad(name, format!("{name} must be odd (1: off), got {window}"));
             }
         }
         if self.frame_step == 0 {
-            return bad("frame_step must be at least 1".into());
+            return bad("frame_step", "frame_step must be at least 1".into());
         }
         if !(self.size_percentile.is_finite() && (0.0..=100.0).contains(&self.size_percentile)) {
-            return bad(format!(
-                "size_percentile must be in [0, 100], got {}",
-                self.size_percentile
-            ));
+            return bad(
+                "size_percentile",
+                format!(
+                    "size_percentile must be in [0, 100], got {}",
+                    self.size_percentile
+                ),
+            );
         }
         if !(self.side_factor.is_finite() && self.side_factor > 0.0) {
-            return bad(format!(
-                "side_factor must be positive, got {}",
-                self.side_factor
-            ));
+            return bad(
+                "side_factor",
+                format!("side_factor must be positive, got {}", self.side_factor),
+            );
         }
         Ok(())
     }

@@ -31,10 +31,10 @@ pub fn draw_track(session: &Session, track: &SubjectTrack, path: &Path) -> Resul
 /// around it in blue. Views up to 200 pixels are enlarged twice, views over 640 reduced.
 pub fn track_picture(session: &Session, track: &SubjectTrack) -> Result<RgbImage, DataError> {
     if track.is_empty() {
-        return Err(DataError::Config(format!(
-            "session {}: the track has no frames to draw",
-            session.name
-        )));
+        return Err(DataError::session(
+            &session.name,
+            "the track has no frames to draw",
+        ));
     }
     let frame = track.frames[track.len() / 2].min(session.frame_count.saturating_sub(1));
     let mut panels = Vec::with_capacity(session.view_count());

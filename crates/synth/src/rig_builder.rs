@@ -30,16 +30,17 @@ pub struct RigSpec {
 /// Builds the rig: cameras `cam_1..cam_M` evenly around the arena with a little jitter.
 pub fn build_rig(arena: &Arena, spec: &RigSpec, rng: &mut Rng) -> Result<Rig, DataError> {
     if spec.cameras < 2 {
-        return Err(DataError::Config(format!(
-            "need at least 2 cameras, got {}",
-            spec.cameras
-        )));
+        return Err(DataError::setting(
+            "cameras",
+            format!("need at least 2 cameras, got {}", spec.cameras),
+        ));
     }
     let [width, height] = spec.size;
     if width < 16 || height < 16 || width > 8192 || height > 8192 {
-        return Err(DataError::Config(format!(
-            "image size {width}x{height} is out of range (16 to 8192 pixels per side)"
-        )));
+        return Err(DataError::setting(
+            "size",
+            format!("image size {width}x{height} is out of range (16 to 8192 pixels per side)"),
+        ));
     }
     let fit_points = framing_points(arena, spec.agent_height);
     let cameras = (0..spec.cameras)
@@ -72,7 +73,8 @@ pub fn build_rig(arena: &Arena, spec: &RigSpec, rng: &mut Rng) -> Result<Rig, Da
             );
             let focal =
                 fitting_focal(&camera, &fit_points, cx, cy, width, height).ok_or_else(|| {
-                    DataError::Config(format!("{name}: the roaming area is behind the camera"))
+                    let problem = format!("{name}: the roaming area is behind the camera");
+                    DataError::setting("cameras", problem)
                 })?;
             camera.k = intrinsics(focal, focal, cx, cy);
             if spec.distortion {
@@ -87,7 +89,8 @@ pub fn build_rig(arena: &Arena, spec: &RigSpec, rng: &mut Rng) -> Result<Rig, Da
             Ok(camera)
         })
         .collect::<Result<Vec<_>, DataError>>()?;
-    Rig::new(cameras).map_err(|name| DataError::Config(format!("duplicate camera name {name}")))
+    Rig::new(cameras)
+        .map_err(|name| DataError::setting("cameras", format!("duplicate camera name {name}")))
 }
 
 /// Corners of the roaming square on the floor and at the agent's top height.

@@ -52,7 +52,7 @@ pub(crate) fn open(root: &Path, options: &OpenOptions) -> Result<Dataset, DataEr
     if files.is_empty() {
         return Err(DataError::layout(&frames_root, "has no session folders"));
     }
-    let size = common_image_size(&files)?;
+    let size = common_image_size(&files, &frames_root)?;
     let rig = fit_rig(&rig, &vec![size; rig.len()], options.size, &calibration)?;
     let mut sessions = Vec::with_capacity(files.len());
     for (name, views) in files {
@@ -131,8 +131,12 @@ fn session_files(root: &Path, name: &str, rig: &Rig) -> Result<Vec<Vec<PathBuf>>
     Ok(files)
 }
 
-/// The one size of all frames (first and last frame of every view are checked).
-fn common_image_size(sessions: &[(String, Vec<Vec<PathBuf>>)]) -> Result<[u32; 2], DataError> {
+/// The one size of all frames (first and last frame of every view are checked) below
+/// `frames_root`.
+fn common_image_size(
+    sessions: &[(String, Vec<Vec<PathBuf>>)],
+    frames_root: &Path,
+) -> Result<[u32; 2], DataError> {
     let mut size: Option<([u32; 2], &PathBuf)> = None;
     for view in sessions.iter().flat_map(|(_, views)| views) {
         for path in [&view[0], &view[view.len() - 1]] {
@@ -150,5 +154,5 @@ fn common_image_size(sessions: &[(String, Vec<Vec<PathBuf>>)]) -> Result<[u32; 2
         }
     }
     size.map(|(s, _)| s)
-        .ok_or_else(|| DataError::Config("no frames to size the cameras by".into()))
+        .ok_or_else(|| DataError::layout(frames_root, "has no frames to size the cameras by"))
 }

@@ -84,21 +84,25 @@ impl SubjectTrack {
     /// renamed into place when complete).
     pub fn write_csv(&self, path: &Path) -> Result<(), DataError> {
         if self.session.contains(['\n', '\r']) {
-            return Err(DataError::Config(format!(
-                "{}: a session name with a line break cannot be written: {:?}",
-                path.display(),
-                self.session
-            )));
+            return Err(DataError::Unwritable {
+                path: path.to_path_buf(),
+                problem: format!(
+                    "a session name with a line break cannot be written: {:?}",
+                    self.session
+                ),
+            });
         }
         if self.centres.len() != self.frames.len() || self.confidence.len() != self.frames.len() {
-            return Err(DataError::Config(format!(
-                "{}: track of session {} has {} frames, {} centres, {} confidences",
-                path.display(),
-                self.session,
-                self.frames.len(),
-                self.centres.len(),
-                self.confidence.len()
-            )));
+            return Err(DataError::Unwritable {
+                path: path.to_path_buf(),
+                problem: format!(
+                    "track of session {} has {} frames, {} centres, {} confidences",
+                    self.session,
+                    self.frames.len(),
+                    self.centres.len(),
+                    self.confidence.len()
+                ),
+            });
         }
         let triple = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
         files::write_atomic_with(path, |out| {

@@ -56,8 +56,9 @@ impl VideoStream {
     /// A stream of already probed chunks, checked for a common size and frame rate.
     pub fn from_chunks(chunks: Vec<VideoInfo>) -> Result<VideoStream, DataError> {
         let Some(first) = chunks.first() else {
-            return Err(DataError::Config(
-                "a video stream needs at least one file".into(),
+            return Err(DataError::setting(
+                "videos",
+                "a video stream needs at least one file",
             ));
         };
         for chunk in &chunks[1..] {

@@ -125,22 +125,26 @@ pub const MAX_FRAMES: usize = 100_000_000;
 /// Checks the settings that need no skeleton or scene (counts, sizes).
 pub(super) fn check_settings(config: &SynthConfig) -> Result<(), DataError> {
     if config.sessions < 2 {
-        return Err(DataError::Config(format!(
-            "need at least 2 sessions (train and test), got {}",
-            config.sessions
-        )));
+        return Err(DataError::setting(
+            "sessions",
+            format!(
+                "need at least 2 sessions (train and test), got {}",
+                config.sessions
+            ),
+        ));
     }
     if config.cameras < 2 {
-        return Err(DataError::Config(format!(
-            "need at least 2 cameras, got {}",
-            config.cameras
-        )));
+        return Err(DataError::setting(
+            "cameras",
+            format!("need at least 2 cameras, got {}", config.cameras),
+        ));
     }
     let [width, height] = config.size;
     if width < 16 || height < 16 || width > 8192 || height > 8192 {
-        return Err(DataError::Config(format!(
-            "image size {width}x{height} is out of range (16 to 8192 pixels per side)"
-        )));
+        return Err(DataError::setting(
+            "size",
+            format!("image size {width}x{height} is out of range (16 to 8192 pixels per side)"),
+        ));
     }
     Ok(())
 }
@@ -149,17 +153,23 @@ pub(super) fn check_settings(config: &SynthConfig) -> Result<(), DataError> {
 pub(super) fn check_split_counts(config: &SynthConfig) -> Result<(), DataError> {
     let test = config.test_count();
     if test == 0 || test >= config.sessions {
-        return Err(DataError::Config(format!(
-            "test sessions must be between 1 and {}, got {test}",
-            config.sessions - 1
-        )));
+        return Err(DataError::setting(
+            "test_sessions",
+            format!(
+                "test sessions must be between 1 and {}, got {test}",
+                config.sessions - 1
+            ),
+        ));
     }
     let validation = config.validation_count();
     if test + validation >= config.sessions {
-        return Err(DataError::Config(format!(
-            "{test} test and {validation} validation sessions leave no train session of {}",
-            config.sessions
-        )));
+        return Err(DataError::setting(
+            "validation_sessions",
+            format!(
+                "{test} test and {validation} validation sessions leave no train session of {}",
+                config.sessions
+            ),
+        ));
     }
     Ok(())
 }
@@ -170,35 +180,47 @@ pub(super) fn check_limits(
     estimate: &SynthEstimate,
 ) -> Result<(), DataError> {
     if estimate.frames < 2 {
-        return Err(DataError::Config(format!(
-            "need at least 2 frames per session, got {}",
-            estimate.frames
-        )));
+        return Err(DataError::setting(
+            "frames",
+            format!(
+                "need at least 2 frames per session, got {}",
+                estimate.frames
+            ),
+        ));
     }
     check_split_counts(config)?;
     let over = if config.sessions > MAX_SESSIONS {
-        Some(format!(
-            "{} sessions is more than the {MAX_SESSIONS} a synthetic dataset may have",
-            config.sessions
+        Some((
+            "sessions",
+            format!(
+                "{} sessions is more than the {MAX_SESSIONS} a synthetic dataset may have",
+                config.sessions
+            ),
         ))
     } else if config.cameras > MAX_CAMERAS {
-        Some(format!(
-            "{} cameras is more than the {MAX_CAMERAS} a synthetic rig may have",
-            config.cameras
+        Some((
+            "cameras",
+            format!(
+                "{} cameras is more than the {MAX_CAMERAS} a synthetic rig may have",
+                config.cameras
+            ),
         ))
     } else if estimate.frames > MAX_FRAMES {
-        Some(format!(
-            "{} frames per session is more than the {MAX_FRAMES} a session may have",
-            estimate.frames
+        Some((
+            "frames",
+            format!(
+                "{} frames per session is more than the {MAX_FRAMES} a session may have",
+                estimate.frames
+            ),
         ))
     } else {
         None
     };
     match over {
-        Some(problem) => Err(DataError::Config(format!(
-            "{problem} ({})",
-            estimate.describe()
-        ))),
+        Some((setting, problem)) => Err(DataError::setting(
+            setting,
+            format!("{problem} ({})", estimate.describe()),
+        )),
         None => Ok(()),
     }
 }
@@ -225,7 +247,9 @@ pub(super) fn check_memory(
         return Ok(());
     };
     if estimate.memory_bytes > available {
-        return Err(DataError::Config(format!(
+        return Err(DataError::setting(
+            "cameras",
+            format!(
             "{} cameras at {}x{} with {} frames per session need about {} of memory to render, \
              this machine has {} available: use fewer cameras, a smaller --size or fewer --frames",
             config.cameras,
@@ -234,7 +258,8 @@ pub(super) fn check_memory(
             estimate.frames,
             human_bytes(estimate.memory_bytes),
             human_bytes(available)
-        )));
+        ),
+        ));
     }
     Ok(())
 }

@@ -137,30 +137,33 @@ impl Generator {
         let skeleton = Skeleton::builtin_or_file(&config.skeleton)?;
         check_split_counts(config)?;
         config.realism.check().map_err(|problem| {
-            DataError::Config(format!("synthetic benchmark realism: {problem}"))
+            DataError::setting("realism", format!("synthetic benchmark realism: {problem}"))
         })?;
         let frames = config.frames.unwrap_or(skeleton.scene.frames);
         if frames < 2 {
-            return Err(DataError::Config(format!(
-                "need at least 2 frames per session, got {frames}"
-            )));
+            return Err(DataError::setting(
+                "frames",
+                format!("need at least 2 frames per session, got {frames}"),
+            ));
         }
         if !config.png && !config.video {
-            return Err(DataError::Config(
-                "choose PNG frames, video, or both".into(),
+            return Err(DataError::setting(
+                "png",
+                "choose PNG frames, video, or both",
             ));
         }
         if config.video && !ffmpeg_available() {
-            return Err(DataError::Config(
-                "video output needs the `ffmpeg` binary on PATH (e.g. `apt-get install ffmpeg`)"
-                    .into(),
-            ));
+            return Err(DataError::ToolNotOnPath {
+                tool: "ffmpeg",
+                needed_for: "video output",
+            });
         }
         if let Some(side) = config.arena {
             if !(side.is_finite() && side > 0.0) {
-                return Err(DataError::Config(format!(
-                    "arena side must be positive, got {side}"
-                )));
+                return Err(DataError::setting(
+                    "arena",
+                    format!("arena side must be positive, got {side}"),
+                ));
             }
         }
         let estimate = SynthEstimate::of(config, frames, skeleton.len());

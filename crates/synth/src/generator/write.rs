@@ -40,16 +40,10 @@ impl Generator {
         stop: &AtomicBool,
     ) -> Result<SynthSummary, DataError> {
         if out.exists() && !overwrite {
-            return Err(DataError::Config(format!(
-                "{} already exists (choose another folder, or allow overwriting: `--force`)",
-                out.display()
-            )));
+            return Err(DataError::OutputExists(out.to_path_buf()));
         }
         if out.exists() && !out.is_dir() {
-            return Err(DataError::Config(format!(
-                "{} is a file, not a dataset folder: choose another --out",
-                out.display()
-            )));
+            return Err(DataError::OutputIsAFile(out.to_path_buf()));
         }
         let staging = files::StagedDir::new(out)?;
         let written = self.write_into(staging.path(), progress, stop);
