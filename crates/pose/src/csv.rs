@@ -141,7 +141,10 @@ pub fn read_pose3d_csv(path: &Path) -> Result<Pose3d, FormatError> {
         }
     }
     let poses = PoseSequence::new(joint_names, frames, positions)
-        .map_err(|e| FormatError::invalid(path, e.to_string()))?;
+        .map_err(|source| FormatError::Shape {
+            path: path.to_path_buf(),
+            source,
+        })?;
     Ok(Pose3d {
         poses,
         error,

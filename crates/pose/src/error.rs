@@ -33,6 +33,38 @@ pub enum FormatError {
         /// What is wrong.
         problem: String,
     },
+    /// Poses of shapes that do not go together (no joint, a position count that is not frames
+    /// x joints, a repeated frame).
+    #[error("{}: {source}", path.display())]
+    Shape {
+        /// The file.
+        path: PathBuf,
+        /// What does not fit.
+        #[source]
+        source: crate::ShapeError,
+    },
+    /// A `.npz` that is not a readable zip archive, or one of its entries.
+    #[error("{}: {what}: {source}", path.display())]
+    Archive {
+        /// The file.
+        path: PathBuf,
+        /// The archive or which entry of it.
+        what: String,
+        /// What the zip reader said.
+        #[source]
+        source: zip::result::ZipError,
+    },
+    /// A value that could not be written as TOML.
+    #[error("{}: {what}{source}", path.display())]
+    TomlEncode {
+        /// The file it was for.
+        path: PathBuf,
+        /// What was being encoded (`cannot encode the skeleton: `), or nothing.
+        what: &'static str,
+        /// The encoder's error.
+        #[source]
+        source: toml::ser::Error,
+    },
     /// The file could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),

@@ -34,18 +34,24 @@ pub fn write_npz(path: &Path, arrays: &BTreeMap<String, NpyArray>) -> Result<(),
 /// Reads every array of an `.npz` (stored or deflated entries), keyed by name without `.npy`.
 pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, FormatError> {
     let file = fs::File::open(path).map_err(|e| FormatError::io(path, e))?;
-    let mut zip = ZipArchive::new(file)
-        .map_err(|e| FormatError::invalid(path, format!("not a .npz (zip) archive: {e}")))?;
+    let archive = |what: String| {
+        move |source| FormatError::Archive {
+            path: path.to_path_buf(),
+            what,
+            source,
+        }
+    };
+    let mut zip = ZipArchive::new(file).map_err(archive("not a .npz (zip) archive".into()))?;
     let mut arrays = BTreeMap::new();
     for i in 0..zip.len() {
         let mut entry = zip
             .by_index(i)
-            .map_err(|e| FormatError::invalid(path, format!("zip entry {i}: {e}")))?;
+            .map_err(archive(format!("zip entry {i}")))?;
         let name = entry.name().to_string();
         let mut bytes = Vec::with_capacity(entry.size() as usize);
         entry
             .read_to_end(&mut bytes)
-            .map_err(|e| FormatError::invalid(path, format!("entry {name}: {e}")))?;
+            .map_err(|e| archive(format!("entry {name}"))(e.into()))?;
         let array = NpyArray::from_bytes(&bytes)
             .map_err(|problem| FormatError::invalid(path, format!("entry {name}: {problem}")))?;
         arrays.insert(name.trim_end_matches(".npy").to_string(), array);
@@ -321,7 +327,10 @@ pub fn read_scored_keypoint_archive(
             .map(|c| [c[0], c[1], c[2]])
             .collect(),
     )
-    .map_err(|e| bad(e.to_string()))?;
+    .map_err(|source| FormatError::Shape {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let edges: Vec<[usize; 2]> = floats("edges", &[None, Some(2)])?
         .unwrap_or_default()
         .chunks_exact(2)

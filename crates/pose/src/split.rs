@@ -113,7 +113,11 @@ pub fn write_split(
         test: &split.test,
         subjects,
     })
-    .map_err(|e| FormatError::invalid(path, e.to_string()))?;
+    .map_err(|source| FormatError::TomlEncode {
+        path: path.to_path_buf(),
+        what: "",
+        source,
+    })?;
     write_atomically(path, |out| out.write_all(text.as_bytes()))
 }
 
