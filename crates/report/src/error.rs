@@ -1,5 +1,7 @@
 //! Why a run could not be scored or reported.
 
+use std::path::PathBuf;
+
 /// A run that could not be scored or reported, with the file or session at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
@@ -16,7 +18,7 @@ pub enum ReportError {
     #[error("evaluating on {dataset}: {source}")]
     Eval {
         /// The dataset folder.
-        dataset: String,
+        dataset: PathBuf,
         /// What the protocol said.
         #[source]
         source: Box<eval::EvalError>,
@@ -24,7 +26,29 @@ pub enum ReportError {
     /// The run folder could not be read.
     #[error(transparent)]
     Run(#[from] run::RunConfigError),
-    /// Something the scoring or the report needs is not there.
-    #[error("{0}")]
-    Missing(String),
+    /// The dataset has no train/test split to evaluate with.
+    #[error("{}: no train/test split to evaluate with (split.toml)", dataset.display())]
+    NoSplit {
+        /// The dataset folder.
+        dataset: PathBuf,
+    },
+    /// The split names a session the dataset does not have.
+    #[error("{}: the split names session {session}, which it does not have", dataset.display())]
+    UnknownSession {
+        /// The dataset folder.
+        dataset: PathBuf,
+        /// The session.
+        session: String,
+    },
+    /// A session of the split has no ground truth.
+    #[error("{}: session {session} has no ground truth", dataset.display())]
+    NoGroundTruth {
+        /// The dataset folder.
+        dataset: PathBuf,
+        /// The session.
+        session: String,
+    },
+    /// A session of the split has no prediction.
+    #[error("no prediction for session {0}")]
+    NoPrediction(String),
 }

@@ -14,31 +14,35 @@ pub fn score_dataset(
     predictions: &[(String, PoseSequence)],
     options: &EvaluationOptions,
 ) -> Result<Evaluation, ReportError> {
-    let root = dataset.root.display().to_string();
+    let root = &dataset.root;
     let Some(split) = &dataset.split else {
-        return Err(ReportError::Missing(format!(
-            "{root}: no train/test split to evaluate with (split.toml)"
-        )));
+        return Err(ReportError::NoSplit {
+            dataset: root.clone(),
+        });
     };
     let sessions = |names: &[String]| -> Result<Vec<SessionPoses>, ReportError> {
         names
             .iter()
             .map(|name| {
-                let session = dataset.session(name).ok_or_else(|| {
-                    ReportError::Missing(format!(
-                        "{root}: the split names session {name}, which it does not have"
-                    ))
-                })?;
-                let truth = session.ground_truth.clone().ok_or_else(|| {
-                    ReportError::Missing(format!("{root}: session {name} has no ground truth"))
-                })?;
+                let session = dataset
+                    .session(name)
+                    .ok_or_else(|| ReportError::UnknownSession {
+                        dataset: root.clone(),
+                        session: name.clone(),
+                    })?;
+                let truth =
+                    session
+                        .ground_truth
+                        .clone()
+                        .ok_or_else(|| ReportError::NoGroundTruth {
+                            dataset: root.clone(),
+                            session: name.clone(),
+                        })?;
                 let prediction = predictions
                     .iter()
                     .find(|(n, _)| n == name)
                     .map(|(_, p)| p.clone())
-                    .ok_or_else(|| {
-                        ReportError::Missing(format!("no prediction for session {name}"))
-                    })?;
+                    .ok_or_else(|| ReportError::NoPrediction(name.clone()))?;
                 Ok(SessionPoses {
                     name: name.clone(),
                     prediction,

@@ -78,9 +78,53 @@ pub enum LabelError {
         #[source]
         source: Box<DataError>,
     },
-    /// Predictions that do not fit together (lengths, names).
-    #[error("{0}")]
-    Input(String),
+    /// A frame of another size than its camera's calibration.
+    #[error(
+        "session {session:?}, camera {camera}, frame {frame}: the frame is {}x{} pixels, the \
+         calibration {}x{}",
+        size[0], size[1], calibration[0], calibration[1]
+    )]
+    FrameSize {
+        /// The session.
+        session: String,
+        /// The camera.
+        camera: String,
+        /// The frame.
+        frame: usize,
+        /// The frame's size, pixels.
+        size: [u32; 2],
+        /// The calibration's.
+        calibration: [u32; 2],
+    },
+    /// A predictions file with another number of confidences than keypoint positions.
+    #[error("{}: {confidences} confidences for {positions} keypoint positions", file.display())]
+    ConfidenceCount {
+        /// The predictions file.
+        file: PathBuf,
+        /// Confidences it holds.
+        confidences: usize,
+        /// Keypoint positions it holds.
+        positions: usize,
+    },
+    /// A camera with the name of the 3D video, which would overwrite it.
+    #[error(
+        "session {session:?} has a camera named {:?}, the name of the 3D video: label it \
+         without --skeleton-3d, or into another folder",
+        super::SKELETON_3D
+    )]
+    CameraNamedLike3d {
+        /// The session.
+        session: String,
+    },
+    /// No session was asked for.
+    #[error("no session to label")]
+    NoSession,
+    /// A thread drawing a session's videos panicked.
+    #[error("session {session:?}: a labelling thread panicked")]
+    Panicked {
+        /// The session.
+        session: String,
+    },
     /// Stopped by the caller (Ctrl-C); the unfinished videos were removed.
     #[error("interrupted")]
     Interrupted,

@@ -112,21 +112,19 @@ pub(super) fn plan<'a>(
         }
     };
     if options.skeleton_3d && names.iter().any(|n| n == SKELETON_3D) {
-        return Err(LabelError::Input(format!(
-            "session {name:?} has a camera named {SKELETON_3D:?}, the name of the 3D video: \
-             label it without --skeleton-3d, or into another folder"
-        )));
+        return Err(LabelError::CameraNamedLike3d {
+            session: name.to_string(),
+        });
     }
     let poses = &keypoints.poses;
     let cells = poses.positions.len();
     if let Some(confidence) = &keypoints.confidence {
         if confidence.len() != cells {
-            return Err(LabelError::Input(format!(
-                "{}: {} confidences for {} keypoint positions",
-                keypoints.source.display(),
-                confidence.len(),
-                cells
-            )));
+            return Err(LabelError::ConfidenceCount {
+                file: keypoints.source.clone(),
+                confidences: confidence.len(),
+                positions: cells,
+            });
         }
     }
     if let Some(&last) = poses.frames.iter().max() {

@@ -36,7 +36,7 @@ pub fn write_labelled_videos(
         None => dataset.sessions.iter().map(|s| s.name.clone()).collect(),
     };
     if names.is_empty() {
-        return Err(LabelError::Input("no session to label".into()));
+        return Err(LabelError::NoSession);
     }
     let plans = names
         .iter()
@@ -113,10 +113,9 @@ fn label_session(
             .into_iter()
             .map(|h| {
                 h.join().unwrap_or_else(|_| {
-                    Err(LabelError::Input(format!(
-                        "session {:?}: a labelling thread panicked",
-                        plan.session.name
-                    )))
+                    Err(LabelError::Panicked {
+                        session: plan.session.name.clone(),
+                    })
                 })
             })
             .collect()
@@ -194,16 +193,13 @@ fn write_video(
                         source: Box::new(source),
                     })?;
                 if [frame.width(), frame.height()] != camera.size {
-                    return Err(LabelError::Input(format!(
-                        "session {:?}, camera {}, frame {t}: the frame is {}x{} pixels, the \
-                         calibration {}x{}",
-                        session.name,
-                        camera.name,
-                        frame.width(),
-                        frame.height(),
-                        camera.size[0],
-                        camera.size[1]
-                    )));
+                    return Err(LabelError::FrameSize {
+                        session: session.name.clone(),
+                        camera: camera.name.clone(),
+                        frame: t,
+                        size: [frame.width(), frame.height()],
+                        calibration: camera.size,
+                    });
                 }
                 let marks = match plan.rows[t] {
                     Some(row) => marks(plan, row, |p| pixel_of(camera, p, factor)),

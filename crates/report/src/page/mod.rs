@@ -31,7 +31,15 @@ pub enum ReportPageError {
     Png(#[from] draw::PngError),
     /// Plotting failed.
     #[error("drawing a chart: {0}")]
-    Draw(String),
+    Draw(#[source] Box<dyn std::error::Error + Send + Sync>),
+    /// A chart's pixels do not fill its canvas.
+    #[error("drawing a chart: the pixels do not fill a {width}x{height} canvas")]
+    CanvasSize {
+        /// The canvas width, pixels.
+        width: u32,
+        /// Its height.
+        height: u32,
+    },
     /// The output folder exists and is not a report.
     #[error("{}: exists and holds no index.html; refusing to replace it", .0.display())]
     NotAReport(PathBuf),

@@ -65,8 +65,8 @@ fn register_font() {
     });
 }
 
-fn draw_error(e: impl std::fmt::Display) -> ReportPageError {
-    ReportPageError::Draw(e.to_string())
+fn draw_error(e: impl std::error::Error + Send + Sync + 'static) -> ReportPageError {
+    ReportPageError::Draw(Box::new(e))
 }
 
 /// Runs `draw` on a white `width x height` canvas and returns the picture.
@@ -84,7 +84,7 @@ fn render<T>(
         result
     };
     let image = RgbImage::from_raw(width, height, buffer)
-        .ok_or_else(|| ReportPageError::Draw("buffer size".into()))?;
+        .ok_or(ReportPageError::CanvasSize { width, height })?;
     Ok((image, result))
 }
 
