@@ -32,6 +32,17 @@ pub enum ExperimentError {
         /// What is wrong and how to fix it.
         message: String,
     },
+    /// A JSON file (a run's or dataset's record) that does not read or write.
+    #[error("{}: {what}{source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// What was being done (`a row does not serialize: `), or nothing.
+        what: &'static str,
+        /// What the JSON parser or encoder said.
+        #[source]
+        source: serde_json::Error,
+    },
     /// A line of a results file is not a result row.
     #[error("{}: line {line}: {source}", path.display())]
     ResultsLine {
@@ -58,6 +69,18 @@ pub enum ExperimentError {
 }
 
 impl ExperimentError {
+    /// An [`ExperimentError::Json`] about `path`, for `map_err`.
+    pub fn json<'a>(
+        path: &'a std::path::Path,
+        what: &'static str,
+    ) -> impl FnOnce(serde_json::Error) -> ExperimentError + 'a {
+        move |source| ExperimentError::Json {
+            path: path.to_path_buf(),
+            what,
+            source,
+        }
+    }
+
     /// An [`ExperimentError::Invalid`] about `path`.
     pub fn invalid(path: impl Into<PathBuf>, message: impl Into<String>) -> ExperimentError {
         ExperimentError::Invalid {

@@ -90,9 +90,8 @@ pub fn read_rows(path: &Path) -> Result<Vec<Row>, ExperimentError> {
 pub fn write_rows(path: &Path, rows: &[Row]) -> Result<(), ExperimentError> {
     let mut text = String::new();
     for row in rows {
-        let line = serde_json::to_string(row).map_err(|e| {
-            ExperimentError::invalid(path, format!("a row does not serialize: {e}"))
-        })?;
+        let line = serde_json::to_string(row)
+            .map_err(ExperimentError::json(path, "a row does not serialize: "))?;
         text.push_str(&line);
         text.push('\n');
     }

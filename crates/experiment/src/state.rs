@@ -69,7 +69,7 @@ impl RunRecord {
         match std::fs::read_to_string(&path) {
             Ok(text) => serde_json::from_str(&text)
                 .map(Some)
-                .map_err(|e| ExperimentError::invalid(&path, e.to_string())),
+                .map_err(ExperimentError::json(&path, "")),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
             Err(source) => Err(ExperimentError::Read { path, source }),
         }
@@ -79,7 +79,7 @@ impl RunRecord {
     pub fn write(&self, dir: &Path) -> Result<(), ExperimentError> {
         let path = RunRecord::path(dir);
         let text = serde_json::to_string_pretty(self)
-            .map_err(|e| ExperimentError::invalid(&path, e.to_string()))?;
+            .map_err(ExperimentError::json(&path, ""))?;
         files::write_atomic(&path, text.as_bytes())?;
         Ok(())
     }
@@ -249,7 +249,7 @@ pub fn dataset_action(dataset: &DatasetPlan) -> Result<DatasetAction, Experiment
     let record = synth_record_path(dataset);
     if let Ok(text) = std::fs::read_to_string(&record) {
         let made: Vec<String> = serde_json::from_str(&text)
-            .map_err(|e| ExperimentError::invalid(&record, e.to_string()))?;
+            .map_err(ExperimentError::json(&record, ""))?;
         if &made != args {
             return Err(ExperimentError::invalid(
                 &record,
@@ -268,7 +268,7 @@ pub fn dataset_action(dataset: &DatasetPlan) -> Result<DatasetAction, Experiment
 pub fn write_synth_record(dataset: &DatasetPlan) -> Result<(), ExperimentError> {
     let record = synth_record_path(dataset);
     let text = serde_json::to_string(&dataset.synth)
-        .map_err(|e| ExperimentError::invalid(&record, e.to_string()))?;
+        .map_err(ExperimentError::json(&record, ""))?;
     files::write_atomic(&record, text.as_bytes())?;
     Ok(())
 }
