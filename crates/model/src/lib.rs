@@ -57,10 +57,48 @@ pub use train::{RunEnd, TrainError, Trainer};
 /// Why the model cannot run on the given configuration, cameras or weights.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
-    /// A configuration value the network cannot be built or run with (sizes that do not fit
-    /// together, a cube that is not finite, volumes larger than the available memory).
-    #[error("invalid model configuration: {0}")]
-    Config(String),
+    /// A network or loss configuration whose values do not fit together, as the preset's
+    /// check says.
+    #[error(transparent)]
+    Config(#[from] preset::ConfigError),
+    /// A network input of no pixels.
+    #[error("invalid model configuration: input_size must be > 0")]
+    ZeroInputSize,
+    /// A cube that is not finite, or of no size.
+    #[error(
+        "invalid model configuration: cube centre {centre:?} and side {side} must be finite, \
+         side > 0"
+    )]
+    InvalidCube {
+        /// Cube centre, world units.
+        centre: [f64; 3],
+        /// Cube side, world units.
+        side: f64,
+    },
+    /// The volumes of one pass need more memory than is available: fewer frame sets per pass
+    /// (a smaller batch), a smaller volume or fewer heatmap channels fit.
+    #[error(
+        "invalid model configuration: model.volume_side = {volume_side} with {heatmap_channels} \
+         heatmap channels, {views} views and {frame_sets} frame sets per pass needs at least \
+         {:.1} GiB for its volumes, and {:.1} GiB are available: lower model.volume_side, \
+         model.heatmap_channels or train.batch_size",
+        needed / GIB,
+        available / GIB
+    )]
+    VolumesTooLarge {
+        /// `model.volume_side`.
+        volume_side: usize,
+        /// `model.heatmap_channels`.
+        heatmap_channels: usize,
+        /// Views per frame set.
+        views: usize,
+        /// Frame sets per pass.
+        frame_sets: usize,
+        /// Bytes the volumes need.
+        needed: f64,
+        /// Bytes available.
+        available: f64,
+    },
     /// A camera the volumetric model cannot use although it is a valid camera (a fisheye
     /// lens), or a rig with no camera at all.
     #[error("camera '{camera}': {problem}")]
@@ -95,14 +133,73 @@ pub enum ModelError {
         /// What is wrong with them.
         problem: String,
     },
-    /// Tensors (frames, cameras) of shapes or sample counts that do not go together.
-    #[error("input tensors: {0}")]
-    Input(String),
+    /// Frames of another shape than the network and its cameras take.
+    #[error(
+        "input tensors: frames have shape {shape:?}, expected [N, {views}, 3, {size}, {size}]"
+    )]
+    FrameShape {
+        /// The frames' shape.
+        shape: Vec<i64>,
+        /// Views of the cameras.
+        views: usize,
+        /// The network's input size.
+        size: i64,
+    },
+    /// Cameras of another number of samples than the batch (1 or one per frame set).
+    #[error("input tensors: {samples} camera samples for a batch of {batch} frame sets")]
+    CameraSamples {
+        /// Samples of the cameras.
+        samples: usize,
+        /// Frame sets of the batch.
+        batch: usize,
+    },
+    /// Cameras to join into one batch that differ in views, image size or cube side.
+    #[error(
+        "input tensors: cameras of {} views at {:?} px with a {} cube cannot join cameras of {} \
+         views at {:?} px with a {} cube",
+        other.0, other.1, other.2, first.0, first.1, first.2
+    )]
+    CamerasDiffer {
+        /// The first part's views, image size and cube side.
+        first: (usize, [u32; 2], f64),
+        /// Those of the part that differs.
+        other: (usize, [u32; 2], f64),
+    },
+    /// No cameras to join.
+    #[error("input tensors: no cameras to concatenate")]
+    NoCameras,
+    /// Subject-centred volumes on a dataset whose scene has no subject side.
+    #[error(
+        "{}: the scene has no subject side: run `bkind3d locate --data {}` (model.cube = \
+         \"subject\" centres the cube on the subject's track) or give --subject-side",
+        dataset.display(),
+        dataset.display()
+    )]
+    NoSubjectSide {
+        /// The dataset folder.
+        dataset: std::path::PathBuf,
+    },
+    /// Subject-centred volumes on a session without a subject track.
+    #[error(
+        "session {session} has no subject track: run `bkind3d locate --data {}` first \
+         (model.cube = \"subject\" centres the cube on it)",
+        dataset.display()
+    )]
+    NoTrack {
+        /// The session.
+        session: String,
+        /// The dataset folder.
+        dataset: std::path::PathBuf,
+    },
+    /// A frame past the end of a session's subject track.
+    #[error("session {session}: the track has no frame {frame}")]
+    NoTrackFrame {
+        /// The session.
+        session: String,
+        /// The frame.
+        frame: usize,
+    },
 }
 
-impl From<preset::ConfigError> for ModelError {
-    /// A network or loss configuration that does not fit together, as the preset's check says.
-    fn from(error: preset::ConfigError) -> Self {
-        ModelError::Config(error.0)
-    }
-}
+/// Bytes in a GiB, for messages.
+const GIB: f64 = (1u64 << 30) as f64;

@@ -70,25 +70,18 @@ impl TrackedCubes {
     /// The volumes of `sessions` (indices into `dataset.sessions`) with the side `scene`
     /// states; an error when a session has no track or the scene no subject side.
     pub fn new(dataset: &Dataset, sessions: &[usize], scene: &Scene) -> Result<Self, ModelError> {
-        let side = scene.subject_side.ok_or_else(|| {
-            ModelError::Input(format!(
-                "{}: the scene has no subject side: run `bkind3d locate --data {}` (model.cube = \
-                 \"subject\" centres the cube on the subject's track) or give --subject-side",
-                dataset.root.display(),
-                dataset.root.display()
-            ))
-        })?;
+        let side = scene
+            .subject_side
+            .ok_or_else(|| ModelError::NoSubjectSide {
+                dataset: dataset.root.clone(),
+            })?;
         let sessions = sessions
             .iter()
             .map(|&s| {
                 let session = &dataset.sessions[s];
-                let track = session.track.as_ref().ok_or_else(|| {
-                    ModelError::Input(format!(
-                        "session {} has no subject track: run `bkind3d locate --data {}` first \
-                         (model.cube = \"subject\" centres the cube on it)",
-                        session.name,
-                        dataset.root.display()
-                    ))
+                let track = session.track.as_ref().ok_or_else(|| ModelError::NoTrack {
+                    session: session.name.clone(),
+                    dataset: dataset.root.clone(),
                 })?;
                 Ok((session.name.clone(), session.rig.clone(), track.clone()))
             })
@@ -122,8 +115,9 @@ impl TrackedCubes {
         zoom: f64,
     ) -> Result<TrackedCube, ModelError> {
         let (name, _, track) = &self.sessions[i];
-        let centre = track.centre_at(t).ok_or_else(|| {
-            ModelError::Input(format!("session {name}: the track has no frame {t}"))
+        let centre = track.centre_at(t).ok_or_else(|| ModelError::NoTrackFrame {
+            session: name.clone(),
+            frame: t,
         })?;
         let what = format!("session {name} frame {t}");
         TrackedCube::new(rig, centre, self.side / zoom, &what)

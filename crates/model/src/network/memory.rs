@@ -34,16 +34,14 @@ pub fn check_fits(config: &ModelConfig, frame_sets: usize, views: usize) -> Resu
         return Ok(());
     };
     if needed > available {
-        let gib = |b: f64| b / (1u64 << 30) as f64;
-        return Err(ModelError::Config(format!(
-            "model.volume_side = {} with {} heatmap channels, {views} views and {frame_sets} frame \
-             sets per pass needs at least {:.1} GiB for its volumes, and {:.1} GiB are available: \
-             lower model.volume_side, model.heatmap_channels or train.batch_size",
-            config.volume_side,
-            config.heatmap_channels,
-            gib(needed),
-            gib(available)
-        )));
+        return Err(ModelError::VolumesTooLarge {
+            volume_side: config.volume_side,
+            heatmap_channels: config.heatmap_channels,
+            views,
+            frame_sets,
+            needed,
+            available,
+        });
     }
     Ok(())
 }

@@ -233,17 +233,18 @@ impl Bkind3d {
         let expected = [cams.views() as i64, 3, s, s];
         let size = frames.size();
         if size.len() != 5 || size[1..] != expected {
-            return Err(ModelError::Input(format!(
-                "frames have shape {size:?}, expected [N, {}, 3, {s}, {s}]",
-                cams.views()
-            )));
+            return Err(ModelError::FrameShape {
+                shape: size,
+                views: cams.views(),
+                size: s,
+            });
         }
         let samples = cams.sample_count() as i64;
         if samples != 1 && samples != size[0] {
-            return Err(ModelError::Input(format!(
-                "{samples} camera samples for a batch of {} frame sets",
-                size[0]
-            )));
+            return Err(ModelError::CameraSamples {
+                samples: samples as usize,
+                batch: size[0] as usize,
+            });
         }
         Ok(())
     }

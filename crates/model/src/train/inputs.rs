@@ -147,7 +147,10 @@ pub const MIN_VIEWS: usize = 2;
 /// the dataset and the indices of its training sessions.
 pub fn open_checked(source: &RunData) -> Result<(Dataset, Vec<usize>), TrainError> {
     let data = source.path;
-    let input = |e: String| TrainError::Input(format!("dataset {}: {e}", data.display()));
+    let input = |problem: String| TrainError::Unfit {
+        dataset: data.to_path_buf(),
+        problem,
+    };
     let dataset = source.open().map_err(|error| TrainError::Data {
         dataset: data.to_path_buf(),
         source: Box::new(error),
@@ -281,9 +284,7 @@ impl Volumes {
                 let parts: Vec<&CameraTensors> = samples.iter().collect();
                 Ok(BatchCameras::Joined(CameraTensors::cat(&parts)?))
             }
-            (Volumes::Subject(_), None) => Err(TrainError::Input(
-                "subject-centred volumes need the batch's cubes".into(),
-            )),
+            (Volumes::Subject(_), None) => Err(TrainError::NoCubes),
         }
     }
 }

@@ -27,11 +27,45 @@ use tch::Tensor;
 /// Why training could not start or go on.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
-    /// A request or dataset that cannot train, with no underlying error: a run folder that
-    /// holds a run already, a total of steps below those done, too few cameras, sessions with
-    /// different numbers of cameras, no training session or pair.
-    #[error("{0}")]
-    Input(String),
+    /// A dataset that cannot train: no training session, too few cameras, sessions with
+    /// different numbers of cameras.
+    #[error("dataset {}: {problem}", dataset.display())]
+    Unfit {
+        /// The dataset folder.
+        dataset: PathBuf,
+        /// What keeps it from training.
+        problem: String,
+    },
+    /// The output folder holds a run already.
+    #[error("{} already holds a run; resume it with --resume or choose another --out", .0.display())]
+    RunExists(PathBuf),
+    /// Every training session is shorter than the frame gap + 1.
+    #[error(
+        "no training pair: every training session is shorter than the frame gap + 1 ({frames} \
+         frames)"
+    )]
+    NoTrainingPair {
+        /// The frame gap + 1.
+        frames: usize,
+    },
+    /// A planned total of steps below those the run has done.
+    #[error(
+        "{}: --steps {steps}: the run has done {done} steps already; give a total of at least {}",
+        run.display(),
+        (*done).max(1)
+    )]
+    Steps {
+        /// The run folder.
+        run: PathBuf,
+        /// The total asked for.
+        steps: u64,
+        /// Steps done.
+        done: u64,
+    },
+    /// Subject-centred volumes asked for cameras without the batch's cubes (a caller's
+    /// mistake).
+    #[error("subject-centred volumes need the batch's cubes")]
+    NoCubes,
     /// The dataset could not be opened.
     #[error("dataset {}: {source}", dataset.display())]
     Data {
@@ -123,10 +157,7 @@ impl Trainer {
     ) -> Result<Trainer, TrainError> {
         let paths = RunPaths::new(run);
         if paths.config.exists() {
-            return Err(TrainError::Input(format!(
-                "{} already holds a run; resume it with --resume or choose another --out",
-                run.display()
-            )));
+            return Err(TrainError::RunExists(run.to_path_buf()));
         }
         let source = RunData {
             path: data,
@@ -214,10 +245,9 @@ impl Trainer {
         let train = setup.preset.train.clone();
         let sampler = setup.sampler();
         if sampler.is_empty() {
-            return Err(TrainError::Input(format!(
-                "no training pair: every training session is shorter than the frame gap + 1 ({} frames)",
-                setup.gap + 1
-            )));
+            return Err(TrainError::NoTrainingPair {
+                frames: setup.gap + 1,
+            });
         }
         let (network, edges) = setup.parameter_groups();
         let log = MetricsLog::open(&paths.metrics, step).map_err(|source| TrainError::Io {
@@ -415,11 +445,11 @@ fn setup_of(
 /// Checks a new planned total of steps for a run that has done `done`.
 fn check_total(steps: u64, done: u64, run: &Path) -> Result<(), TrainError> {
     if steps == 0 || steps < done {
-        return Err(TrainError::Input(format!(
-            "{}: --steps {steps}: the run has done {done} steps already; give a total of at least {}",
-            run.display(),
-            done.max(1)
-        )));
+        return Err(TrainError::Steps {
+            run: run.to_path_buf(),
+            steps,
+            done,
+        });
     }
     Ok(())
 }

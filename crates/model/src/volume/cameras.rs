@@ -58,13 +58,14 @@ impl CameraTensors {
             });
         }
         if input_size == 0 {
-            return Err(ModelError::Config("input_size must be > 0".into()));
+            return Err(ModelError::ZeroInputSize);
         }
         if !(cube_side.is_finite() && cube_side > 0.0) || cube_centre.iter().any(|c| !c.is_finite())
         {
-            return Err(ModelError::Config(format!(
-                "cube centre {cube_centre:?} and side {cube_side} must be finite, side > 0"
-            )));
+            return Err(ModelError::InvalidCube {
+                centre: cube_centre,
+                side: cube_side,
+            });
         }
         rig.cameras().iter().try_for_each(check_camera)?;
         let resized = rig.resized(input_size, input_size);
@@ -77,23 +78,16 @@ impl CameraTensors {
     /// samples come from different sessions or cubes. Every part must have the same views,
     /// image size and cube side.
     pub fn cat(parts: &[&CameraTensors]) -> Result<Self, ModelError> {
-        let first = parts
-            .first()
-            .ok_or_else(|| ModelError::Input("no cameras to concatenate".into()))?;
+        let first = parts.first().ok_or(ModelError::NoCameras)?;
         if let Some(other) = parts.iter().find(|p| {
             p.views() != first.views()
                 || p.image_size != first.image_size
                 || p.cube_side != first.cube_side
         }) {
-            return Err(ModelError::Input(format!(
-                "cameras of {} views at {:?} px with a {} cube cannot join cameras of {} views at {:?} px with a {} cube",
-                other.views(),
-                other.image_size,
-                other.cube_side,
-                first.views(),
-                first.image_size,
-                first.cube_side
-            )));
+            return Err(ModelError::CamerasDiffer {
+                first: (first.views(), first.image_size, first.cube_side),
+                other: (other.views(), other.image_size, other.cube_side),
+            });
         }
         let cat = |pick: fn(&CameraTensors) -> &Tensor| {
             Tensor::cat(&parts.iter().map(|p| pick(p)).collect::<Vec<_>>(), 0)
@@ -117,9 +111,10 @@ impl CameraTensors {
         match self.sample_count() {
             s if s == n => Self::cat(&[self]),
             1 => Self::cat(&vec![self; n]),
-            s => Err(ModelError::Input(format!(
-                "cameras of {s} samples cannot serve a batch of {n}"
-            ))),
+            s => Err(ModelError::CameraSamples {
+                samples: s,
+                batch: n,
+            }),
         }
     }
 
