@@ -30,14 +30,12 @@ pub fn score_dataset(
                         dataset: root.clone(),
                         session: name.clone(),
                     })?;
-                let truth =
-                    session
-                        .ground_truth
-                        .clone()
-                        .ok_or_else(|| ReportError::NoGroundTruth {
-                            dataset: root.clone(),
-                            session: name.clone(),
-                        })?;
+                let truth = session
+                    .ground_truth()?
+                    .ok_or_else(|| ReportError::NoGroundTruth {
+                        dataset: root.clone(),
+                        session: name.clone(),
+                    })?;
                 let prediction = predictions
                     .iter()
                     .find(|(n, _)| n == name)
