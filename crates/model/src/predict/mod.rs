@@ -38,10 +38,25 @@ pub enum PredictError {
     /// The stop flag was set (Ctrl-C) before the last batch: nothing was written.
     #[error("interrupted")]
     Interrupted,
-    /// A request that does not fit the run or the dataset (unknown or repeated camera names,
-    /// fewer than two cameras, a session without a subject track), with no underlying error.
-    #[error("{0}")]
-    Input(String),
+    /// A camera name the dataset does not have.
+    #[error("no camera '{name}' in the dataset (cameras: {})", cameras.join(", "))]
+    UnknownCamera {
+        /// The name asked for.
+        name: String,
+        /// The dataset's cameras.
+        cameras: Vec<String>,
+    },
+    /// A camera named twice in the list of cameras to predict from.
+    #[error("camera '{name}' is named twice in --cameras (position {position})")]
+    CameraTwice {
+        /// The camera.
+        name: String,
+        /// 1-based position of its second mention.
+        position: usize,
+    },
+    /// Fewer than two cameras to predict from.
+    #[error("3D keypoints need at least 2 cameras")]
+    TooFewCameras,
     /// The network's output could not be copied out of its tensor.
     #[error("reading network output: {0}")]
     Output(#[source] tch::TchError),
@@ -128,12 +143,11 @@ impl Predictor {
             Some(names) => names
                 .iter()
                 .map(|name| {
-                    rig.index_of(name).ok_or_else(|| {
-                        PredictError::Input(format!(
-                            "no camera '{name}' in the dataset (cameras: {})",
-                            rig.names().join(", ")
-                        ))
-                    })
+                    rig.index_of(name)
+                        .ok_or_else(|| PredictError::UnknownCamera {
+                            name: name.clone(),
+                            cameras: rig.names().iter().map(|n| n.to_string()).collect(),
+                        })
                 })
                 .collect::<Result<_, _>>()?,
         };
@@ -142,16 +156,13 @@ impl Predictor {
             .enumerate()
             .find(|(i, v)| views[..*i].contains(v))
         {
-            return Err(PredictError::Input(format!(
-                "camera '{}' is named twice in --cameras (position {})",
-                rig.names()[view],
-                i + 1
-            )));
+            return Err(PredictError::CameraTwice {
+                name: rig.names()[view].to_string(),
+                position: i + 1,
+            });
         }
         if views.len() < 2 {
-            return Err(PredictError::Input(
-                "3D keypoints need at least 2 cameras".to_string(),
-            ));
+            return Err(PredictError::TooFewCameras);
         }
         Ok(views)
     }
@@ -176,8 +187,9 @@ impl Predictor {
             .collect();
         let rig = session_rig
             .subset(&names)
-            .map_err(|geometry::UnknownCamera(name)| {
-                PredictError::Input(format!("no camera '{name}' in the dataset"))
+            .map_err(|geometry::UnknownCamera(name)| PredictError::UnknownCamera {
+                name,
+                cameras: session_rig.names().iter().map(|n| n.to_string()).collect(),
             })?;
         let scene = &dataset.scene;
         let room = match self.preset.model.cube {
