@@ -18,7 +18,9 @@ fn read(path: &Path) -> String {
 /// The workspace members' folder names (`crates/NAME`), from the root `Cargo.toml`.
 fn members() -> Vec<String> {
     let text = read(&root().join("Cargo.toml"));
-    let start = text.find("members = [").expect("the root Cargo.toml lists its members");
+    let start = text
+        .find("members = [")
+        .expect("the root Cargo.toml lists its members");
     let list = &text[start..start + text[start..].find(']').expect("a closed members list")];
     list.split('"')
         .skip(1)
@@ -88,7 +90,10 @@ fn the_readme_layout_drawing_matches_the_cargo_files() {
             members.contains(name),
             "the README draws `{name}`, which is no workspace crate (members: {members:?})"
         );
-        assert!(drawn.insert(name.clone()), "the README draws `{name}` twice");
+        assert!(
+            drawn.insert(name.clone()),
+            "the README draws `{name}` twice"
+        );
         if let Some((_, parent)) = lines[..i].iter().rev().find(|(d, _)| d < depth) {
             assert!(
                 deps[parent].contains(name),
@@ -97,7 +102,10 @@ fn the_readme_layout_drawing_matches_the_cargo_files() {
                 deps[parent]
             );
         } else {
-            assert_eq!(i, 0, "`{name}` is drawn at the top level beside the first line");
+            assert_eq!(
+                i, 0,
+                "`{name}` is drawn at the top level beside the first line"
+            );
         }
     }
     for member in &members {

@@ -78,8 +78,7 @@ impl RunRecord {
     /// Writes the record into the run folder `dir`, atomically.
     pub fn write(&self, dir: &Path) -> Result<(), ExperimentError> {
         let path = RunRecord::path(dir);
-        let text = serde_json::to_string_pretty(self)
-            .map_err(ExperimentError::json(&path, ""))?;
+        let text = serde_json::to_string_pretty(self).map_err(ExperimentError::json(&path, ""))?;
         files::write_atomic(&path, text.as_bytes())?;
         Ok(())
     }
@@ -248,8 +247,8 @@ pub fn dataset_action(dataset: &DatasetPlan) -> Result<DatasetAction, Experiment
     }
     let record = synth_record_path(dataset);
     if let Ok(text) = std::fs::read_to_string(&record) {
-        let made: Vec<String> = serde_json::from_str(&text)
-            .map_err(ExperimentError::json(&record, ""))?;
+        let made: Vec<String> =
+            serde_json::from_str(&text).map_err(ExperimentError::json(&record, ""))?;
         if &made != args {
             return Err(ExperimentError::invalid(
                 &record,
@@ -267,8 +266,7 @@ pub fn dataset_action(dataset: &DatasetPlan) -> Result<DatasetAction, Experiment
 /// Writes the record of the synth arguments beside the made `dataset`.
 pub fn write_synth_record(dataset: &DatasetPlan) -> Result<(), ExperimentError> {
     let record = synth_record_path(dataset);
-    let text = serde_json::to_string(&dataset.synth)
-        .map_err(ExperimentError::json(&record, ""))?;
+    let text = serde_json::to_string(&dataset.synth).map_err(ExperimentError::json(&record, ""))?;
     files::write_atomic(&record, text.as_bytes())?;
     Ok(())
 }

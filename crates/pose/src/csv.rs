@@ -140,8 +140,8 @@ pub fn read_pose3d_csv(path: &Path) -> Result<Pose3d, FormatError> {
             score.push(optional(extra[2])?);
         }
     }
-    let poses = PoseSequence::new(joint_names, frames, positions)
-        .map_err(|source| FormatError::Shape {
+    let poses =
+        PoseSequence::new(joint_names, frames, positions).map_err(|source| FormatError::Shape {
             path: path.to_path_buf(),
             source,
         })?;

@@ -44,9 +44,7 @@ pub fn read_npz(path: &Path) -> Result<BTreeMap<String, NpyArray>, FormatError> 
     let mut zip = ZipArchive::new(file).map_err(archive("not a .npz (zip) archive".into()))?;
     let mut arrays = BTreeMap::new();
     for i in 0..zip.len() {
-        let mut entry = zip
-            .by_index(i)
-            .map_err(archive(format!("zip entry {i}")))?;
+        let mut entry = zip.by_index(i).map_err(archive(format!("zip entry {i}")))?;
         let name = entry.name().to_string();
         let mut bytes = Vec::with_capacity(entry.size() as usize);
         entry

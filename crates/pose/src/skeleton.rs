@@ -89,12 +89,11 @@ impl LearnedSkeleton {
 
 /// Writes `skeleton.toml`.
 pub fn write_skeleton(path: &Path, skeleton: &LearnedSkeleton) -> Result<(), FormatError> {
-    let text = toml::to_string(skeleton)
-        .map_err(|source| FormatError::TomlEncode {
-            path: path.to_path_buf(),
-            what: "cannot encode the skeleton: ",
-            source,
-        })?;
+    let text = toml::to_string(skeleton).map_err(|source| FormatError::TomlEncode {
+        path: path.to_path_buf(),
+        what: "cannot encode the skeleton: ",
+        source,
+    })?;
     write_atomically(path, |out| {
         writeln!(
             out,

@@ -187,10 +187,12 @@ impl Predictor {
             .collect();
         let rig = session_rig
             .subset(&names)
-            .map_err(|geometry::UnknownCamera(name)| PredictError::UnknownCamera {
-                name,
-                cameras: session_rig.names().iter().map(|n| n.to_string()).collect(),
-            })?;
+            .map_err(
+                |geometry::UnknownCamera(name)| PredictError::UnknownCamera {
+                    name,
+                    cameras: session_rig.names().iter().map(|n| n.to_string()).collect(),
+                },
+            )?;
         let scene = &dataset.scene;
         let room = match self.preset.model.cube {
             CubeMode::Room => Some(CameraTensors::from_rig(
