@@ -10,7 +10,7 @@
 //! foreground ([`triangulation`]); the per-frame centres are median-filtered, averaged and
 //! interpolated over gaps ([`smooth`]); the bounding boxes back-projected at the subject's
 //! depth give its size and the suggested cube ([`size`]). The result is a [`SubjectTrack`]
-//! (`data::track`, CSV on disk, where datasets read it back) and a picture of it ([`draw`]).
+//! (`data::track`, CSV on disk, where datasets read it back) and a picture of it ([`picture`]).
 //!
 //! Measured on the synthetic rodent (`tests/locate.rs`: 2 sessions x 120 frames, 4 cameras,
 //! 128 px), the median distance to the mean of the true joints is 8.2 / 7.4 / 16.5 mm in
@@ -61,20 +61,20 @@
 pub mod background;
 pub mod components;
 pub mod distance;
-pub mod draw;
 pub mod foreground;
 pub mod light;
 pub mod morphology;
 pub mod options;
+pub mod picture;
 pub mod size;
 pub mod smooth;
 pub mod threshold;
 pub mod triangulation;
 
 pub use background::{estimate_backgrounds, Background};
-pub use draw::{draw_track, track_picture};
 pub use foreground::{detect, ViewDetection};
 pub use options::{CentreMethod, LocateOptions, ShadowModel, ThresholdMethod};
+pub use picture::{draw_track, track_picture};
 pub use triangulation::{triangulate_frame, Triangulated};
 
 use data::dataset::{Dataset, Session};
@@ -136,17 +136,16 @@ pub fn locate_session(
     options.validate()?;
     let views = session.view_count();
     if views != session.rig.len() {
-        return Err(DataError::Config(format!(
-            "session {}: {views} views of frames but {} cameras",
-            session.name,
-            session.rig.len()
-        )));
+        return Err(DataError::session(
+            &session.name,
+            format!("{views} views of frames but {} cameras", session.rig.len()),
+        ));
     }
     if views < 2 {
-        return Err(DataError::Config(format!(
-            "session {}: localisation needs at least 2 views, it has {views}",
-            session.name
-        )));
+        return Err(DataError::session(
+            &session.name,
+            format!("localisation needs at least 2 views, it has {views}"),
+        ));
     }
     let frames = processed_frames(session.frame_count, options.frame_step);
     let samples = background::sample_frames(session.frame_count, options.background_frames).len();

@@ -8,7 +8,7 @@ pub mod dataset;
 use crate::checkpoint::{self, CheckpointError};
 use crate::frames::{frame_set_tensor, BatchError};
 use crate::network::Bkind3d;
-use crate::subject::SubjectCube;
+use crate::tracked_cube::TrackedCubes;
 use crate::volume::cameras::CameraTensors;
 use crate::ModelError;
 use data::{Dataset, OpenOptions};
@@ -38,10 +38,25 @@ pub enum PredictError {
     /// The stop flag was set (Ctrl-C) before the last batch: nothing was written.
     #[error("interrupted")]
     Interrupted,
-    /// A request that does not fit the run or the dataset (unknown or repeated camera names,
-    /// fewer than two cameras, a session without a subject track), with no underlying error.
-    #[error("{0}")]
-    Input(String),
+    /// A camera name the dataset does not have.
+    #[error("no camera '{name}' in the dataset (cameras: {})", cameras.join(", "))]
+    UnknownCamera {
+        /// The name asked for.
+        name: String,
+        /// The dataset's cameras.
+        cameras: Vec<String>,
+    },
+    /// A camera named twice in the list of cameras to predict from.
+    #[error("camera '{name}' is named twice in --cameras (position {position})")]
+    CameraTwice {
+        /// The camera.
+        name: String,
+        /// 1-based position of its second mention.
+        position: usize,
+    },
+    /// Fewer than two cameras to predict from.
+    #[error("3D keypoints need at least 2 cameras")]
+    TooFewCameras,
     /// The network's output could not be copied out of its tensor.
     #[error("reading network output: {0}")]
     Output(#[source] tch::TchError),
@@ -128,12 +143,11 @@ impl Predictor {
             Some(names) => names
                 .iter()
                 .map(|name| {
-                    rig.index_of(name).ok_or_else(|| {
-                        PredictError::Input(format!(
-                            "no camera '{name}' in the dataset (cameras: {})",
-                            rig.names().join(", ")
-                        ))
-                    })
+                    rig.index_of(name)
+                        .ok_or_else(|| PredictError::UnknownCamera {
+                            name: name.clone(),
+                            cameras: rig.names().iter().map(|n| n.to_string()).collect(),
+                        })
                 })
                 .collect::<Result<_, _>>()?,
         };
@@ -142,16 +156,13 @@ impl Predictor {
             .enumerate()
             .find(|(i, v)| views[..*i].contains(v))
         {
-            return Err(PredictError::Input(format!(
-                "camera '{}' is named twice in --cameras (position {})",
-                rig.names()[view],
-                i + 1
-            )));
+            return Err(PredictError::CameraTwice {
+                name: rig.names()[view].to_string(),
+                position: i + 1,
+            });
         }
         if views.len() < 2 {
-            return Err(PredictError::Input(
-                "3D keypoints need at least 2 cameras".to_string(),
-            ));
+            return Err(PredictError::TooFewCameras);
         }
         Ok(views)
     }
@@ -176,9 +187,12 @@ impl Predictor {
             .collect();
         let rig = session_rig
             .subset(&names)
-            .map_err(|geometry::UnknownCamera(name)| {
-                PredictError::Input(format!("no camera '{name}' in the dataset"))
-            })?;
+            .map_err(
+                |geometry::UnknownCamera(name)| PredictError::UnknownCamera {
+                    name,
+                    cameras: session_rig.names().iter().map(|n| n.to_string()).collect(),
+                },
+            )?;
         let scene = &dataset.scene;
         let room = match self.preset.model.cube {
             CubeMode::Room => Some(CameraTensors::from_rig(
@@ -191,7 +205,7 @@ impl Predictor {
             CubeMode::Subject => None,
         };
         let subject = match self.preset.model.cube {
-            CubeMode::Subject => Some(SubjectPlacement::of(&dataset.sessions[session], scene)?),
+            CubeMode::Subject => Some(TrackedCubes::new(dataset, &[session], scene)?),
             CubeMode::Room => None,
         };
         let count = dataset.sessions[session].frame_count;
@@ -203,8 +217,8 @@ impl Predictor {
             }
             let end = (start + batch_size.max(1)).min(count);
             let cubes = match &subject {
-                Some(placement) => (start..end)
-                    .map(|t| placement.cube(&rig, t))
+                Some(tracked) => (start..end)
+                    .map(|t| tracked.cube_seen_by(&rig, 0, t, 1.0))
                     .collect::<Result<Vec<_>, _>>()?,
                 None => Vec::new(),
             };
@@ -258,46 +272,6 @@ impl Predictor {
                 weight: *weight,
             })
             .collect()
-    }
-}
-
-/// Where a session's subject-centred cubes go: its track and the cube side.
-struct SubjectPlacement<'a> {
-    name: &'a str,
-    track: &'a data::track::SubjectTrack,
-    side: f64,
-}
-
-impl<'a> SubjectPlacement<'a> {
-    /// The placement of `session`'s cubes; an error when it has no track or the scene no
-    /// subject side.
-    fn of(session: &'a data::Session, scene: &data::Scene) -> Result<Self, PredictError> {
-        let track = session.track.as_ref().ok_or_else(|| {
-            PredictError::Input(format!(
-                "session {} has no subject track: run `bkind3d locate --data DIR` first (the run \
-                 centres its cube on the subject)",
-                session.name
-            ))
-        })?;
-        let side = scene.subject_side.ok_or_else(|| {
-            PredictError::Input(
-                "the run's scene has no subject side (a subject-centred run needs one)".into(),
-            )
-        })?;
-        Ok(SubjectPlacement {
-            name: &session.name,
-            track,
-            side,
-        })
-    }
-
-    /// The cube at frame `t` seen by `rig`.
-    fn cube(&self, rig: &geometry::Rig, t: usize) -> Result<SubjectCube, PredictError> {
-        let centre = self.track.centre_at(t).ok_or_else(|| {
-            PredictError::Input(format!("session {}: the track has no frame {t}", self.name))
-        })?;
-        let what = format!("session {} frame {t}", self.name);
-        Ok(SubjectCube::new(rig, centre, self.side, &what)?)
     }
 }
 

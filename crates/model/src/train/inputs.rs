@@ -6,7 +6,7 @@
 use super::sampling::Pair;
 use super::TrainError;
 use crate::frames::{frame_set_tensor, FrameKey, FrameRequest, FrameStore, StoreSpec, StoreStatus};
-use crate::subject::{SubjectCube, SubjectVolumes};
+use crate::tracked_cube::{TrackedCube, TrackedCubes};
 use crate::volume::cameras::CameraTensors;
 use data::Dataset;
 use run::RunData;
@@ -38,7 +38,7 @@ pub fn open_frames(
     planned: &[Vec<usize>],
     gap: usize,
     size: u32,
-    subject: Option<&SubjectVolumes>,
+    subject: Option<&TrackedCubes>,
     dir: &Path,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(FrameStore, StoreStatus), TrainError> {
@@ -147,7 +147,10 @@ pub const MIN_VIEWS: usize = 2;
 /// the dataset and the indices of its training sessions.
 pub fn open_checked(source: &RunData) -> Result<(Dataset, Vec<usize>), TrainError> {
     let data = source.path;
-    let input = |e: String| TrainError::Input(format!("dataset {}: {e}", data.display()));
+    let input = |problem: String| TrainError::Unfit {
+        dataset: data.to_path_buf(),
+        problem,
+    };
     let dataset = source.open().map_err(|error| TrainError::Data {
         dataset: data.to_path_buf(),
         source: Box::new(error),
@@ -227,7 +230,7 @@ pub enum Volumes {
         session_cameras: Vec<usize>,
     },
     /// A cube on the subject's track at each pair's first frame.
-    Subject(SubjectVolumes),
+    Subject(TrackedCubes),
 }
 
 impl Volumes {
@@ -237,7 +240,7 @@ impl Volumes {
         &self,
         batch: &[Pair],
         zoom: f64,
-    ) -> Result<Option<Vec<SubjectCube>>, TrainError> {
+    ) -> Result<Option<Vec<TrackedCube>>, TrainError> {
         match self {
             Volumes::Room { .. } => Ok(None),
             Volumes::Subject(volumes) => batch
@@ -254,7 +257,7 @@ impl Volumes {
     pub fn cameras(
         &self,
         batch: &[Pair],
-        cubes: Option<&[SubjectCube]>,
+        cubes: Option<&[TrackedCube]>,
         input_size: u32,
         device: Device,
     ) -> Result<BatchCameras<'_>, TrainError> {
@@ -281,9 +284,7 @@ impl Volumes {
                 let parts: Vec<&CameraTensors> = samples.iter().collect();
                 Ok(BatchCameras::Joined(CameraTensors::cat(&parts)?))
             }
-            (Volumes::Subject(_), None) => Err(TrainError::Input(
-                "subject-centred volumes need the batch's cubes".into(),
-            )),
+            (Volumes::Subject(_), None) => Err(TrainError::NoCubes),
         }
     }
 }

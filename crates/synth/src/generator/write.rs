@@ -40,16 +40,10 @@ impl Generator {
         stop: &AtomicBool,
     ) -> Result<SynthSummary, DataError> {
         if out.exists() && !overwrite {
-            return Err(DataError::Config(format!(
-                "{} already exists (choose another folder, or allow overwriting: `--force`)",
-                out.display()
-            )));
+            return Err(DataError::OutputExists(out.to_path_buf()));
         }
         if out.exists() && !out.is_dir() {
-            return Err(DataError::Config(format!(
-                "{} is a file, not a dataset folder: choose another --out",
-                out.display()
-            )));
+            return Err(DataError::OutputIsAFile(out.to_path_buf()));
         }
         let staging = files::StagedDir::new(out)?;
         let written = self.write_into(staging.path(), progress, stop);
@@ -123,9 +117,7 @@ impl Generator {
         });
         let sheet = contact_sheet(&sheet_rows, overlay);
         let sheet_path = root.join(project::CONTACT_SHEET);
-        sheet
-            .save(&sheet_path)
-            .map_err(|e| DataError::image(&sheet_path, e))?;
+        draw::save_png(&sheet, &sheet_path)?;
         let scene = self.scene_section();
         project::write_config(
             root,
