@@ -5,7 +5,11 @@
 //!   flushed to disk (`fsync`), then renamed into place;
 //! - [`StagedDir`]: a folder filled under a temporary name, then swapped into place whole
 //!   (the old folder, if any, is replaced only once the new one is complete);
-//! - [`remove_stale`]: the temporaries a killed process left behind, cleaned on the next run.
+//! - [`output`]: the one output rule: a command writes only into a folder it made (its
+//!   [`output::MARKER`] says so) or an empty one, and never replaces a path of another kind
+//!   (a file, link, pipe or device; [`check_replaceable_file`]);
+//! - [`OutputLock`]: one writer at a time per run and per output folder;
+//! - [`remove_stale`]: what a killed process provably left behind, cleaned on the next run.
 //!
 //! ```
 //! let dir = tempfile::tempdir().unwrap();
@@ -18,10 +22,16 @@
 
 #![warn(missing_docs)]
 
+mod kind;
+pub mod lock;
+pub mod output;
 mod space;
 mod staged;
 mod stale;
 
+pub use kind::{check_replaceable_file, path_kind, NotAFile, PathKind};
+pub use lock::{Busy, Contended, LockError, OutputLock};
+pub use output::OutputError;
 pub use space::free_disk_bytes;
 pub use staged::StagedDir;
 pub use stale::remove_stale;
@@ -52,13 +62,19 @@ impl WriteError {
     }
 }
 
-/// Marker in the names of every temporary this crate makes: `.<name>.<pid>.bkind3d-tmp`.
-pub const TEMPORARY_MARKER: &str = "bkind3d-tmp";
+/// Marker in the names of every unfinished output this crate makes (files and staging
+/// folders): `.<name>.<pid>.bkind3d-unfinished`.
+pub const TEMPORARY_MARKER: &str = "bkind3d-unfinished";
+
+/// Marker in the name of an old output folder moved aside while its replacement is swapped
+/// in: `.<name>.<pid>.bkind3d-previous`.
+pub const PREVIOUS_MARKER: &str = "bkind3d-previous";
 
 /// The temporary beside `path` that this process writes before renaming it to `path`:
-/// `.<file name>.<pid>.bkind3d-tmp` in the same folder (so the rename never crosses file
-/// systems). A name ending in an extension keeps it last (`.<name>.<pid>.bkind3d-tmp.mp4`),
-/// for tools such as ffmpeg that choose the format by extension.
+/// `.<file name>.<pid>.bkind3d-unfinished` in the same folder (so the rename never crosses
+/// file systems). A name ending in an extension keeps it last
+/// (`.<name>.<pid>.bkind3d-unfinished.mp4`), for tools such as ffmpeg that choose the format
+/// by extension.
 pub fn temporary_path(path: &Path) -> PathBuf {
     let name = path.file_name().unwrap_or_default();
     let mut temporary = OsString::from(".");
@@ -72,9 +88,11 @@ pub fn temporary_path(path: &Path) -> PathBuf {
 }
 
 /// Makes a finished temporary the file `path`: flushes it to disk, renames it into place and
-/// flushes the folder entry. On failure the temporary is removed.
+/// flushes the folder entry. On failure (and when `path` is something other than a regular
+/// file, which a rename would destroy) the temporary is removed.
 pub fn commit(temporary: &Path, path: &Path) -> Result<(), WriteError> {
-    let result = File::open(temporary)
+    let result = check_replaceable_file(path)
+        .and_then(|()| File::open(temporary))
         .and_then(|file| file.sync_all())
         .and_then(|()| std::fs::rename(temporary, path))
         .map(|()| sync_parent(path));
@@ -101,6 +119,7 @@ pub fn write_atomic_with(
             io::Error::new(io::ErrorKind::InvalidInput, "not a file path"),
         ));
     }
+    check_replaceable_file(path).map_err(|e| WriteError::new(path, e))?;
     let temporary = temporary_path(path);
     let written = File::create(&temporary).and_then(|file| {
         let mut out = BufWriter::new(file);
@@ -156,6 +175,21 @@ mod tests {
         assert!(name.starts_with(".overlay.mp4."), "{name}");
         assert!(name.ends_with(&format!("{TEMPORARY_MARKER}.mp4")), "{name}");
         assert_eq!(t.parent(), Some(Path::new("/x")));
+    }
+
+    #[test]
+    fn a_link_or_a_pipe_in_the_way_is_left_as_it_is() {
+        let dir = tempfile::tempdir().unwrap();
+        let mine = dir.path().join("mine.csv");
+        std::fs::write(&mine, "mine").unwrap();
+        let link = dir.path().join("out.csv");
+        std::os::unix::fs::symlink(&mine, &link).unwrap();
+        let error = write_atomic(&link, b"new").unwrap_err();
+        assert!(error.to_string().contains("symbolic link"), "{error}");
+        assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+        assert_eq!(std::fs::read_to_string(&mine).unwrap(), "mine");
+        assert!(write_atomic(Path::new("/dev/null"), b"x").is_err());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     }
 
     #[test]

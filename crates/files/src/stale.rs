@@ -1,46 +1,71 @@
-//! Cleaning up after killed processes: the temporaries and staging folders they left.
+//! Cleaning up after killed processes, only what is provably theirs: the unfinished files
+//! (`.<name>.<pid>.bkind3d-unfinished[.<ext>]`) and staging folders (the same name, holding
+//! their command's marker) of processes no longer running, and the previous output a killed
+//! swap moved aside (`.<name>.<pid>.bkind3d-previous`): put back when the new one never came,
+//! deleted when the new one is in place.
 
-use crate::{WriteError, TEMPORARY_MARKER};
+use crate::output::MARKER;
+use crate::{WriteError, PREVIOUS_MARKER, TEMPORARY_MARKER};
 use std::path::{Path, PathBuf};
 
-/// Removes the temporaries (`.<name>.<pid>.bkind3d-tmp[.<ext>]`) and half-swapped folders
-/// (`.<name>.<pid>.bkind3d-old`) in `dir` whose process is no longer running; returns what
-/// it removed. Those of running processes (another bkind3d at work) are kept.
+/// A leftover's name taken apart.
+#[derive(Debug, PartialEq, Eq)]
+struct Leftover<'a> {
+    /// The name of the output it was for.
+    target: &'a str,
+    /// The process that made it.
+    pid: u32,
+    /// An unfinished output (else: a previous one moved aside).
+    unfinished: bool,
+}
+
+/// Cleans `dir` of what killed processes left (see the module doc); returns what it removed
+/// or put back. Leftovers of running processes (another bkind3d at work) are kept.
 pub fn remove_stale(dir: &Path) -> Result<Vec<PathBuf>, WriteError> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Ok(Vec::new());
     };
-    let mut removed = Vec::new();
+    let mut cleaned = Vec::new();
     for entry in entries {
         let entry = entry.map_err(|e| WriteError::new(dir, e))?;
         let name = entry.file_name().to_string_lossy().into_owned();
-        let Some(pid) = owner_pid(&name) else {
+        let Some(leftover) = leftover(&name) else {
             continue;
         };
-        if pid == std::process::id() || process_is_running(pid) {
+        if leftover.pid == std::process::id() || process_is_running(leftover.pid) {
             continue;
         }
         let path = entry.path();
-        let result = if path.is_dir() {
-            std::fs::remove_dir_all(&path)
-        } else {
-            std::fs::remove_file(&path)
+        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+        let target = dir.join(leftover.target);
+        let result = match (leftover.unfinished, is_dir) {
+            (true, false) => std::fs::remove_file(&path),
+            (true, true) if path.join(MARKER).is_file() => std::fs::remove_dir_all(&path),
+            (false, true) if std::fs::symlink_metadata(&target).is_err() => {
+                std::fs::rename(&path, &target)
+            }
+            (false, true) if path.join(MARKER).is_file() => std::fs::remove_dir_all(&path),
+            _ => continue,
         };
         result.map_err(|e| WriteError::new(&path, e))?;
-        removed.push(path);
+        cleaned.push(path);
     }
-    Ok(removed)
+    Ok(cleaned)
 }
 
-/// The process id in a temporary's name, `None` for any other name.
-fn owner_pid(name: &str) -> Option<u32> {
+/// What a leftover's name says; `None` for any other name.
+fn leftover(name: &str) -> Option<Leftover<'_>> {
     let rest = name.strip_prefix('.')?;
-    let marker = [TEMPORARY_MARKER, "bkind3d-old"]
-        .iter()
-        .find_map(|m| rest.find(&format!(".{m}")))?;
-    let before = &rest[..marker];
-    let (_, pid) = before.rsplit_once('.')?;
-    pid.parse().ok()
+    let (before, unfinished) = match rest.find(&format!(".{TEMPORARY_MARKER}")) {
+        Some(at) => (&rest[..at], true),
+        None => (rest.strip_suffix(&format!(".{PREVIOUS_MARKER}"))?, false),
+    };
+    let (target, pid) = before.rsplit_once('.')?;
+    Some(Leftover {
+        target,
+        pid: pid.parse().ok()?,
+        unfinished,
+    })
 }
 
 /// True while process `pid` exists (Linux `/proc`; elsewhere assumed running, so nothing
@@ -58,32 +83,59 @@ mod tests {
 
     #[test]
     fn names_give_their_owner() {
-        assert_eq!(owner_pid(".a.csv.123.bkind3d-tmp"), Some(123));
-        assert_eq!(owner_pid(".overlay.mp4.9.bkind3d-tmp.mp4"), Some(9));
-        assert_eq!(owner_pid(".report.77.bkind3d-old"), Some(77));
-        assert_eq!(owner_pid("a.csv"), None);
-        assert_eq!(owner_pid(".hidden"), None);
+        let unfinished = |target, pid| Leftover {
+            target,
+            pid,
+            unfinished: true,
+        };
+        assert_eq!(
+            leftover(".a.csv.123.bkind3d-unfinished"),
+            Some(unfinished("a.csv", 123))
+        );
+        assert_eq!(
+            leftover(".overlay.mp4.9.bkind3d-unfinished.mp4"),
+            Some(unfinished("overlay.mp4", 9))
+        );
+        assert_eq!(
+            leftover(".report.77.bkind3d-previous"),
+            Some(Leftover {
+                target: "report",
+                pid: 77,
+                unfinished: false
+            })
+        );
+        assert_eq!(leftover("a.csv"), None);
+        assert_eq!(leftover(".hidden"), None);
+        assert_eq!(leftover(".report.bkind3d-lock"), None);
     }
 
     #[test]
-    fn only_the_leftovers_of_dead_processes_go() {
+    fn only_the_leftovers_of_dead_processes_go_and_a_moved_aside_output_comes_back() {
         let dir = tempfile::tempdir().unwrap();
+        let at = |name: &str| dir.path().join(name);
         // Process ids above the kernel's pid_max (4194304) never run.
-        let dead = dir.path().join(".a.csv.999999999.bkind3d-tmp");
-        let dead_dir = dir.path().join(".report.999999999.bkind3d-tmp");
-        let live = dir
-            .path()
-            .join(format!(".b.csv.{}.bkind3d-tmp", std::process::id()));
-        let keep = dir.path().join("a.csv");
-        for file in [&dead, &live, &keep] {
+        let dead = at(".a.csv.999999999.bkind3d-unfinished");
+        let dead_dir = at(".report.999999999.bkind3d-unfinished");
+        let unmarked_dir = at(".other.999999999.bkind3d-unfinished");
+        let aside = at(".predictions.999999999.bkind3d-previous");
+        let live = at(&format!(".b.csv.{}.bkind3d-unfinished", std::process::id()));
+        for file in [&dead, &live, &at("a.csv")] {
             std::fs::write(file, "x").unwrap();
         }
-        std::fs::create_dir(&dead_dir).unwrap();
-        let mut removed = remove_stale(dir.path()).unwrap();
-        removed.sort();
-        let mut want = vec![dead.clone(), dead_dir.clone()];
+        for folder in [&dead_dir, &unmarked_dir, &aside] {
+            std::fs::create_dir(folder).unwrap();
+        }
+        std::fs::write(dead_dir.join(MARKER), "command = report\n").unwrap();
+        std::fs::write(aside.join("s01.csv"), "the only copy").unwrap();
+        let mut cleaned = remove_stale(dir.path()).unwrap();
+        cleaned.sort();
+        let mut want = vec![dead.clone(), dead_dir.clone(), aside.clone()];
         want.sort();
-        assert_eq!(removed, want);
-        assert!(live.exists() && keep.exists());
+        assert_eq!(cleaned, want);
+        assert!(live.exists() && at("a.csv").exists() && unmarked_dir.exists());
+        assert_eq!(
+            std::fs::read_to_string(at("predictions/s01.csv")).unwrap(),
+            "the only copy"
+        );
     }
 }
