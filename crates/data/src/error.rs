@@ -21,6 +21,9 @@ pub enum DataError {
     /// A file could not be written (atomically: nothing half-written is left).
     #[error(transparent)]
     Write(#[from] files::WriteError),
+    /// An output folder the command may not write (another's files, a file in the way).
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
     /// A TOML file parses but does not hold what it should (a missing section, a bad value).
     #[error("{path}: invalid TOML: {message}")]
     Toml {

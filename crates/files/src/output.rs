@@ -44,7 +44,7 @@ pub enum OutputError {
         command: String,
     },
     /// The command's own folder, holding files it did not write (it would replace them).
-    #[error("{}: holds {} that `bkind3d {command}` did not write ({}); it replaces the folder whole, so move them out first or choose another output path", path.display(), count(files.len()), list(files))]
+    #[error("{}: holds {} that `bkind3d {command}` did not write ({}); it replaces the folder whole, so move {} out first or choose another output path", path.display(), count(files.len()), list(files), if files.len() == 1 { "it" } else { "them" })]
     UserFiles {
         /// The output path.
         path: PathBuf,
@@ -79,7 +79,11 @@ fn count(n: usize) -> String {
 }
 
 fn list(files: &[PathBuf]) -> String {
-    let mut names: Vec<String> = files.iter().take(3).map(|f| f.display().to_string()).collect();
+    let mut names: Vec<String> = files
+        .iter()
+        .take(3)
+        .map(|f| f.display().to_string())
+        .collect();
     if files.len() > 3 {
         names.push(format!("and {} more", files.len() - 3));
     }
@@ -248,6 +252,21 @@ pub fn claim_folder(path: &Path, command: &str) -> Result<Found, OutputError> {
     Ok(found)
 }
 
+/// Adds `files` (relative to `folder`) to the marker of `command`'s folder `folder`, so that a
+/// later replacement of the folder whole knows them for its own.
+pub fn record_files(folder: &Path, command: &str, files: &[PathBuf]) -> Result<(), OutputError> {
+    let mut marker = match check_writable(folder, command)? {
+        Found::Own(marker) => marker,
+        Found::Nothing | Found::Empty => Marker {
+            command: command.to_string(),
+            files: BTreeSet::new(),
+        },
+    };
+    marker.files.extend(files.iter().cloned());
+    std::fs::create_dir_all(folder).map_err(|e| WriteError::new(folder, e))?;
+    Ok(marker.write(folder)?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,7 +281,10 @@ mod tests {
         std::fs::write(out.join("s01.csv"), "x").unwrap();
         let foreign = check_replaceable(&out, "predict").unwrap_err();
         assert!(matches!(foreign, OutputError::Foreign { .. }), "{foreign}");
-        Marker::listing(&out, "predict").unwrap().write(&out).unwrap();
+        Marker::listing(&out, "predict")
+            .unwrap()
+            .write(&out)
+            .unwrap();
         assert!(matches!(
             check_replaceable(&out, "predict").unwrap(),
             Found::Own(_)
@@ -295,9 +317,16 @@ mod tests {
     fn a_claimed_folder_carries_its_command() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("a/b");
-        claim_folder(&out, "label").unwrap();
+        claim_folder(&out, "locate").unwrap();
         let marker = Marker::read(&out).unwrap().unwrap();
-        assert_eq!(marker.command, "label");
-        assert!(matches!(claim_folder(&out, "label").unwrap(), Found::Own(_)));
+        assert_eq!(marker.command, "locate");
+        assert!(matches!(
+            claim_folder(&out, "locate").unwrap(),
+            Found::Own(_)
+        ));
+        std::fs::write(out.join("s01.csv"), "track").unwrap();
+        assert!(check_replaceable(&out, "locate").is_err());
+        record_files(&out, "locate", &["s01.csv".into()]).unwrap();
+        assert!(check_replaceable(&out, "locate").is_ok());
     }
 }

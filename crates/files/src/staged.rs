@@ -166,7 +166,10 @@ mod tests {
             let error = StagedDir::new(target, "predict").unwrap_err();
             assert!(error.to_string().contains(says), "{error}");
         }
-        assert_eq!(std::fs::read_to_string(dataset.join("config.toml")).unwrap(), "user's");
+        assert_eq!(
+            std::fs::read_to_string(dataset.join("config.toml")).unwrap(),
+            "user's"
+        );
         assert_eq!(std::fs::read_to_string(&notes).unwrap(), "user's");
         let mut names: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()

@@ -36,6 +36,9 @@ pub enum PredictionsError {
     /// The folder or a file of it could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),
+    /// The output folder is not one `predict` may replace.
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
     /// A pose CSV, keypoint archive or skeleton file could not be written or read.
     #[error(transparent)]
     Format(#[from] pose::FormatError),

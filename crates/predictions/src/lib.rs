@@ -43,6 +43,8 @@ pub use manifest::Manifest;
 pub use read::{read_poses, read_session, SessionKeypoints, READ_EXTENSIONS};
 pub use write::{FolderSpec, PredictionsWriter, SessionInput, SessionPrediction};
 
+/// The command whose marker a predictions folder carries.
+pub const PREDICT: &str = "predict";
 /// File name of the manifest inside a predictions folder.
 pub const MANIFEST: &str = "manifest.toml";
 /// File name of the discovered skeleton inside a predictions folder.

@@ -86,7 +86,7 @@ impl PredictionsWriter {
         if spec.formats.is_empty() {
             return Err(PredictionsError::NoFormat);
         }
-        let staged = files::StagedDir::new(out)?;
+        let staged = files::StagedDir::new(out, crate::PREDICT)?;
         Ok(PredictionsWriter {
             names: PoseSequence::keypoint_names(spec.keypoints),
             spec,

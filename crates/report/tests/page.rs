@@ -260,6 +260,21 @@ fn rewriting_replaces_a_report_but_not_another_folder() {
     std::fs::create_dir(&other).expect("mkdir");
     std::fs::write(other.join("notes.txt"), "keep").expect("write");
     let refused = write_report(&other, &smaller);
-    assert!(matches!(refused, Err(ReportPageError::NotAReport(_))));
+    assert!(matches!(
+        refused,
+        Err(ReportPageError::Output(files::OutputError::Foreign { .. }))
+    ));
     assert!(other.join("notes.txt").is_file());
+    // A folder holding an index.html beside the user's own files is not taken for a report,
+    // and a user's file put into a report folder survives the next report.
+    std::fs::write(other.join("index.html"), "mine").expect("write");
+    assert!(write_report(&other, &smaller).is_err());
+    std::fs::write(out.join("notes.txt"), "keep").expect("write");
+    let refused = write_report(&out, &smaller).expect_err("refused");
+    assert!(refused.to_string().contains("notes.txt"), "{refused}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "keep"
+    );
+    assert!(out.join("index.html").is_file());
 }

@@ -38,9 +38,9 @@ pub enum ReportPageError {
     /// Plotting failed.
     #[error("drawing a chart: {0}")]
     Draw(String),
-    /// The output folder exists and is not a report.
-    #[error("{}: exists and holds no index.html; refusing to replace it", .0.display())]
-    NotAReport(PathBuf),
+    /// The output folder is not one the report may replace.
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
     /// The folder could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),
@@ -115,17 +115,15 @@ pub fn frame_strip(frame_set: &FrameSet, edges: &[([usize; 2], f64)]) -> RgbImag
     overlay::side_by_side(&drawn, 8)
 }
 
+/// The command whose marker a report folder carries.
+pub const REPORT: &str = "report";
+
 /// Draws every part of `input` and writes `out/index.html` with its PNGs. The page is built
 /// in a temporary sibling folder then swapped in for `out` whole; an existing `out` is replaced
-/// only when it is a report (holds `index.html`) or empty.
+/// only when it is empty or a report holding only the files the report wrote
+/// ([`files::output::check_replaceable`]).
 pub fn write_report(out: &Path, input: &ReportInput) -> Result<WrittenReport, ReportPageError> {
-    if out.exists() && !out.join("index.html").is_file() {
-        let mut entries = std::fs::read_dir(out).map_err(io_error(out))?;
-        if entries.next().is_some() {
-            return Err(ReportPageError::NotAReport(out.to_path_buf()));
-        }
-    }
-    let staged = files::StagedDir::new(out)?;
+    let staged = files::StagedDir::new(out, REPORT)?;
     let files = draw_into(staged.path(), input)?;
     staged.commit()?;
     Ok(WrittenReport {

@@ -14,6 +14,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
+/// The command whose marker a generated dataset carries (it replaces only its own datasets).
+pub const SYNTH: &str = "synth";
+
 /// Frames rendered in parallel before they are handed to the video encoders.
 pub(super) const CHUNK: usize = 64;
 
@@ -39,19 +42,14 @@ impl Generator {
         progress: &(dyn Fn(u64, u64) + Sync),
         stop: &AtomicBool,
     ) -> Result<SynthSummary, DataError> {
-        if out.exists() && !overwrite {
+        if out.is_dir() && !overwrite {
             return Err(DataError::Config(format!(
                 "{} already exists (choose another folder, or allow overwriting: `--force`)",
                 out.display()
             )));
         }
-        if out.exists() && !out.is_dir() {
-            return Err(DataError::Config(format!(
-                "{} is a file, not a dataset folder: choose another --out",
-                out.display()
-            )));
-        }
-        let staging = files::StagedDir::new(out)?;
+        files::output::check_replaceable(out, SYNTH)?;
+        let staging = files::StagedDir::new(out, SYNTH)?;
         let written = self.write_into(staging.path(), progress, stop);
         if stop.load(Ordering::SeqCst) {
             return Err(interrupted(out));
