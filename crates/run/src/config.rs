@@ -53,6 +53,22 @@ pub struct RunConfig {
     /// made before bkind3d kept it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
+    /// The subject tracks the run trained on ([`crate::tracks::track_digests`]); absent in
+    /// runs made before bkind3d kept them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracks: Option<crate::tracks::TrackDigests>,
+}
+
+/// `options` with a relative tracks folder made absolute, so that the run finds the tracks it
+/// trained with from any working folder.
+pub fn absolute_tracks(options: &OpenOptions) -> OpenOptions {
+    let mut options = options.clone();
+    if let Some(tracks) = &options.tracks {
+        if let Ok(absolute) = std::path::absolute(tracks) {
+            options.tracks = Some(absolute);
+        }
+    }
+    options
 }
 
 impl RunConfig {

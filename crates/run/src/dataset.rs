@@ -49,38 +49,93 @@ impl RunConfig {
     }
 }
 
-/// Puts the run's scene in place of the one `dataset` derived (a run keeps its cube), unless
-/// `options` set the cube explicitly; returns a warning naming both when they differ.
+/// Puts the run's scene in place of the one `dataset` derived (a run keeps its cube), except
+/// for what `options` set explicitly (`--cube-centre`, `--cube-side`, `--subject-side`, which
+/// replace the run's); returns a warning naming each field that differs and by how much.
 pub fn keep_run_scene(dataset: &mut Dataset, run: &Scene, options: &OpenOptions) -> Option<String> {
-    if dataset.scene == *run {
+    let mut kept = run.clone();
+    if options.cube_centre.is_some() {
+        kept.cube_centre = dataset.scene.cube_centre;
+    }
+    if options.cube_side.is_some() {
+        kept.cube_side = dataset.scene.cube_side;
+    }
+    if options.subject_side.is_some() {
+        kept.subject_side = dataset.scene.subject_side;
+    }
+    let own = std::mem::replace(&mut dataset.scene, kept);
+    let differences = scene_differences(&own, run);
+    if differences.is_empty() {
         return None;
     }
-    let explicit = options.cube_side.is_some() || options.cube_centre.is_some();
-    let describe = |s: &Scene| {
-        format!(
-            "cube centre {:?}, side {}, {} fps, gap {} s",
-            s.cube_centre, s.cube_side, s.fps, s.frame_gap_s
-        )
-    };
-    let warning = if explicit {
-        format!(
-            "{}: the cube options given ({}) replace the run's scene ({})",
-            dataset.root.display(),
-            describe(&dataset.scene),
-            describe(run)
-        )
+    let given = [
+        (options.cube_centre.is_some(), "--cube-centre"),
+        (options.cube_side.is_some(), "--cube-side"),
+        (options.subject_side.is_some(), "--subject-side"),
+    ]
+    .iter()
+    .filter(|(set, _)| *set)
+    .map(|(_, name)| *name)
+    .collect::<Vec<_>>();
+    let using = if given.is_empty() {
+        "using the run's (give --cube-centre / --cube-side / --subject-side to choose another)"
+            .to_string()
     } else {
-        let message = format!(
-            "{}: the dataset's scene ({}) differs from the run's ({}); using the run's \
-             (give --cube-centre / --cube-side to choose another)",
-            dataset.root.display(),
-            describe(&dataset.scene),
-            describe(run)
-        );
-        dataset.scene = run.clone();
-        message
+        format!("using the run's, except {} as given", given.join(", "))
     };
-    Some(warning)
+    Some(format!(
+        "{}: the dataset's scene differs from the run's in {}; {using}",
+        dataset.root.display(),
+        differences.join("; ")
+    ))
+}
+
+/// Each field in which the dataset's scene `own` differs from the run's, with both values
+/// and the difference (`cube side 1000 here, 500 in the run (+500)`).
+pub fn scene_differences(own: &Scene, run: &Scene) -> Vec<String> {
+    let number = |name: &str, here: f64, there: f64| {
+        (here != there).then(|| {
+            format!(
+                "{name} {here} here, {there} in the run ({:+})",
+                here - there
+            )
+        })
+    };
+    let mut out = Vec::new();
+    if own.cube_centre != run.cube_centre {
+        let offset: Vec<String> = (0..3)
+            .map(|i| format!("{:+}", own.cube_centre[i] - run.cube_centre[i]))
+            .collect();
+        let distance = (0..3)
+            .map(|i| (own.cube_centre[i] - run.cube_centre[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        out.push(format!(
+            "cube centre {:?} here, {:?} in the run (off by {}, {distance:.4} apart)",
+            own.cube_centre,
+            run.cube_centre,
+            offset.join(",")
+        ));
+    }
+    out.extend(number("cube side", own.cube_side, run.cube_side));
+    out.extend(number("frame rate (fps)", own.fps, run.fps));
+    out.extend(number("frame gap (s)", own.frame_gap_s, run.frame_gap_s));
+    match (own.subject_side, run.subject_side) {
+        (Some(here), Some(there)) => out.extend(number("subject side", here, there)),
+        (here, there) if here != there => out.push(format!(
+            "subject side {} here, {} in the run",
+            here.map_or("none (no tracks)".to_string(), |v| v.to_string()),
+            there.map_or("none (no tracks)".to_string(), |v| v.to_string())
+        )),
+        _ => {}
+    }
+    if own.units != run.units {
+        out.push(format!(
+            "units {:?} here, {:?} in the run",
+            own.units, run.units
+        ));
+    }
+    out
 }
 
 #[cfg(test)]
@@ -120,9 +175,11 @@ mod tests {
         let note = keep_run_scene(&mut other, &run, &options).unwrap();
         assert_eq!(other.scene, run);
         assert!(
-            note.contains("recordings") && note.contains("side 1000") && note.contains("side 500"),
+            note.contains("recordings")
+                && note.contains("cube side 1000 here, 500 in the run (+500)"),
             "{note}"
         );
+        assert!(!note.contains("fps"), "only what differs: {note}");
         let chosen = OpenOptions {
             cube_side: Some(1000.0),
             ..OpenOptions::default()
@@ -130,6 +187,23 @@ mod tests {
         let mut given = dataset(own.clone());
         let note = keep_run_scene(&mut given, &run, &chosen).unwrap();
         assert_eq!(given.scene, own);
-        assert!(note.contains("replace the run's scene"), "{note}");
+        assert!(note.contains("except --cube-side as given"), "{note}");
+        // A subject side given replaces the run's, and only it.
+        let mut subject_run = run.clone();
+        subject_run.subject_side = Some(300.0);
+        let mut own_subject = own.clone();
+        own_subject.subject_side = Some(450.0);
+        let side_only = OpenOptions {
+            subject_side: Some(450.0),
+            ..OpenOptions::default()
+        };
+        let mut given = dataset(own_subject);
+        let note = keep_run_scene(&mut given, &subject_run, &side_only).unwrap();
+        assert_eq!(given.scene.subject_side, Some(450.0));
+        assert_eq!(given.scene.cube_side, 500.0);
+        assert!(
+            note.contains("subject side 450 here, 300 in the run (+150)"),
+            "{note}"
+        );
     }
 }

@@ -27,10 +27,13 @@
 
 pub mod config;
 pub mod dataset;
+pub mod folder;
 pub mod metrics;
 pub mod paths;
+pub mod tracks;
 
 pub use config::{RunConfig, RunConfigError};
 pub use dataset::{keep_run_scene, RunData};
+pub use folder::{check_new_run, NewRun, RunFolderError};
 pub use metrics::{MetricsLog, StepMetrics};
 pub use paths::RunPaths;

@@ -47,6 +47,17 @@ fn parse_format(text: &str) -> Result<Format, String> {
 /// Runs `bkind3d predict`.
 pub fn run(args: Args) -> Result<()> {
     let config = RunConfig::read(&args.run)?;
+    if args.data.as_ref().is_none_or(|d| *d == config.data) && args.data_args.tracks.is_none() {
+        let changed = crate::commands::train::tracks_changed(&config);
+        if !changed.is_empty() {
+            eprintln!(
+                "warning: the subject tracks changed since {} was trained ({}): its cubes are \
+                 placed on the new tracks",
+                args.run.display(),
+                changed.join("; ")
+            );
+        }
+    }
     let request = PredictRun {
         run: args.run.clone(),
         data: args.data.clone(),

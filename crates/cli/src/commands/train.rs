@@ -2,7 +2,9 @@
 //! dataset with a progress bar; `--resume RUN` continues a run exactly from its latest
 //! checkpoint. Ctrl-C or SIGTERM saves a checkpoint and exits with status 130. `--threads N`
 //! sets libtorch's intra-op threads; the run records the count it trained with and a resume
-//! uses it again unless told otherwise.
+//! uses it again unless told otherwise. The run is locked for the command's life: a second
+//! `train` or `--resume` of it refuses. A run that failed before its first checkpoint is
+//! started again by `train --out` with corrected options.
 
 use crate::args::{DataArgs, Device, FrameStoreArgs};
 use crate::progress;
@@ -53,6 +55,11 @@ pub struct Args {
 
 /// Runs `bkind3d train`.
 pub fn run(args: Args) -> Result<()> {
+    // One writer per run: a second train or resume of it refuses while this one holds it.
+    let folder = args.resume.as_ref().or(args.out.as_ref());
+    let _lock = folder
+        .map(|f| files::OutputLock::acquire(f, run::folder::TRAIN, files::Contended::Refuse))
+        .transpose()?;
     let device = args.device.resolve()?;
     let frames = args.frame_store.dir();
     let mut loading = progress::callback("storing frames", "frame sets");
@@ -63,7 +70,17 @@ pub fn run(args: Args) -> Result<()> {
                     "--config and --set do not apply to --resume (the run keeps its config.toml)"
                 );
             }
-            let recorded = RunConfig::read(run)?.threads;
+            let config = RunConfig::read(run)?;
+            let changed = tracks_changed(&config);
+            if !changed.is_empty() {
+                bail!(
+                    "{}: the subject tracks changed since the run started ({}): a resume would \
+                     train in other cubes; put the tracks back, or start a new run",
+                    run.display(),
+                    changed.join("; ")
+                );
+            }
+            let recorded = config.threads;
             let threads = args.threads.or(recorded);
             set_threads(threads)?;
             eprintln!(
@@ -89,7 +106,34 @@ pub fn run(args: Args) -> Result<()> {
         }
         _ => bail!("give --data and --out, or --resume RUN"),
     };
-    train_to_end(&mut trainer)
+    let trained = train_to_end(&mut trainer);
+    let root = &trainer.paths().root;
+    if trained
+        .as_ref()
+        .is_err_and(|e| !e.is::<crate::interrupt::Interrupted>())
+        && run::check_new_run(root).is_ok()
+    {
+        eprintln!(
+            "note: {} saved no checkpoint: `bkind3d train --out {}` with corrected options \
+             starts it again",
+            root.display(),
+            root.display()
+        );
+    }
+    trained
+}
+
+/// How the tracks of the run's dataset differ from those it recorded (empty when the same, or
+/// for a run that recorded none).
+pub fn tracks_changed(config: &RunConfig) -> Vec<String> {
+    let Some(recorded) = &config.tracks else {
+        return Vec::new();
+    };
+    let folder = run::tracks::tracks_folder(&config.data, &config.data_options);
+    run::tracks::track_changes(recorded, &run::tracks::track_digests(&folder))
+        .into_iter()
+        .map(|change| format!("{}/{change}", folder.display()))
+        .collect()
 }
 
 /// Sets libtorch's intra-op threads when a count is given.

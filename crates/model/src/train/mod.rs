@@ -59,6 +59,9 @@ pub enum TrainError {
     /// A run file (`config.toml`) could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),
+    /// The folder cannot become a new run (another's files, a run with training done).
+    #[error(transparent)]
+    RunFolder(#[from] run::RunFolderError),
     /// The run's `config.toml` could not be read, or written as TOML.
     #[error(transparent)]
     Run(#[from] run::RunConfigError),
@@ -122,31 +125,36 @@ impl Trainer {
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Trainer, TrainError> {
         let paths = RunPaths::new(run);
-        if paths.config.exists() {
-            return Err(TrainError::Input(format!(
-                "{} already holds a run; resume it with --resume or choose another --out",
-                run.display()
-            )));
-        }
+        let found = run::check_new_run(run)?;
         let source = RunData {
             path: data,
             options,
             scene: None,
         };
         let setup = Setup::new(&source, preset, device, frames_dir, progress)?;
-        std::fs::create_dir_all(&paths.checkpoints).map_err(|source| TrainError::Io {
-            path: paths.checkpoints.clone(),
-            source,
-        })?;
         let config = RunConfig {
             data: std::path::absolute(data).unwrap_or_else(|_| data.to_path_buf()),
-            data_options: options.clone(),
+            data_options: run::config::absolute_tracks(options),
             scene: Some(setup.scene.clone()),
             preset: setup.preset.clone(),
             threads: usize::try_from(tch::get_num_threads()).ok(),
+            tracks: Some(run::tracks::track_digests(&run::tracks::tracks_folder(
+                data, options,
+            ))),
         };
-        files::write_atomic(&paths.config, config.to_toml()?.as_bytes())?;
-        Trainer::assemble(setup, paths, 0)
+        let started = run::folder::make_run_folder(run)
+            .map_err(TrainError::from)
+            .and_then(|()| {
+                Ok(files::write_atomic(
+                    &paths.config,
+                    config.to_toml()?.as_bytes(),
+                )?)
+            })
+            .and_then(|()| Trainer::assemble(setup, paths, 0));
+        if started.is_err() {
+            run::folder::undo_run_folder(run, found == run::NewRun::Fresh);
+        }
+        started
     }
 
     /// Resumes the run in `run` from its latest checkpoint (frames stored under
