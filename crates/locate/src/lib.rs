@@ -80,6 +80,7 @@ use data::dataset::{Dataset, Session};
 use data::track::{track_path, SubjectTrack};
 use data::DataError;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Frames of an image-folder session measured in parallel at a time.
 const IMAGE_BATCH: usize = 16;
@@ -132,6 +133,17 @@ pub fn locate_session(
     options: &LocateOptions,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<SubjectTrack, DataError> {
+    locate_session_until(session, options, &AtomicBool::new(false), progress)
+}
+
+/// [`locate_session`] that gives up when `stop` is set (checked between batches of frames):
+/// the error is an I/O error of kind `Interrupted` naming the session.
+pub fn locate_session_until(
+    session: &Session,
+    options: &LocateOptions,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<SubjectTrack, DataError> {
     options.validate()?;
     let views = session.view_count();
     if views != session.rig.len() {
@@ -155,6 +167,12 @@ pub fn locate_session(
     let batch = if session.is_video() { 1 } else { IMAGE_BATCH };
     let mut measurements: Vec<Measurement> = Vec::with_capacity(frames.len());
     for chunk in frames.chunks(batch) {
+        if stop.load(Ordering::SeqCst) {
+            return Err(DataError::io(
+                std::path::Path::new(&session.name),
+                std::io::Error::new(std::io::ErrorKind::Interrupted, "stopped before the end"),
+            ));
+        }
         let results = chunk
             .par_iter()
             .map(|&t| {
@@ -260,14 +278,31 @@ pub fn locate_missing(
         .tracks
         .clone()
         .unwrap_or_else(|| root.join(data::project::TRACKS));
-    let mut located = Vec::new();
+    let mut tracks = Vec::new();
     for session in dataset.sessions.iter().filter(|s| s.track.is_none()) {
-        let track = locate_session(session, locate, &mut |done, total| {
+        tracks.push(locate_session(session, locate, &mut |done, total| {
             progress(&session.name, done, total)
-        })?;
-        std::fs::create_dir_all(&dir).map_err(|e| DataError::io(&dir, e))?;
-        track.write_csv(&track_path(&dir, &session.name))?;
-        located.push(session.name.clone());
+        })?);
     }
-    Ok(located)
+    if tracks.is_empty() {
+        return Ok(Vec::new());
+    }
+    let _lock = files::OutputLock::acquire(
+        &dir,
+        LOCATE,
+        files::Contended::Wait(&mut |busy| eprintln!("waiting: {busy}")),
+    )
+    .map_err(files::OutputError::from)?;
+    files::output::claim_folder(&dir, LOCATE)?;
+    let mut written = Vec::new();
+    for track in &tracks {
+        let path = track_path(&dir, &track.session);
+        track.write_csv(&path)?;
+        written.push(path.strip_prefix(&dir).unwrap_or(&path).to_path_buf());
+    }
+    files::output::record_files(&dir, LOCATE, &written)?;
+    Ok(tracks.into_iter().map(|t| t.session).collect())
 }
+
+/// The command whose marker a tracks folder carries.
+pub const LOCATE: &str = "locate";

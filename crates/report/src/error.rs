@@ -27,4 +27,10 @@ pub enum ReportError {
     /// Something the scoring or the report needs is not there.
     #[error("{0}")]
     Missing(String),
+    /// The output folder is not one the report may replace (checked before any work).
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
+    /// Stopped by the caller (Ctrl-C, SIGTERM) before the page was in place; nothing written.
+    #[error("interrupted")]
+    Interrupted,
 }

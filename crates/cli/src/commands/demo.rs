@@ -142,6 +142,7 @@ pub fn run(args: Args) -> Result<()> {
         predictions: None,
         frames: 3,
         video: false,
+        stop: Some(crate::interrupt::stop_flag()),
     })?;
     eprintln!("report: {}", summary.written.index.display());
     Ok(())

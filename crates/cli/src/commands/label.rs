@@ -39,11 +39,21 @@ pub struct Args {
     skeleton_3d: bool,
     /// Confidence drawn fully opaque; keypoints fade below it, to a quarter at half of it
     /// (default: each keypoint's median confidence over the session).
-    #[arg(long, value_name = "C")]
+    #[arg(long, value_name = "C", value_parser = parse_confidence)]
     confident: Option<f64>,
-    /// Frames narrower than this many pixels are enlarged by a whole factor (0: never).
-    #[arg(long, default_value_t = LabelStyle::default().min_width, value_name = "PX")]
+    /// Frames narrower than this many pixels are enlarged by a whole factor (0: never; at
+    /// most 4096).
+    #[arg(long, default_value_t = LabelStyle::default().min_width, value_name = "PX",
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(report::label::MAX_VIDEO_SIDE)))]
     min_width: u32,
+}
+
+/// A confidence: a number in (0, 1].
+fn parse_confidence(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(c) if c > 0.0 && c <= 1.0 => Ok(c),
+        _ => Err(format!("`{text}` is not a confidence in (0, 1]")),
+    }
 }
 
 /// Runs `bkind3d label`.

@@ -2,15 +2,18 @@
 //! session: the subject's 3D centre per frame from where the images move, triangulated across
 //! the views, with its confidence, written as `DIR/bkind3d-locate/<session>.csv` (or `--out`),
 //! and a picture of each track over the views. Datasets then place their reconstruction cube
-//! on the subject's motion.
+//! on the subject's motion. The tracks folder is written whole or not at all (staged, locked,
+//! marked as `locate`'s), and Ctrl-C or SIGTERM stops with status 130 leaving it as it was.
 
 use crate::args::DataArgs;
+use crate::interrupt::{self, Interrupted};
 use crate::progress;
 use anyhow::{Context, Result};
 use data::track::track_path;
 use data::{Dataset, OpenOptions};
-use locate::{draw_track, locate_session, LocateOptions};
+use locate::{draw_track, locate_session_until, LocateOptions};
 use std::path::PathBuf;
+use std::sync::atomic::Ordering;
 
 /// Arguments of `bkind3d locate`.
 #[derive(clap::Args)]
@@ -21,8 +24,8 @@ pub struct Args {
     /// Folder for the tracks (default: DATA/bkind3d-locate, where datasets look for them).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Measure every n-th frame and interpolate the rest (long recordings).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Measure every n-th frame and interpolate the rest (long recordings; 1 to 10000).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     frame_step: u64,
     /// Also draw each track over its views into `<out>/<session>.png`.
     #[arg(long)]
@@ -31,7 +34,8 @@ pub struct Args {
     data_args: DataArgs,
 }
 
-/// Runs `bkind3d locate`.
+/// Runs `bkind3d locate`. Every session is located into a staged copy of the tracks folder,
+/// swapped in only when all are done: a failure or a signal leaves the old tracks whole.
 pub fn run(args: Args) -> Result<()> {
     let options = args.data_args.apply(&OpenOptions::default());
     let dataset = Dataset::open_with(&args.data, &options)?;
@@ -39,29 +43,57 @@ pub fn run(args: Args) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| args.data.join(data::project::TRACKS));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let locate = LocateOptions {
         frame_step: args.frame_step as usize,
         ..LocateOptions::default()
     };
+    locate.validate()?;
+    let stop = interrupt::stop_flag();
+    let staged = files::StagedDir::new(&out, locate::LOCATE)?;
+    let mut notes = Vec::new();
     for session in &dataset.sessions {
         let mut bar = progress::callback("locating", "frames");
-        let track = locate_session(session, &locate, &mut bar)?;
-        let path = track_path(&out, &session.name);
+        let track = match locate_session_until(session, &locate, stop, &mut bar) {
+            Err(_) if stop.load(Ordering::SeqCst) => {
+                eprintln!(
+                    "interrupted: no tracks written ({} is as it was)",
+                    out.display()
+                );
+                return Err(Interrupted.into());
+            }
+            located => located.with_context(|| {
+                format!(
+                    "locating session {} of {} (no track was written)",
+                    session.name,
+                    args.data.display()
+                )
+            })?,
+        };
+        let path = track_path(staged.path(), &session.name);
         track.write_csv(&path)?;
-        eprintln!(
+        notes.push(format!(
             "{}: {} of {} frames measured, subject about {:.0} units, suggested cube side {:.0}; {}",
             session.name,
             track.measured,
             track.len(),
             track.size,
             track.suggested_side,
-            path.display()
-        );
+            track_path(&out, &session.name).display()
+        ));
         if args.pictures {
-            let picture = path.with_extension("png");
-            draw_track(session, &track, &picture)?;
+            draw_track(session, &track, &path.with_extension("png"))?;
         }
+    }
+    if stop.load(Ordering::SeqCst) {
+        eprintln!(
+            "interrupted: no tracks written ({} is as it was)",
+            out.display()
+        );
+        return Err(Interrupted.into());
+    }
+    staged.commit()?;
+    for note in notes {
+        eprintln!("{note}");
     }
     Ok(())
 }

@@ -1,10 +1,12 @@
 //! `bkind3d report`: the HTML page of a run with its PNGs (`report::write_run_report`): loss
 //! curves, keypoints and skeleton over every camera next to the true joints, 3D views, edge
-//! weights, per-joint errors and metrics; `--video` adds an mp4 of the overlays.
+//! weights, per-joint errors and metrics; `--video` adds an mp4 of the overlays. Ctrl-C or
+//! SIGTERM stops before the next frame with status 130, writing nothing (no ffmpeg is left).
 
 use crate::args::DataArgs;
+use crate::interrupt::{self, Interrupted};
 use anyhow::Result;
-use report::{write_run_report, RunReportOptions};
+use report::{write_run_report, ReportError, RunReportOptions};
 use run::RunConfig;
 use std::path::PathBuf;
 
@@ -25,9 +27,9 @@ pub struct Args {
     /// Predictions folder written by `bkind3d predict` (default: RUN/predictions).
     #[arg(long)]
     predictions: Option<PathBuf>,
-    /// Test frames overlaid on every camera.
-    #[arg(long, default_value_t = 3)]
-    frames: usize,
+    /// Test frames overlaid on every camera (0 to 100).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(0..=100))]
+    frames: u64,
     /// Also write overlay.mp4: every frame of the first test session (needs `ffmpeg`).
     #[arg(long)]
     video: bool,
@@ -36,15 +38,23 @@ pub struct Args {
 /// Runs `bkind3d report`.
 pub fn run(args: Args) -> Result<()> {
     let config = RunConfig::read(&args.run)?;
-    let summary = write_run_report(&RunReportOptions {
+    let summary = match write_run_report(&RunReportOptions {
         run: args.run,
         data: args.data,
         data_options: Some(args.data_args.apply(&config.data_options)),
         out: args.out,
         predictions: args.predictions,
-        frames: args.frames,
+        frames: args.frames as usize,
         video: args.video,
-    })?;
+        stop: Some(interrupt::stop_flag()),
+    }) {
+        Ok(summary) => summary,
+        Err(ReportError::Interrupted) => {
+            eprintln!("interrupted: no report written (an existing report is kept)");
+            return Err(Interrupted.into());
+        }
+        Err(error) => return Err(error.into()),
+    };
     for note in &summary.notes {
         eprintln!("note: {note}");
     }

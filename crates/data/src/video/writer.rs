@@ -5,6 +5,7 @@
 use crate::error::DataError;
 use image::RgbImage;
 use std::io::Write;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 
@@ -67,8 +68,21 @@ impl VideoWriter {
             (false, OddSize::FullChroma) => (size, "yuv444p"),
             (false, OddSize::PadWhite) => (size.map(|s| s.div_ceil(2) * 2), "yuv420p"),
         };
+        files::check_replaceable_file(path).map_err(|e| files::WriteError::new(path, e))?;
         let temporary = files::temporary_path(path);
-        let child = Command::new("ffmpeg")
+        let mut command = Command::new("ffmpeg");
+        // The encoder dies with the thread that started it, so that no ffmpeg outlives
+        // bkind3d (killed, or ended at once by a second Ctrl-C).
+        // SAFETY: prctl is async-signal-safe and changes only the child's own settings.
+        unsafe {
+            command.pre_exec(|| {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) == -1 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                Ok(())
+            });
+        }
+        let child = command
             .args([
                 "-hide_banner",
                 "-loglevel",
@@ -154,11 +168,40 @@ impl VideoWriter {
             image::imageops::replace(&mut canvas, frame, 0, 0);
             stdin.write_all(canvas.as_raw())
         };
-        written.map_err(|source| DataError::VideoIo {
-            path: self.path.clone(),
-            what: "ffmpeg stopped reading frames",
-            source,
-        })
+        written.map_err(|source| self.encoder_ended(source))
+    }
+
+    /// The error of ffmpeg refusing a frame: what ffmpeg said as it ended (its exit status
+    /// and error output), rather than the broken pipe it left.
+    fn encoder_ended(&mut self, source: std::io::Error) -> DataError {
+        let Some(mut child) = self.child.take() else {
+            return DataError::VideoIo {
+                path: self.path.clone(),
+                what: "ffmpeg stopped reading frames",
+                source,
+            };
+        };
+        drop(child.stdin.take());
+        let ended = child.wait_with_output();
+        let _ = std::fs::remove_file(&self.temporary);
+        match ended {
+            Ok(output) => DataError::Video {
+                path: self.path.clone(),
+                message: format!(
+                    "ffmpeg stopped reading frames ({}): {}",
+                    output.status,
+                    match String::from_utf8_lossy(&output.stderr).trim() {
+                        "" => "it printed nothing".to_string(),
+                        said => said.to_string(),
+                    }
+                ),
+            },
+            Err(_) => DataError::VideoIo {
+                path: self.path.clone(),
+                what: "ffmpeg stopped reading frames",
+                source,
+            },
+        }
     }
 
     /// Closes the input, waits for ffmpeg to finish the file and renames it into place.

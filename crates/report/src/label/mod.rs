@@ -17,8 +17,11 @@
 //! when complete: an error or an interrupt leaves no partial video, and videos of other
 //! sessions already in `OUT` are kept.
 //!
-//! Everything is checked before the first frame: every session asked for exists and has
-//! predictions, every camera exists, no video is shorter than its predictions.
+//! Everything is checked before the first frame, and before anything is written: every
+//! session asked for exists and has predictions, every camera exists, no video is shorter than
+//! its predictions or larger than an encoder takes, ffmpeg runs, and the output folder is one
+//! `label` made (its marker) or a new or empty one; it stays locked while the videos are
+//! written, so that two `label`s into one folder take turns.
 
 pub mod draw;
 pub mod turn;
@@ -41,6 +44,10 @@ use std::time::Duration;
 pub const SKELETON_3D: &str = "skeleton-3d";
 /// Default output folder inside a run folder.
 pub const DEFAULT_FOLDER: &str = "videos-labeled";
+/// The command whose marker a labelled-videos folder carries.
+pub const LABEL: &str = "label";
+/// The largest side of a labelled video, pixels (4K; H.264 level 5.2 and every browser play it).
+pub const MAX_VIDEO_SIDE: u32 = 4096;
 
 /// Why labelled videos could not be made. Each names the session, camera or file at fault.
 #[derive(Debug, thiserror::Error)]
@@ -122,6 +129,25 @@ pub enum LabelError {
     /// Stopped by the caller (Ctrl-C); the unfinished videos were removed.
     #[error("interrupted")]
     Interrupted,
+    /// `ffmpeg`, which encodes the videos, cannot be run (checked before anything is written).
+    #[error("labelled videos are encoded by ffmpeg, which cannot be run here: install it (e.g. `apt-get install ffmpeg`); nothing was written to {}", out.display())]
+    NoEncoder {
+        /// The output folder.
+        out: PathBuf,
+    },
+    /// A video would be larger than an encoder takes.
+    #[error("session {session:?}, camera {camera}: the labelled video would be {}x{} pixels, over the {MAX_VIDEO_SIDE}-pixel side an H.264 encoder takes (lower --min-width)", size[0], size[1])]
+    TooLarge {
+        /// The session.
+        session: String,
+        /// The camera.
+        camera: String,
+        /// The size asked for, `[width, height]` (saturated at `u32::MAX`).
+        size: [u32; 2],
+    },
+    /// The output folder is not one `label` may write into.
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
     /// A video could not be encoded, or the dataset could not be read.
     #[error(transparent)]
     Data(#[from] DataError),
@@ -213,6 +239,23 @@ struct Plan<'a> {
 /// The integer enlargement that brings `width` to at least `min_width`.
 fn enlargement(width: u32, min_width: u32) -> u32 {
     min_width.div_ceil(width.max(1)).max(1)
+}
+
+/// Checks that every camera's video, enlarged to `min_width`, fits an encoder.
+fn check_sizes(plan: &Plan, min_width: u32) -> Result<(), LabelError> {
+    for &view in &plan.views {
+        let camera = &plan.session.rig.cameras()[view];
+        let factor = enlargement(camera.size[0], min_width);
+        let size = camera.size.map(|s| s.saturating_mul(factor));
+        if size.iter().any(|&s| s > MAX_VIDEO_SIDE) {
+            return Err(LabelError::TooLarge {
+                session: plan.session.name.clone(),
+                camera: camera.name.clone(),
+                size,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Disc radius for a picture whose shorter side is `side` pixels.
@@ -384,6 +427,21 @@ pub fn write_labelled_videos(
         .iter()
         .map(|name| plan(dataset, name, options))
         .collect::<Result<Vec<_>, _>>()?;
+    for plan in &plans {
+        check_sizes(plan, options.style.min_width)?;
+    }
+    if !data::video::ffmpeg_available() {
+        return Err(LabelError::NoEncoder {
+            out: options.out.clone(),
+        });
+    }
+    let _lock = files::OutputLock::acquire(
+        &options.out,
+        LABEL,
+        files::Contended::Wait(&mut |busy| eprintln!("waiting: {busy}")),
+    )
+    .map_err(files::OutputError::from)?;
+    files::output::claim_folder(&options.out, LABEL)?;
     let total: usize = plans
         .iter()
         .map(|p| p.session.frame_count * (p.views.len() + usize::from(options.skeleton_3d)))

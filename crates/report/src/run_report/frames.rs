@@ -132,6 +132,7 @@ pub(super) fn make_video(
     predicted: &[Option<SessionKeypoints>],
     edges: &[([usize; 2], f64)],
     out: &Path,
+    stop: &dyn Fn() -> bool,
 ) -> Result<Option<PathBuf>, ReportError> {
     let Some(&index) = shown_sessions(dataset, predicted).first() else {
         return Ok(None);
@@ -143,6 +144,9 @@ pub(super) fn make_video(
     let session = &dataset.sessions[index];
     let mut writer: Option<VideoWriter> = None;
     for t in 0..session.frame_count {
+        if stop() {
+            return Err(ReportError::Interrupted);
+        }
         let strip = frame_strip(&frame_set(dataset, prediction, index, t)?, edges);
         let writer = match &mut writer {
             Some(writer) => writer,

@@ -14,6 +14,7 @@ use eval::{EvaluationOptions, PoseSequence};
 use predictions::{Manifest, SessionKeypoints};
 use run::{metrics, RunConfig, RunPaths, StepMetrics};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What to report and where.
 #[derive(Clone, Debug)]
@@ -32,6 +33,9 @@ pub struct RunReportOptions {
     pub frames: usize,
     /// Also encode every frame of the first shown session as `overlay.mp4`.
     pub video: bool,
+    /// When set (a signal handler's flag), the work stops at the next frame and nothing is
+    /// written ([`ReportError::Interrupted`]).
+    pub stop: Option<&'static AtomicBool>,
 }
 
 /// What was written, and the notes the page carries.
@@ -64,6 +68,7 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
     let paths = RunPaths::new(run);
     let config = RunConfig::read(run)?;
     let out = options.out.clone().unwrap_or_else(|| paths.report.clone());
+    files::output::check_replaceable(&out, crate::page::REPORT)?;
     let predictions = options
         .predictions
         .clone()
@@ -91,6 +96,9 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
             "dataset {} does not open ({e}): no overlays, no evaluation; pass --data DIR",
             data_root.display()
         )),
+    }
+    if stopped(options) {
+        return Err(ReportError::Interrupted);
     }
     let written = write_report(&out, &input)?;
     Ok(RunReportSummary {
@@ -136,9 +144,15 @@ fn add_predictions(
     }
     frames::add_frames(dataset, &predicted, options.frames, input);
     if options.video {
-        input.video = frames::make_video(dataset, &predicted, &input.edges, out)?;
+        let stop = || stopped(options);
+        input.video = frames::make_video(dataset, &predicted, &input.edges, out, &stop)?;
     }
     Ok(())
+}
+
+/// True once the caller asked to stop.
+fn stopped(options: &RunReportOptions) -> bool {
+    options.stop.is_some_and(|s| s.load(Ordering::SeqCst))
 }
 
 /// Adds one curve per loss term; returns the steps logged.
