@@ -83,18 +83,18 @@ pub struct DataArgs {
     /// Dataset layout: auto, synthetic, anipose, rat7m or h36m.
     #[arg(long)]
     pub layout: Option<Layout>,
-    /// Rat7M: keep every n-th mocap sample (the paper evaluates every 240th).
-    #[arg(long, value_name = "N")]
+    /// Rat7M: keep every n-th mocap sample (the paper evaluates every 240th; 1 to 100000).
+    #[arg(long, value_name = "N", value_parser = parse_step)]
     pub rat7m_frame_step: Option<usize>,
-    /// Human3.6M: keep every n-th frame of the test subjects (the paper: 16).
-    #[arg(long, value_name = "N")]
+    /// Human3.6M: keep every n-th frame of the test subjects (the paper: 16; 1 to 100000).
+    #[arg(long, value_name = "N", value_parser = parse_step)]
     pub h36m_test_frame_step: Option<usize>,
     /// Subjects of the test split for Rat7M / Human3.6M, comma-separated (default: the paper's).
     #[arg(long, value_delimiter = ',', value_name = "S,S")]
     pub test_subjects: Option<Vec<String>>,
     /// Side of the reconstruction cube, world units (over the project's, the subject tracks'
     /// and the cameras' estimate).
-    #[arg(long, value_name = "SIDE", value_parser = parse_positive)]
+    #[arg(long, value_name = "SIDE", value_parser = parse_side)]
     pub cube_side: Option<f64>,
     /// Centre of the reconstruction cube, world units (over the project's, the subject
     /// tracks' and the cameras' estimate).
@@ -102,12 +102,16 @@ pub struct DataArgs {
     pub cube_centre: Option<[f64; 3]>,
     /// Side of the subject-centred cube, world units (model.cube = "subject"; default: the
     /// subject tracks' suggestion).
-    #[arg(long, value_name = "SIDE", value_parser = parse_positive)]
+    #[arg(long, value_name = "SIDE", value_parser = parse_side)]
     pub subject_side: Option<f64>,
     /// Folder of the subject tracks `bkind3d locate` wrote (default: DATA/bkind3d-locate).
     #[arg(long, value_name = "DIR")]
     pub tracks: Option<PathBuf>,
 }
+
+/// The largest length an option takes, world units: 10 km in millimetres (a side or a
+/// coordinate beyond it is a unit or typing mistake, and overflows the volume's arithmetic).
+pub const MAX_LENGTH: f64 = 1e7;
 
 /// Parses a positive finite number.
 fn parse_positive(text: &str) -> Result<f64, String> {
@@ -117,7 +121,28 @@ fn parse_positive(text: &str) -> Result<f64, String> {
     }
 }
 
-/// Parses `X,Y,Z` (three finite numbers).
+/// Parses a cube's side: a positive number of world units up to [`MAX_LENGTH`].
+fn parse_side(text: &str) -> Result<f64, String> {
+    let side = parse_positive(text)?;
+    if side > MAX_LENGTH {
+        return Err(format!(
+            "`{text}` is out of range: a side is a positive length up to {MAX_LENGTH:e} world units"
+        ));
+    }
+    Ok(side)
+}
+
+/// Parses a frame step: a whole number from 1 to 100000.
+fn parse_step(text: &str) -> Result<usize, String> {
+    match parse_count(text)? {
+        n @ 1..=100_000 => Ok(n),
+        n => Err(format!(
+            "`{n}` is out of range: a frame step is from 1 to 100000"
+        )),
+    }
+}
+
+/// Parses `X,Y,Z` (three finite numbers, each within [`MAX_LENGTH`] of the origin).
 fn parse_point(text: &str) -> Result<[f64; 3], String> {
     let values: Vec<f64> = text
         .split(',')
@@ -125,9 +150,11 @@ fn parse_point(text: &str) -> Result<[f64; 3], String> {
         .collect::<Result<_, _>>()
         .map_err(|_| format!("`{text}` is not X,Y,Z (three numbers separated by commas)"))?;
     match values[..] {
-        [x, y, z] if values.iter().all(|v| v.is_finite()) => Ok([x, y, z]),
+        [x, y, z] if values.iter().all(|v| v.is_finite() && v.abs() <= MAX_LENGTH) => {
+            Ok([x, y, z])
+        }
         _ => Err(format!(
-            "`{text}` is not X,Y,Z (three finite numbers separated by commas)"
+            "`{text}` is not X,Y,Z (three finite numbers from -{MAX_LENGTH:e} to {MAX_LENGTH:e}, separated by commas)"
         )),
     }
 }
@@ -208,11 +235,14 @@ mod tests {
             assert!(parse_point(bad).unwrap_err().contains("X,Y,Z"), "{bad}");
         }
         assert_eq!(parse_positive("750").unwrap(), 750.0);
-        for bad in ["0", "-1", "inf", "big"] {
-            assert!(
-                parse_positive(bad).unwrap_err().contains("positive"),
-                "{bad}"
-            );
+        for bad in ["0", "-1", "inf", "big", "1e30", "1e308"] {
+            assert!(parse_side(bad).unwrap_err().contains("positive"), "{bad}");
+        }
+        assert!(parse_side("1e30").unwrap_err().contains("out of range"));
+        assert!(parse_point("1e30,0,0").is_err());
+        assert_eq!(parse_step("240").unwrap(), 240);
+        for bad in ["0", "1000001", "-3"] {
+            assert!(parse_step(bad).is_err(), "{bad}");
         }
     }
 

@@ -8,12 +8,54 @@ use crate::error::ReportError;
 use data::Dataset;
 use eval::{evaluate_with_validation, Evaluation, EvaluationOptions, PoseSequence, SessionPoses};
 
+/// Checks that `dataset` can be scored ([`score_dataset`]): a split naming train and test
+/// sessions, each in the dataset with its ground truth. What `evaluate --run` checks before it
+/// predicts anything.
+pub fn check_scorable(dataset: &Dataset) -> Result<(), ReportError> {
+    let root = dataset.root.display();
+    let Some(split) = &dataset.split else {
+        return Err(ReportError::Missing(format!(
+            "{root}: no train/test split to evaluate with (split.toml)"
+        )));
+    };
+    for (part, names) in [("train", &split.train), ("test", &split.test)] {
+        if names.is_empty() {
+            return Err(ReportError::Missing(format!(
+                "{root}: {} names no {part} session",
+                data::project::SPLIT
+            )));
+        }
+    }
+    for name in split
+        .train
+        .iter()
+        .chain(&split.validation)
+        .chain(&split.test)
+    {
+        match dataset.session(name) {
+            None => {
+                return Err(ReportError::Missing(format!(
+                    "{root}: the split names session {name}, which it does not have"
+                )))
+            }
+            Some(session) if session.ground_truth.is_none() => {
+                return Err(ReportError::Missing(format!(
+                    "{root}: session {name} has no ground truth"
+                )))
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
 /// Scores `predictions` (by session name) against the ground truth of `dataset`'s split.
 pub fn score_dataset(
     dataset: &Dataset,
     predictions: &[(String, PoseSequence)],
     options: &EvaluationOptions,
 ) -> Result<Evaluation, ReportError> {
+    check_scorable(dataset)?;
     let root = dataset.root.display().to_string();
     let Some(split) = &dataset.split else {
         return Err(ReportError::Missing(format!(

@@ -7,8 +7,10 @@ use crate::progress;
 use anyhow::{bail, Context, Result};
 use eval::input::{read_prediction, read_truth};
 use eval::{evaluate_with_validation, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
-use model::{predict_run, PredictRun};
-use run::RunConfig;
+use model::predict::dataset::{predict_run_as, Outputs};
+use model::PredictRun;
+use predictions::{Format, Manifest};
+use run::{RunConfig, RunPaths};
 use std::path::PathBuf;
 
 /// Which regressor maps the predicted keypoints to the ground-truth joints.
@@ -117,17 +119,29 @@ pub fn run(args: Args) -> Result<()> {
     let evaluation = match (&args.run, &args.data, &args.split) {
         (Some(run), Some(data), _) => {
             let config = RunConfig::read(run)?;
+            let data_options = args.data_args.apply(&config.data_options);
+            // Everything scoring needs is checked before the predictions folder is touched.
+            let dataset = config.dataset(Some(data), Some(&data_options)).open()?;
+            report::score::check_scorable(&dataset)?;
             let request = PredictRun {
                 run: run.clone(),
                 data: Some(data.clone()),
-                data_options: Some(args.data_args.apply(&config.data_options)),
+                data_options: Some(data_options),
                 cameras: None,
                 out: None,
                 batch_size: model::predict::dataset::BATCH,
                 stop: Some(crate::interrupt::stop_flag()),
             };
-            let predicted = predict_run(
+            // The formats an earlier predict chose are written again (its NWB and
+            // DeepLabCut-3D files are not dropped).
+            let outputs = Outputs {
+                formats: Manifest::read(&RunPaths::new(run).predictions)
+                    .map(|m| m.formats)
+                    .unwrap_or_else(|_| Format::DEFAULT.to_vec()),
+            };
+            let predicted = predict_run_as(
                 &request,
+                &outputs,
                 args.device.resolve()?,
                 &mut progress::announce_prediction,
                 &mut progress::callback("predicting", "frame sets"),

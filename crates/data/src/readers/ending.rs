@@ -201,6 +201,8 @@ fn load_tracks(
             continue;
         }
         let track = crate::track::SubjectTrack::read_csv(&path)?;
+        crate::track::check_track(&track, &session.rig)
+            .map_err(|problem| DataError::layout(&path, problem))?;
         if track.len() != session.frame_count {
             return Err(DataError::layout(
                 &path,

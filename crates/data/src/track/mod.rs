@@ -171,6 +171,88 @@ impl SubjectTrack {
     }
 }
 
+/// How far (in rig spans: the largest distance between two cameras) a track's centre may be
+/// from the cameras' centroid before it is taken for a track of another rig or unit.
+pub const PLAUSIBLE_SPANS: f64 = 10.0;
+
+/// Checks that a track read from a file can place cubes for `rig`: frames numbered 0, 1, 2 ...
+/// (one row per frame of the session), finite centres and sizes, confidences in [0, 1], and
+/// every centre and the suggested side within [`PLAUSIBLE_SPANS`] rig spans of the cameras.
+/// The message says which frame or value is wrong, and by how much.
+pub fn check_track(track: &SubjectTrack, rig: &geometry::Rig) -> Result<(), String> {
+    if let Some((row, &frame)) = track.frames.iter().enumerate().find(|(i, f)| *i != **f) {
+        return Err(format!(
+            "row {} is frame {frame}: a track has one row per frame of its session, numbered \
+             from 0 (run `bkind3d locate` again)",
+            row + 1
+        ));
+    }
+    for (name, value) in [
+        ("size", track.size),
+        ("suggested_side", track.suggested_side),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(format!(
+                "# {name} = {value}: must be a finite length of 0 or more"
+            ));
+        }
+    }
+    if let Some((t, c)) = track
+        .confidence
+        .iter()
+        .enumerate()
+        .find(|(_, c)| !(0.0..=1.0).contains(*c))
+    {
+        return Err(format!("frame {t}: confidence {c} is not in [0, 1]"));
+    }
+    let centres: Vec<geometry::nalgebra::Point3<f64>> =
+        rig.cameras().iter().map(|c| c.centre()).collect();
+    if centres.is_empty() {
+        return Ok(());
+    }
+    let centroid = centres
+        .iter()
+        .fold(geometry::nalgebra::Vector3::zeros(), |s, p| s + p.coords)
+        / centres.len() as f64;
+    let span = centres
+        .iter()
+        .flat_map(|a| centres.iter().map(move |b| (a - b).norm()))
+        .fold(0.0, f64::max)
+        .max(
+            centres
+                .iter()
+                .map(|p| (p.coords - centroid).norm())
+                .fold(0.0, f64::max),
+        );
+    if span <= 0.0 {
+        return Ok(());
+    }
+    let limit = PLAUSIBLE_SPANS * span;
+    for (t, c) in track.centres.iter().enumerate() {
+        if c.iter().any(|v| !v.is_finite()) {
+            return Err(format!("frame {t}: the centre {c:?} is not a finite point"));
+        }
+        let distance = (geometry::nalgebra::Vector3::from(*c) - centroid).norm();
+        if distance > limit {
+            return Err(format!(
+                "frame {t}: the centre {c:?} is {distance:.4e} world units from the cameras' \
+                 centroid, {:.0} times the rig's span of {span:.4e} (over the {PLAUSIBLE_SPANS} \
+                 accepted): a track of another rig, or in another unit?",
+                distance / span
+            ));
+        }
+    }
+    if track.suggested_side > limit {
+        return Err(format!(
+            "# suggested_side = {:.4e}: {:.0} times the rig's span of {span:.4e} (over the \
+             {PLAUSIBLE_SPANS} accepted): a track of another rig, or in another unit?",
+            track.suggested_side,
+            track.suggested_side / span
+        ));
+    }
+    Ok(())
+}
+
 /// The session-level values of a track file, as they are read.
 #[derive(Default)]
 struct Meta {
