@@ -100,6 +100,32 @@ impl Ctx<'_> {
         copy
     }
 
+    /// Runs the binary on the case's inputs before the case (it must succeed).
+    fn ok(&self, arguments: &[&str]) {
+        let output = Command::new(BIN)
+            .args(arguments)
+            .current_dir(&self.dir)
+            .env("BKIND3D_FRAME_STORE", &self.shared.frames)
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{arguments:?}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+
+    /// A copy of the run whose `config.toml` names the dataset copy `ds` (made too).
+    fn run_on_copy(&self) -> (PathBuf, PathBuf) {
+        let ds = self.dataset();
+        let run = self.run();
+        let from = format!("data = {:?}", s(&self.shared.dataset));
+        edit_file(&run.join("config.toml"), |t| {
+            edit(&t, &from, &format!("data = {:?}", s(&ds)))
+        });
+        (ds, run)
+    }
+
     fn geometry_fixture(&self, name: &str) -> String {
         Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../geometry/tests/fixtures")
@@ -176,6 +202,9 @@ fn hash_tree(dir: &Path) -> BTreeMap<PathBuf, u64> {
                 continue;
             } else if kind.is_symlink() {
                 std::fs::read_link(&path).unwrap().hash(&mut hasher);
+            } else if !kind.is_file() {
+                // A FIFO or a device: its kind is what must survive (reading one would block).
+                format!("{kind:?}").hash(&mut hasher);
             } else {
                 std::fs::read(&path).unwrap_or_default().hash(&mut hasher);
             }
@@ -359,6 +388,29 @@ fn frame(ds: &Path, session: &str, camera: &str, index: usize) -> PathBuf {
 
 fn s(path: &Path) -> String {
     path.display().to_string()
+}
+
+/// A named pipe at `path`.
+fn mkfifo(path: &Path) {
+    let name = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
+    // SAFETY: mkfifo reads only the NUL-terminated name.
+    assert_eq!(unsafe { libc::mkfifo(name.as_ptr(), 0o600) }, 0);
+}
+
+/// Writes a subject track of session `s01-d1` (24 frames) into `ds/bkind3d-locate`, row `t`
+/// at frame `first + t` and centre `centre(t)`.
+fn write_track(ds: &Path, first: usize, centre: impl Fn(usize) -> String) {
+    let mut text = String::from(
+        "# bkind3d subject track\n# session = s01-d1\n# size = 60\n# suggested_side = 150\n\
+         # extent_min = -10 -10 20\n# extent_max = 10 10 40\n# measured = 24\n\
+         # processed = 24\n# frame_step = 1\nframe,x,y,z,confidence\n",
+    );
+    for t in 0..24 {
+        text.push_str(&format!("{},{},0.9\n", first + t, centre(t)));
+    }
+    let dir = ds.join("bkind3d-locate");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("s01-d1.csv"), text).unwrap();
 }
 
 /// The table.
@@ -1007,7 +1059,7 @@ fn cases() -> Vec<Case> {
         ),
         case(
             "synth: the output is a file",
-            &["out.txt", "is a file"],
+            &["out.txt", "is a regular file"],
             |c| {
                 let path = c.write("out.txt", "keep me");
                 args(&[
@@ -1378,6 +1430,438 @@ fn cases() -> Vec<Case> {
         case("report: missing run", &["nowhere"], |c| {
             args(&["report", "--run", &c.at("nowhere")])
         }),
+        // --- outputs that are not the command's own: refused, left byte for byte ---
+        case(
+            "predict: --out the dataset",
+            &[
+                "ds",
+                "output of `bkind3d synth`",
+                "not of `bkind3d predict`",
+            ],
+            |c| {
+                let ds = c.dataset();
+                let run = s(&c.shared.run);
+                args(&[
+                    "predict",
+                    "--run",
+                    &run,
+                    "--out",
+                    &s(&ds),
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "predict: --out the run folder itself",
+            &["run", "output of `bkind3d train`"],
+            |c| {
+                let run = s(&c.run());
+                args(&["predict", "--run", &run, "--out", &run, "--device", "cpu"])
+            },
+        ),
+        case(
+            "predict: --out a user's file",
+            &["notes.txt", "is a regular file, not a folder"],
+            |c| {
+                let notes = c.write("notes.txt", "the user's notes");
+                let run = s(&c.shared.run);
+                args(&["predict", "--run", &run, "--out", &notes, "--device", "cpu"])
+            },
+        ),
+        case(
+            "predict: --out a symbolic link",
+            &["link", "is a symbolic link"],
+            |c| {
+                let target = c.write("elsewhere/keep.txt", "keep");
+                let link = c.dir.join("link");
+                std::os::unix::fs::symlink(Path::new(&target).parent().unwrap(), &link).unwrap();
+                let run = s(&c.shared.run);
+                args(&[
+                    "predict",
+                    "--run",
+                    &run,
+                    "--out",
+                    &s(&link),
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "predict: --out a named pipe",
+            &["pipe", "named pipe"],
+            |c| {
+                let pipe = c.dir.join("pipe");
+                mkfifo(&pipe);
+                let run = s(&c.shared.run);
+                args(&[
+                    "predict",
+                    "--run",
+                    &run,
+                    "--out",
+                    &s(&pipe),
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "predict: --out a device node",
+            &["/dev/null", "device node"],
+            |c| {
+                let run = s(&c.shared.run);
+                args(&[
+                    "predict",
+                    "--run",
+                    &run,
+                    "--out",
+                    "/dev/null",
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "predict: a user's file inside RUN/predictions",
+            &["predictions", "mine.txt", "did not write"],
+            |c| {
+                let run = c.run();
+                std::fs::write(run.join("predictions/mine.txt"), "the user's").unwrap();
+                args(&["predict", "--run", &s(&run), "--device", "cpu"])
+            },
+        ),
+        case(
+            "predict: --subject-side 1e308",
+            &["--subject-side", "out of range"],
+            |c| {
+                let run = s(&c.run());
+                args(&["predict", "--run", &run, "--subject-side", "1e308"])
+            },
+        ),
+        case(
+            "report: --out a folder with an index.html beside the user's files",
+            &["site", "folder of other files"],
+            |c| {
+                c.write("site/index.html", "<p>the user's page</p>");
+                c.write("site/notes.txt", "the user's");
+                args(&["report", "--run", &s(&c.run()), "--out", &c.at("site")])
+            },
+        ),
+        case(
+            "report: a user's file inside RUN/report",
+            &["report", "notes.txt", "did not write"],
+            |c| {
+                let run = c.run();
+                c.ok(&["report", "--run", &s(&run)]);
+                std::fs::write(run.join("report/notes.txt"), "the user's").unwrap();
+                args(&["report", "--run", &s(&run)])
+            },
+        ),
+        case("report: --frames 1000000", &["--frames", "0..=100"], |c| {
+            args(&["report", "--run", &s(&c.run()), "--frames", "1000000"])
+        }),
+        case(
+            "evaluate --run: a dataset without ground truth",
+            &["ds", "no ground truth"],
+            |c| {
+                let (ds, run) = c.run_on_copy();
+                c.ok(&[
+                    "predict",
+                    "--run",
+                    &s(&run),
+                    "--format",
+                    "npz,nwb,dlc3d",
+                    "--device",
+                    "cpu",
+                ]);
+                std::fs::remove_dir_all(ds.join("ground-truth")).unwrap();
+                args(&[
+                    "evaluate",
+                    "--run",
+                    &s(&run),
+                    "--data",
+                    &s(&ds),
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case("evaluate --run: no split", &["ds", "split"], |c| {
+            let (ds, run) = c.run_on_copy();
+            std::fs::remove_file(ds.join("split.toml")).unwrap();
+            args(&[
+                "evaluate",
+                "--run",
+                &s(&run),
+                "--data",
+                &s(&ds),
+                "--device",
+                "cpu",
+            ])
+        }),
+        case(
+            "evaluate --run: a split without test sessions",
+            &["ds", "names no test session"],
+            |c| {
+                let (ds, run) = c.run_on_copy();
+                edit_file(&ds.join("split.toml"), |t| {
+                    edit(&t, "test = [\"s02-d1\"]", "test = []")
+                });
+                args(&[
+                    "evaluate",
+                    "--run",
+                    &s(&run),
+                    "--data",
+                    &s(&ds),
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "train: --out the dataset",
+            &["ds", "output of `bkind3d synth`"],
+            |c| {
+                let ds = s(&c.dataset());
+                args(&[
+                    "train", "--data", &ds, "--preset", "smoke", "--steps", "2", "--out", &ds,
+                    "--device", "cpu",
+                ])
+            },
+        ),
+        case(
+            "train: --out a folder of the user's files",
+            &["mine", "folder of other files"],
+            |c| {
+                c.write("mine/thesis.tex", "the user's");
+                args(&[
+                    "train",
+                    "--data",
+                    &s(&c.shared.dataset),
+                    "--preset",
+                    "smoke",
+                    "--steps",
+                    "2",
+                    "--out",
+                    &c.at("mine"),
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "train: --subject-side 1e30",
+            &["--subject-side", "1e30", "out of range"],
+            |c| {
+                args(&[
+                    "train",
+                    "--data",
+                    &s(&c.shared.dataset),
+                    "--preset",
+                    "smoke",
+                    "--out",
+                    &c.at("new-run"),
+                    "--subject-side",
+                    "1e30",
+                ])
+            },
+        ),
+        case(
+            "train: --cube-side 1e30",
+            &["--cube-side", "1e30", "out of range"],
+            |c| {
+                args(&[
+                    "train",
+                    "--data",
+                    &s(&c.shared.dataset),
+                    "--preset",
+                    "smoke",
+                    "--out",
+                    &c.at("new-run"),
+                    "--cube-side",
+                    "1e30",
+                ])
+            },
+        ),
+        case(
+            "train: --cube-centre 1e30,0,0",
+            &["--cube-centre", "1e30,0,0"],
+            |c| {
+                args(&[
+                    "train",
+                    "--data",
+                    &s(&c.shared.dataset),
+                    "--preset",
+                    "smoke",
+                    "--out",
+                    &c.at("new-run"),
+                    "--cube-centre",
+                    "1e30,0,0",
+                ])
+            },
+        ),
+        case(
+            "train: --rat7m-frame-step 0",
+            &["--rat7m-frame-step", "out of range"],
+            |c| {
+                args(&[
+                    "train",
+                    "--data",
+                    &s(&c.shared.dataset),
+                    "--out",
+                    &c.at("new-run"),
+                    "--rat7m-frame-step",
+                    "0",
+                ])
+            },
+        ),
+        case(
+            "train: a track numbered from frame 100",
+            &["s01-d1.csv", "row 1 is frame 100", "numbered from 0"],
+            train_on(|ds| write_track(ds, 100, |_| "0,0,30".into())),
+        ),
+        case(
+            "data info: a track numbered from frame 100",
+            &["s01-d1.csv", "row 1 is frame 100"],
+            data_info(|ds| write_track(ds, 100, |_| "0,0,30".into())),
+        ),
+        case(
+            "train: a track 100 m below the floor",
+            &["s01-d1.csv", "frame 0", "times the rig's span"],
+            train_on(|ds| write_track(ds, 0, |_| "0,0,-100000".into())),
+        ),
+        case(
+            "data info: a track 100 m below the floor",
+            &["s01-d1.csv", "times the rig's span"],
+            data_info(|ds| write_track(ds, 0, |_| "0,0,-100000".into())),
+        ),
+        case(
+            "train: a NaN track centre",
+            &["s01-d1.csv", "frame 5", "not a finite point"],
+            train_on(|ds| {
+                write_track(ds, 0, |t| if t == 5 { "NaN,0,30" } else { "0,0,30" }.into())
+            }),
+        ),
+        case(
+            "train --resume: the tracks changed since the run started",
+            &["run", "tracks changed", "s01-d1.csv is new"],
+            |c| {
+                let (ds, run) = c.run_on_copy();
+                write_track(&ds, 0, |_| "0,0,30".into());
+                args(&[
+                    "train",
+                    "--resume",
+                    &s(&run),
+                    "--steps",
+                    "4",
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "label: --min-width 2147483648 (once a capacity overflow)",
+            &["--min-width", "0..=4096"],
+            |c| args(&["label", "--run", &s(&c.run()), "--min-width", "2147483648"]),
+        ),
+        case(
+            "label: --min-width 70000 (once 14.7 GB a frame)",
+            &["--min-width", "0..=4096"],
+            |c| args(&["label", "--run", &s(&c.run()), "--min-width", "70000"]),
+        ),
+        case("label: --confident 2", &["--confident", "(0, 1]"], |c| {
+            args(&["label", "--run", &s(&c.run()), "--confident", "2"])
+        }),
+        case(
+            "label: --out a user's file",
+            &["clip.mp4", "is a regular file, not a folder"],
+            |c| {
+                let clip = c.write("clip.mp4", "the user's video");
+                args(&["label", "--run", &s(&c.run()), "--out", &clip])
+            },
+        ),
+        case(
+            "locate: a dataset where nothing moves",
+            &["s01-d1", "no moving subject", "no track was written"],
+            |c| args(&["locate", "--data", &s(&c.dataset())]),
+        ),
+        case(
+            "locate: --out a user's file",
+            &["tracks.csv", "is a regular file, not a folder"],
+            |c| {
+                let out = c.write("tracks.csv", "the user's");
+                args(&["locate", "--data", &s(&c.dataset()), "--out", &out])
+            },
+        ),
+        case(
+            "locate: the tracks folder holds the user's files",
+            &["bkind3d-locate", "folder of other files"],
+            |c| {
+                let ds = c.dataset();
+                c.write("ds/bkind3d-locate/notes.txt", "the user's");
+                args(&["locate", "--data", &s(&ds)])
+            },
+        ),
+        case(
+            "locate: --frame-step 0",
+            &["--frame-step", "1..=10000"],
+            |c| {
+                args(&[
+                    "locate",
+                    "--data",
+                    &s(&c.shared.dataset),
+                    "--frame-step",
+                    "0",
+                ])
+            },
+        ),
+        case(
+            "synth --force: a folder of the user's files",
+            &["mine", "folder of other files"],
+            |c| {
+                c.write("mine/thesis.tex", "the user's");
+                args(&[
+                    "synth",
+                    "--frames",
+                    "2",
+                    "--size",
+                    "16x16",
+                    "--force",
+                    "--out",
+                    &c.at("mine"),
+                ])
+            },
+        ),
+        case(
+            "synth --force: a dataset holding the subject tracks",
+            &["ds", "did not write", "bkind3d-locate/s01-d1.csv"],
+            |c| {
+                let ds = c.dataset();
+                write_track(&ds, 0, |_| "0,0,30".into());
+                args(&[
+                    "synth",
+                    "--frames",
+                    "2",
+                    "--size",
+                    "16x16",
+                    "--force",
+                    "--out",
+                    &s(&ds),
+                ])
+            },
+        ),
+        case(
+            "calib convert: the output is a symbolic link",
+            &["converted.toml", "symbolic link"],
+            |c| {
+                let input = c.write("rig/calibration.toml", CALIBRATION);
+                let mine = c.write("mine.toml", "the user's");
+                let link = c.dir.join("converted.toml");
+                std::os::unix::fs::symlink(&mine, &link).unwrap();
+                args(&["calib", "convert", &input, &s(&link)])
+            },
+        ),
     ]
 }
 

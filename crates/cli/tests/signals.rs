@@ -1,5 +1,6 @@
 //! Signals during the long commands, sent to the real binary once it is at work: a single
-//! SIGINT, a double SIGINT (0.1 s apart) and a SIGTERM during `train`, `synth` and `predict`.
+//! SIGINT, a double SIGINT (0.1 s apart) and a SIGTERM during `train`, `synth`, `predict`,
+//! `locate` and `report --video` (whose ffmpeg must not outlive it).
 //! Each must leave either the complete output or none under the final name (never a
 //! half-written file; an existing output untouched), end with the stated status (130, never a
 //! crash), and leave a run that resumes and finishes.
@@ -238,7 +239,10 @@ fn temporaries(dir: &Path) -> Vec<PathBuf> {
     for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
         let path = entry.path();
         let name = entry.file_name().to_string_lossy().into_owned();
-        if name.contains(".bkind3d-tmp") || name.contains(".bkind3d-old") {
+        if name.contains(".bkind3d-unfinished")
+            || name.contains(".bkind3d-previous")
+            || name.contains(".bkind3d-lock")
+        {
             found.push(path.clone());
         }
         if path.is_dir() {
@@ -492,4 +496,127 @@ fn a_double_ctrl_c_during_predict_keeps_the_old_predictions_whole() {
 #[test]
 fn sigterm_during_predict_keeps_the_old_predictions_whole() {
     predict_interrupted(Signal::Term);
+}
+
+/// The processes (other than this test) whose command line contains `needle`.
+fn processes_with(needle: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else {
+            continue;
+        };
+        let cmdline = String::from_utf8_lossy(&cmdline).replace('\0', " ");
+        if cmdline.contains(needle) && !cmdline.contains("signals-") {
+            found.push(cmdline);
+        }
+    }
+    found
+}
+
+/// `locate` over a dataset's existing tracks, interrupted at work: status 130, the old tracks
+/// byte for byte, and what is left (after a double Ctrl-C: the staging folder only) cleared
+/// by the next run.
+fn locate_interrupted(signal: Signal) {
+    let shared = shared();
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("long");
+    copy_dir(&shared.long, &data);
+    let tracks = data.join("bkind3d-locate");
+    std::fs::create_dir_all(&tracks).unwrap();
+    std::fs::write(tracks.join("old.csv"), "an old track").unwrap();
+    std::fs::write(
+        tracks.join(".bkind3d-output"),
+        "command = locate\nfile = old.csv\n",
+    )
+    .unwrap();
+    let before = hash_tree(&tracks);
+    let log = dir.path().join("locate.log");
+    let mut child = shared.spawn(&strings(&["locate", "--data", &s(&data)]), &log);
+    wait_until_working(&mut child, &log, || {
+        temporaries(&data)
+            .iter()
+            .any(|p| p.to_string_lossy().contains("unfinished"))
+    });
+    std::thread::sleep(Duration::from_millis(300));
+    let status = interrupt(&mut child, signal);
+    assert_no_crash(status, &log);
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(status.code(), Some(130), "{signal:?}: {status}: {text}");
+    assert_eq!(hash_tree(&tracks), before, "the old tracks changed");
+    if !matches!(signal, Signal::DoubleInt) {
+        assert!(text.contains("no tracks written"), "{text}");
+        assert!(temporaries(&data).is_empty(), "{:?}", temporaries(&data));
+    }
+}
+
+#[test]
+fn ctrl_c_during_locate_keeps_the_old_tracks_whole() {
+    locate_interrupted(Signal::Int);
+}
+
+#[test]
+fn a_double_ctrl_c_during_locate_keeps_the_old_tracks_whole() {
+    locate_interrupted(Signal::DoubleInt);
+}
+
+#[test]
+fn sigterm_during_locate_keeps_the_old_tracks_whole() {
+    locate_interrupted(Signal::Term);
+}
+
+/// `report --video` interrupted while ffmpeg encodes: status 130, no report, and no ffmpeg
+/// left writing after bkind3d ended (it once went on writing a temporary).
+fn report_interrupted(signal: Signal) {
+    if !Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+    {
+        eprintln!("skipped: no ffmpeg");
+        return;
+    }
+    let shared = shared();
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    copy_dir(&shared.run, &run);
+    let log = dir.path().join("report.log");
+    let arguments = strings(&[
+        "report",
+        "--run",
+        &s(&run),
+        "--data",
+        &s(&shared.long),
+        "--video",
+        "--frames",
+        "0",
+    ]);
+    let mut child = shared.spawn(&arguments, &log);
+    let encoding = || !processes_with(&format!("{}/.report.overlay", s(&run))).is_empty();
+    wait_until_working(&mut child, &log, encoding);
+    let status = interrupt(&mut child, signal);
+    assert_no_crash(status, &log);
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(status.code(), Some(130), "{signal:?}: {status}: {text}");
+    assert!(!run.join("report").exists(), "a report was written: {text}");
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(!encoding(), "an ffmpeg outlived bkind3d");
+    if !matches!(signal, Signal::DoubleInt) {
+        assert!(text.contains("no report written"), "{text}");
+        assert!(temporaries(&run).is_empty(), "{:?}", temporaries(&run));
+    }
+}
+
+#[test]
+fn ctrl_c_during_report_video_leaves_no_report_and_no_ffmpeg() {
+    report_interrupted(Signal::Int);
+}
+
+#[test]
+fn a_double_ctrl_c_during_report_video_leaves_no_ffmpeg() {
+    report_interrupted(Signal::DoubleInt);
+}
+
+#[test]
+fn sigterm_during_report_video_leaves_no_report_and_no_ffmpeg() {
+    report_interrupted(Signal::Term);
 }
