@@ -375,6 +375,10 @@ fn train_and_evaluate(
     let dir = plan.out.join(run.relative_dir());
     std::fs::create_dir_all(&dir)
         .map_err(|e| ExperimentError::from(files::WriteError::new(&dir, e)))?;
+    // The run folder holds the runner's record and log beside the run: marked as a run of
+    // `train` while still empty, so that `train --out` takes it (a folder it cannot take is
+    // refused by `train` itself, with the reason).
+    let _ = files::output::claim_folder(&dir, "train");
     files::remove_stale(&dir).map_err(ExperimentError::from)?;
     let data = &plan
         .dataset(&run.dataset)
