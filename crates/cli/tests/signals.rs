@@ -591,7 +591,9 @@ fn report_interrupted(signal: Signal) {
         "0",
     ]);
     let mut child = shared.spawn(&arguments, &log);
-    let encoding = || !processes_with(&format!("{}/.report.overlay", s(&run))).is_empty();
+    // The encoder writes a temporary named after the report and this bkind3d's process.
+    let temporary = format!("report.overlay.mp4.{}.", child.id());
+    let encoding = || !processes_with(&temporary).is_empty();
     wait_until_working(&mut child, &log, encoding);
     let status = interrupt(&mut child, signal);
     assert_no_crash(status, &log);
