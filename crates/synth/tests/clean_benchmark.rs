@@ -2,7 +2,8 @@
 //! seed writes the same bytes (ground truth, frames, calibration, config) as that generator
 //! did. The digests were recorded from it; the README, the split and the skeleton file, which
 //! describe the newer options, the validation sessions and the newer behaviour channels, are
-//! left out.
+//! left out, and so is the output marker (`.bkind3d-output`, the list of the files `synth`
+//! wrote, which the output rule added after the digests were recorded).
 
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -18,7 +19,14 @@ fn digest_of(root: &Path) -> String {
                 stack.push(path);
             } else {
                 let name = path.strip_prefix(root).unwrap().display().to_string();
-                if !["README.md", "split.toml", "skeleton.toml"].contains(&name.as_str()) {
+                if ![
+                    "README.md",
+                    "split.toml",
+                    "skeleton.toml",
+                    ".bkind3d-output",
+                ]
+                .contains(&name.as_str())
+                {
                     files.push((name, std::fs::read(&path).unwrap()));
                 }
             }
