@@ -63,10 +63,29 @@ pub struct OutputLock {
     path: PathBuf,
 }
 
+/// Marker at the end of every lock file's name.
+pub const LOCK_MARKER: &str = "bkind3d-lock";
+
 /// `.<name>.bkind3d-lock` beside `target`.
 pub fn lock_path(target: &Path) -> PathBuf {
     let name = target.file_name().unwrap_or_default().to_string_lossy();
-    parent_of(target).join(format!(".{name}.bkind3d-lock"))
+    parent_of(target).join(format!(".{name}.{LOCK_MARKER}"))
+}
+
+/// Removes the lock file `path` when no process holds its lock (one left by a killed
+/// process), as a holder does when it lets go; returns whether it did. The file locked must
+/// still be the one at `path` (a holder may have removed it, and another made a new one, since
+/// it was opened); while it is locked here, no one else removes it.
+pub fn remove_if_unheld(path: &Path) -> bool {
+    let Ok(file) = File::options().read(true).write(true).open(path) else {
+        return false;
+    };
+    if FileExt::try_lock(&file).is_err() {
+        return false;
+    }
+    let removed = same_file(&file, path) && std::fs::remove_file(path).is_ok();
+    let _ = FileExt::unlock(&file);
+    removed
 }
 
 impl OutputLock {
@@ -106,16 +125,22 @@ impl OutputLock {
                 Err(fs4::TryLockError::Error(e)) => return Err(fail(e).into()),
             }
             // The holder before may have removed the file it locked: lock the one there now.
-            let locked = file.metadata().map_err(fail)?;
-            match std::fs::metadata(&path) {
-                Ok(now) if now.ino() == locked.ino() && now.dev() == locked.dev() => {}
-                _ => continue,
+            if !same_file(&file, &path) {
+                continue;
             }
             file.set_len(0).map_err(fail)?;
             file.rewind().map_err(fail)?;
             write!(file, "{} {command}", std::process::id()).map_err(fail)?;
             return Ok(OutputLock { file, path });
         }
+    }
+}
+
+/// Whether the open `file` is the one at `path` now.
+fn same_file(file: &File, path: &Path) -> bool {
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(open), Ok(now)) => open.ino() == now.ino() && open.dev() == now.dev(),
+        _ => false,
     }
 }
 

@@ -25,6 +25,9 @@ impl StagedDir {
     /// folder (and `target`'s parent when missing). What killed processes provably left beside
     /// it ([`crate::remove_stale`]) is cleared first.
     pub fn new(target: &Path, command: &str) -> Result<StagedDir, OutputError> {
+        // Refused before the lock too, so that no lock file is made beside a path that is not
+        // the command's (a device node, another command's folder).
+        check_replaceable(target, command)?;
         let lock = OutputLock::acquire(
             target,
             command,

@@ -2,7 +2,7 @@
 //! (`.<name>.<pid>.bkind3d-unfinished[.<ext>]`) and staging folders (the same name, holding
 //! their command's marker) of processes no longer running, and the previous output a killed
 //! swap moved aside (`.<name>.<pid>.bkind3d-previous`): put back when the new one never came,
-//! deleted when the new one is in place.
+//! deleted when the new one is in place; and lock files no process holds (a killed one's).
 
 use crate::output::MARKER;
 use crate::{WriteError, PREVIOUS_MARKER, TEMPORARY_MARKER};
@@ -29,6 +29,12 @@ pub fn remove_stale(dir: &Path) -> Result<Vec<PathBuf>, WriteError> {
     for entry in entries {
         let entry = entry.map_err(|e| WriteError::new(dir, e))?;
         let name = entry.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.ends_with(&format!(".{}", crate::lock::LOCK_MARKER)) {
+            if crate::lock::remove_if_unheld(&entry.path()) {
+                cleaned.push(entry.path());
+            }
+            continue;
+        }
         let Some(leftover) = leftover(&name) else {
             continue;
         };
@@ -133,6 +139,16 @@ mod tests {
         want.sort();
         assert_eq!(cleaned, want);
         assert!(live.exists() && at("a.csv").exists() && unmarked_dir.exists());
+        // A lock file is removed only when no process holds its lock.
+        let held =
+            crate::OutputLock::acquire(&at("held"), "predict", crate::Contended::Refuse).unwrap();
+        std::fs::write(at(".killed.bkind3d-lock"), "999999999 predict").unwrap();
+        assert_eq!(
+            remove_stale(dir.path()).unwrap(),
+            [at(".killed.bkind3d-lock")]
+        );
+        assert!(at(".held.bkind3d-lock").exists());
+        drop(held);
         assert_eq!(
             std::fs::read_to_string(at("predictions/s01.csv")).unwrap(),
             "the only copy"

@@ -56,6 +56,10 @@ pub struct Args {
 /// Runs `bkind3d train`.
 pub fn run(args: Args) -> Result<()> {
     // One writer per run: a second train or resume of it refuses while this one holds it.
+    if let (None, Some(out)) = (&args.resume, &args.out) {
+        // Refused before the lock too, so that no lock file is made beside what is not a run.
+        run::check_new_run(out)?;
+    }
     let folder = args.resume.as_ref().or(args.out.as_ref());
     let _lock = folder
         .map(|f| files::OutputLock::acquire(f, run::folder::TRAIN, files::Contended::Refuse))
