@@ -252,6 +252,32 @@ pub fn claim_folder(path: &Path, command: &str) -> Result<Found, OutputError> {
     Ok(found)
 }
 
+/// Takes over a folder `command` made before folders carried markers: when `folder` has no
+/// marker and every file in it is `command`'s by `is_own` (a path relative to the folder,
+/// judged by what the command writes), marks it as `command`'s, listing them; returns whether
+/// it did. Any other folder is left as it is (and refused later by the rule).
+pub fn adopt_unmarked(
+    folder: &Path,
+    command: &str,
+    is_own: impl Fn(&Path) -> bool,
+) -> Result<bool, OutputError> {
+    if path_kind(folder).map_err(|e| WriteError::new(folder, e))? != Some(PathKind::Folder)
+        || Marker::read(folder)?.is_some()
+    {
+        return Ok(false);
+    }
+    let found = files_under(folder)?;
+    if found.is_empty() || !found.iter().all(|f| is_own(f)) {
+        return Ok(false);
+    }
+    Marker {
+        command: command.to_string(),
+        files: found.into_iter().collect(),
+    }
+    .write(folder)?;
+    Ok(true)
+}
+
 /// Adds `files` (relative to `folder`) to the marker of `command`'s folder `folder`, so that a
 /// later replacement of the folder whole knows them for its own.
 pub fn record_files(folder: &Path, command: &str, files: &[PathBuf]) -> Result<(), OutputError> {
@@ -297,6 +323,28 @@ mod tests {
         assert!(user.to_string().contains("mine/notes.txt"), "{user}");
         // Writing into it (deleting nothing) is still allowed.
         assert!(check_writable(&out, "predict").is_ok());
+    }
+
+    #[test]
+    fn an_unmarked_folder_is_adopted_only_when_every_file_is_the_commands() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("predictions");
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("s01.csv"), "x").unwrap();
+        std::fs::write(out.join("notes.txt"), "the user's").unwrap();
+        let csv = |f: &Path| f.extension().is_some_and(|e| e == "csv");
+        assert!(!adopt_unmarked(&out, "predict", csv).unwrap());
+        assert!(Marker::read(&out).unwrap().is_none());
+        std::fs::remove_file(out.join("notes.txt")).unwrap();
+        assert!(adopt_unmarked(&out, "predict", csv).unwrap());
+        assert!(matches!(
+            check_replaceable(&out, "predict").unwrap(),
+            Found::Own(_)
+        ));
+        assert!(
+            !adopt_unmarked(&out, "predict", csv).unwrap(),
+            "marked already"
+        );
     }
 
     #[test]

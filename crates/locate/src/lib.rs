@@ -293,6 +293,7 @@ pub fn locate_missing(
         files::Contended::Wait(&mut |busy| eprintln!("waiting: {busy}")),
     )
     .map_err(files::OutputError::from)?;
+    adopt_unmarked(&dir)?;
     files::output::claim_folder(&dir, LOCATE)?;
     let mut written = Vec::new();
     for track in &tracks {
@@ -306,3 +307,18 @@ pub fn locate_missing(
 
 /// The command whose marker a tracks folder carries.
 pub const LOCATE: &str = "locate";
+
+/// Marks a tracks folder written before folders carried markers as `locate`'s, when every
+/// file in it is a subject track (`<session>.csv` starting as the localiser writes it) or the
+/// picture of one (`<session>.png` beside its track).
+pub fn adopt_unmarked(dir: &std::path::Path) -> Result<(), files::OutputError> {
+    let is_track = |path: &std::path::Path| {
+        std::fs::read_to_string(path).is_ok_and(|t| t.starts_with(data::track::MAGIC))
+    };
+    files::output::adopt_unmarked(dir, LOCATE, |f| match f.extension() {
+        Some(e) if e == "csv" => is_track(&dir.join(f)),
+        Some(e) if e == "png" => is_track(&dir.join(f).with_extension("csv")),
+        _ => false,
+    })?;
+    Ok(())
+}

@@ -342,6 +342,20 @@ fn tracks_round_trip_through_csv() {
         "{text}"
     );
     assert!(text.contains("\nframe,x,y,z,confidence\n0,"), "{text}");
+    // A tracks folder of an earlier version (no marker) is taken over as locate's when it
+    // holds only tracks and their pictures, and left alone when it holds anything else.
+    std::fs::write(out.join("s01-d1.png"), "a picture").expect("write");
+    std::fs::write(out.join("notes.txt"), "the user's").expect("write");
+    locate::adopt_unmarked(&out).expect("adopt");
+    assert!(!out.join(files::output::MARKER).exists());
+    std::fs::remove_file(out.join("notes.txt")).expect("remove");
+    locate::adopt_unmarked(&out).expect("adopt");
+    assert!(matches!(
+        files::output::check_replaceable(&out, locate::LOCATE),
+        Ok(files::output::Found::Own(_))
+    ));
+    std::fs::remove_file(out.join(files::output::MARKER)).expect("remove");
+    std::fs::remove_file(out.join("s01-d1.png")).expect("remove");
     // A broken row is reported with its file and line.
     let broken = text.replacen("\n3,", "\n3,oops,", 1);
     std::fs::write(&path, broken).expect("write");

@@ -86,6 +86,7 @@ impl PredictionsWriter {
         if spec.formats.is_empty() {
             return Err(PredictionsError::NoFormat);
         }
+        adopt_unmarked(out)?;
         let staged = files::StagedDir::new(out, crate::PREDICT)?;
         Ok(PredictionsWriter {
             names: PoseSequence::keypoint_names(spec.keypoints),
@@ -195,6 +196,23 @@ impl PredictionsWriter {
     }
 }
 
+/// Marks a predictions folder written before folders carried markers as `predict`'s, when its
+/// manifest reads and every file in it is one the manifest names (its sessions in its formats,
+/// the skeleton, the manifest); any other folder is left for the rule to refuse.
+fn adopt_unmarked(out: &Path) -> Result<(), PredictionsError> {
+    let Ok(manifest) = Manifest::read(out) else {
+        return Ok(());
+    };
+    let mut own: std::collections::BTreeSet<PathBuf> = manifest
+        .sessions
+        .iter()
+        .flat_map(|s| manifest.formats.iter().map(|f| f.file(s)))
+        .collect();
+    own.extend([PathBuf::from(MANIFEST), PathBuf::from(SKELETON)]);
+    files::output::adopt_unmarked(out, crate::PREDICT, |f| own.contains(f))?;
+    Ok(())
+}
+
 /// What an NWB file records of how a session was seen.
 struct Seen<'a> {
     session: &'a str,
@@ -258,6 +276,11 @@ mod tests {
         let out = dir.path().join("predictions");
         std::fs::create_dir_all(&out).unwrap();
         std::fs::write(out.join("old.csv"), "old").unwrap();
+        // An earlier folder of `predict` (its marker lists what it wrote).
+        files::output::Marker::listing(&out, crate::PREDICT)
+            .unwrap()
+            .write(&out)
+            .unwrap();
         let cameras = vec![camera("cam_1", -100.0), camera("cam_2", 100.0)];
         let spec = FolderSpec {
             formats: vec![Format::Npz, Format::Anipose, Format::Npz],
@@ -323,6 +346,19 @@ mod tests {
             (archive.edges, archive.edge_weights)
         );
         assert!(read_session(&out, "s02").unwrap().is_none());
+
+        // A folder of an earlier version (no marker) is taken over when all of it is the
+        // manifest's; one holding anything else is refused whole.
+        std::fs::remove_file(out.join(files::output::MARKER)).unwrap();
+        PredictionsWriter::create(&out, spec.clone()).unwrap();
+        std::fs::remove_file(out.join(files::output::MARKER)).unwrap();
+        std::fs::write(out.join("notes.txt"), "the user's").unwrap();
+        let refused = PredictionsWriter::create(&out, spec.clone()).err().unwrap();
+        assert!(
+            refused.to_string().contains("folder of other files"),
+            "{refused}"
+        );
+        std::fs::remove_file(out.join("notes.txt")).unwrap();
 
         let none = FolderSpec {
             formats: Vec::new(),

@@ -277,4 +277,16 @@ fn rewriting_replaces_a_report_but_not_another_folder() {
         "keep"
     );
     assert!(out.join("index.html").is_file());
+    // A report of an earlier version (no marker) is taken over when it holds only its page
+    // and the files the page shows, and refused when it holds anything else.
+    std::fs::remove_file(out.join("notes.txt")).expect("remove");
+    std::fs::remove_file(out.join(files::output::MARKER)).expect("remove");
+    write_report(&out, &smaller).expect("an unmarked report is the report's");
+    std::fs::remove_file(out.join(files::output::MARKER)).expect("remove");
+    std::fs::write(out.join("notes.txt"), "keep").expect("write");
+    assert!(write_report(&out, &smaller).is_err());
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "keep"
+    );
 }

@@ -49,6 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     locate.validate()?;
     let stop = interrupt::stop_flag();
+    locate::adopt_unmarked(&out)?;
     let staged = files::StagedDir::new(&out, locate::LOCATE)?;
     let mut notes = Vec::new();
     for session in &dataset.sessions {

@@ -29,7 +29,7 @@ use std::io::Write;
 use std::path::Path;
 
 /// First line of every track file.
-const MAGIC: &str = "# bkind3d subject track";
+pub const MAGIC: &str = "# bkind3d subject track";
 /// The column header.
 const HEADER: &str = "frame,x,y,z,confidence";
 

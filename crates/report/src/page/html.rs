@@ -77,7 +77,7 @@ pub fn render(page: &Page) -> String {
     let _ = write!(
         html,
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <title>{title}</title><style>{STYLE}</style></head><body>\n<h1>{title}</h1>\n"
+         <meta name=\"generator\" content=\"bkind3d\"><title>{title}</title><style>{STYLE}</style></head><body>\n<h1>{title}</h1>\n"
     );
     html.push_str("<table class=\"facts\">\n");
     for (name, value) in &page.facts {

@@ -123,6 +123,7 @@ pub const REPORT: &str = "report";
 /// only when it is empty or a report holding only the files the report wrote
 /// ([`files::output::check_replaceable`]).
 pub fn write_report(out: &Path, input: &ReportInput) -> Result<WrittenReport, ReportPageError> {
+    adopt_unmarked(out)?;
     let staged = files::StagedDir::new(out, REPORT)?;
     let files = draw_into(staged.path(), input)?;
     staged.commit()?;
@@ -130,6 +131,29 @@ pub fn write_report(out: &Path, input: &ReportInput) -> Result<WrittenReport, Re
         index: out.join("index.html"),
         images: files.iter().map(|f| out.join(f)).collect(),
     })
+}
+
+/// What every report page says in its head.
+const GENERATOR: &str = "<meta name=\"generator\" content=\"bkind3d\">";
+
+/// Marks a report folder written before folders carried markers as the report's, when it
+/// holds a bkind3d report page and nothing but the page and the files it shows.
+pub fn adopt_unmarked(out: &Path) -> Result<(), files::OutputError> {
+    let Ok(page) = std::fs::read_to_string(out.join("index.html")) else {
+        return Ok(());
+    };
+    if !(page.contains(GENERATOR) || page.contains("<title>bkind3d report")) {
+        return Ok(());
+    }
+    let shown: Vec<&str> = page
+        .split("src=\"")
+        .skip(1)
+        .filter_map(|rest| rest.split('"').next())
+        .collect();
+    files::output::adopt_unmarked(out, REPORT, |f| {
+        f == Path::new("index.html") || shown.iter().any(|s| Path::new(s) == f)
+    })?;
+    Ok(())
 }
 
 fn save(dir: &Path, file: &str, image: &RgbImage) -> Result<String, ReportPageError> {

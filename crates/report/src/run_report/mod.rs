@@ -68,6 +68,7 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
     let paths = RunPaths::new(run);
     let config = RunConfig::read(run)?;
     let out = options.out.clone().unwrap_or_else(|| paths.report.clone());
+    crate::page::adopt_unmarked(&out)?;
     files::output::check_replaceable(&out, crate::page::REPORT)?;
     let predictions = options
         .predictions
