@@ -390,6 +390,29 @@ fn s(path: &Path) -> String {
     path.display().to_string()
 }
 
+/// Overwrites 200 bytes a third of the way into `path` (its container still reads).
+fn damage_mid_file(path: &Path) {
+    let mut bytes = std::fs::read(path).unwrap();
+    let from = bytes.len() / 3;
+    let to = (from + 200).min(bytes.len());
+    bytes[from..to].fill(0x5a);
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Re-encodes the video `path` with every frame kept at half its frame rate (15 fps).
+fn half_frame_rate(path: &Path) {
+    let slow = path.with_extension("slow.mp4");
+    let done = Command::new("ffmpeg")
+        .args(["-v", "error", "-y", "-r", "15", "-i"])
+        .arg(path)
+        .args(["-c:v", "libx264"])
+        .arg(&slow)
+        .status()
+        .unwrap();
+    assert!(done.success());
+    std::fs::rename(&slow, path).unwrap();
+}
+
 /// A named pipe at `path`.
 fn mkfifo(path: &Path) {
     let name = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
@@ -935,6 +958,45 @@ fn cases() -> Vec<Case> {
             std::fs::write(&video, &bytes[..bytes.len() / 3]).unwrap();
             Some(args(&["data", "info", &s(&videos)]))
         }),
+        case_if(
+            "data info: a video damaged mid-file (probing passes it)",
+            &["cam_1.mp4", "decoding reports"],
+            |c| {
+                let videos = c.videos()?;
+                damage_mid_file(&videos.join("videos-raw/s02-d1/cam_1.mp4"));
+                Some(args(&["data", "info", &s(&videos)]))
+            },
+        ),
+        case_if(
+            "data info: a 15 fps camera among 30 fps cameras",
+            &["cam_2.mp4", "runs at 15 fps", "one frame rate"],
+            |c| {
+                let videos = c.videos()?;
+                half_frame_rate(&videos.join("videos-raw/s01-d1/cam_2.mp4"));
+                Some(args(&["data", "info", &s(&videos)]))
+            },
+        ),
+        case_if(
+            "train: a 15 fps camera among 30 fps cameras",
+            &["cam_2.mp4", "runs at 15 fps", "one frame rate"],
+            |c| {
+                let videos = c.videos()?;
+                half_frame_rate(&videos.join("videos-raw/s01-d1/cam_2.mp4"));
+                Some(args(&[
+                    "train",
+                    "--data",
+                    &s(&videos),
+                    "--preset",
+                    "smoke",
+                    "--steps",
+                    "2",
+                    "--out",
+                    &c.at("new-run"),
+                    "--device",
+                    "cpu",
+                ]))
+            },
+        ),
         // --- the synthetic generator (`synth`) ---
         case(
             "synth: 4e9 frames",

@@ -82,8 +82,8 @@ impl DataInfo {
 /// it; never fails: problems (sessions left out, warnings, or the error that stopped
 /// reading) are listed in the report. Beyond what opening checks, every image frame's
 /// header (its size, the same for all frames) and structure (a PNG's chunks and their
-/// checksums up to `IEND`, a JPEG's start and end markers) are checked, and the split is
-/// checked against the sessions found.
+/// checksums up to `IEND`, a JPEG's start and end markers) are checked, every video frame is
+/// decoded on ffmpeg's fast path, and the split is checked against the sessions found.
 pub fn inspect(root: &Path, options: &OpenOptions) -> DataInfo {
     let options = OpenOptions {
         skip_bad_sessions: true,
@@ -151,11 +151,12 @@ fn split_problems(dataset: &Dataset, problems: &mut Vec<String>) -> Vec<String> 
 /// At most this many damaged frames are listed one by one; the rest are counted.
 const LISTED_FRAMES: usize = 5;
 
-/// The damaged, unreadable or wrongly sized image frames of every session read (each
-/// file's header and structure; [`check_image_file`]).
+/// The damaged, unreadable or wrongly sized frames of every session read: each image file's
+/// header and structure ([`check_image_file`]), every frame of each video decoded on
+/// ffmpeg's fast path ([`video_problems`]).
 fn frame_problems(dataset: &Dataset) -> Vec<String> {
     use rayon::prelude::*;
-    let mut bad: Vec<String> = Vec::new();
+    let mut bad = video_problems(dataset);
     let mut expected: Option<([u32; 2], PathBuf)> = None;
     for session in &dataset.sessions {
         let FrameSource::ImageFolders { files, .. } = &session.source else {
@@ -197,6 +198,30 @@ fn frame_problems(dataset: &Dataset) -> Vec<String> {
         ));
     }
     bad
+}
+
+/// What decoding reports of each video file of every session read
+/// ([`crate::video::check_decodes`]), one line per damaged file.
+fn video_problems(dataset: &Dataset) -> Vec<String> {
+    use rayon::prelude::*;
+    let videos: Vec<&Path> = dataset
+        .sessions
+        .iter()
+        .filter_map(|s| match &s.source {
+            FrameSource::Video(video) => Some(video),
+            FrameSource::ImageFolders { .. } => None,
+        })
+        .flat_map(|v| v.views.iter().flat_map(|view| view.stream.chunks()))
+        .map(|chunk| chunk.path.as_path())
+        .collect();
+    videos
+        .par_iter()
+        .filter_map(|path| {
+            crate::video::check_decodes(path)
+                .err()
+                .map(|problem| format!("{}: {problem}", path.display()))
+        })
+        .collect()
 }
 
 /// The size `[width, height]` of an image file from its header, once its structure is

@@ -9,7 +9,7 @@ pub mod writer;
 
 pub use cache::FrameCache;
 pub use decode::{decode_range, FrameReader};
-pub use probe::{probe, VideoInfo};
+pub use probe::{check_decodes, probe, VideoInfo};
 pub use stream::VideoStream;
 pub use writer::{OddSize, VideoWriter, QUALITY_CRF};
 

@@ -254,6 +254,29 @@ struct Calibrated<'a> {
     rig: &'a Rig,
 }
 
+/// Refuses cameras of one session recorded at different frame rates (frames are matched by
+/// index across the views, so they would show different moments).
+fn check_frame_rates(streams: &[VideoStream]) -> Result<(), DataError> {
+    let Some(first) = streams.first() else {
+        return Ok(());
+    };
+    for stream in &streams[1..] {
+        if (stream.fps() - first.fps()).abs() > 1e-3 * first.fps() {
+            return Err(DataError::Video {
+                path: stream.chunks()[0].path.clone(),
+                message: format!(
+                    "runs at {} fps, but {} runs at {} fps: every camera of a session must \
+                     have one frame rate (frames are matched by number across the cameras)",
+                    stream.fps(),
+                    first.chunks()[0].path.display(),
+                    first.fps()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Session `name` of the videos `videos` (camera -> file) filmed by the cameras of
 /// `calibration`: one video per camera, cut to their common length, with the ground truth
 /// of `ground-truth/<name>.csv` when there is one.
@@ -271,6 +294,7 @@ fn open_session(
         .par_iter()
         .map(|path| VideoStream::open(std::slice::from_ref(*path)))
         .collect::<Result<_, _>>()?;
+    check_frame_rates(&streams)?;
     let (frame_count, longest) = common_length(&name, calibration.rig, &streams, warnings);
     let sizes: Vec<[u32; 2]> = streams.iter().map(VideoStream::size).collect();
     let rig = fit_rig(calibration.rig, &sizes, options.size, calibration.path)?;

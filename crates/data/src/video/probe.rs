@@ -71,6 +71,39 @@ struct Format {
     start_time: Option<String>,
 }
 
+/// Decodes every frame of `path`'s video stream on ffmpeg's fast path (no inverse transform,
+/// no loop filter: every frame's bitstream is parsed, its pixels left unfinished) and returns
+/// what the decoder reported (`Ok` when it reported nothing): a file damaged mid-way, which
+/// probing passes, fails here as it would fail when training decodes it.
+pub fn check_decodes(path: &Path) -> Result<(), String> {
+    let output = Command::new("ffmpeg")
+        .args([
+            "-v",
+            "error",
+            "-nostdin",
+            "-skip_loop_filter",
+            "all",
+            "-skip_idct",
+            "all",
+        ])
+        .arg("-i")
+        .arg(path)
+        .args(["-map", "0:v:0", "-f", "null", "-"])
+        .output()
+        .map_err(|e| format!("cannot run ffmpeg ({e})"))?;
+    let said = String::from_utf8_lossy(&output.stderr);
+    let lines: Vec<&str> = said.lines().filter(|l| !l.trim().is_empty()).collect();
+    if output.status.success() && lines.is_empty() {
+        return Ok(());
+    }
+    Err(format!(
+        "decoding reports {} error line(s) ({}), the first: {}",
+        lines.len(),
+        output.status,
+        lines.first().map_or("none", |l| l.trim())
+    ))
+}
+
 /// Probes `path` with `ffprobe`: stream facts and one entry per packet (no decoding).
 pub fn probe(path: &Path) -> Result<VideoInfo, DataError> {
     let fail = |message: String| DataError::Video {
