@@ -1779,6 +1779,39 @@ fn cases() -> Vec<Case> {
             },
         ),
         case(
+            "train: a dataset too short for a training pair (no folder is left)",
+            &["no training pair"],
+            |c| {
+                c.ok(&[
+                    "synth",
+                    "--sessions",
+                    "2",
+                    "--frames",
+                    "3",
+                    "--cameras",
+                    "2",
+                    "--size",
+                    "32x32",
+                    "--output",
+                    "png",
+                    "--clean",
+                    "--out",
+                    &c.at("short"),
+                ]);
+                args(&[
+                    "train",
+                    "--data",
+                    &c.at("short"),
+                    "--preset",
+                    "smoke",
+                    "--out",
+                    &c.at("new-run"),
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
             "train: a track numbered from frame 100",
             &["s01-d1.csv", "row 1 is frame 100", "numbered from 0"],
             train_on(|ds| write_track(ds, 100, |_| "0,0,30".into())),
