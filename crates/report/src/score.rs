@@ -9,8 +9,8 @@ use data::Dataset;
 use eval::{evaluate_with_validation, Evaluation, EvaluationOptions, PoseSequence, SessionPoses};
 
 /// Checks that `dataset` can be scored ([`score_dataset`]): a split naming train and test
-/// sessions, each in the dataset with its ground truth. What `evaluate --run` checks before it
-/// predicts anything.
+/// sessions, each in the dataset with its ground truth, which reads. What `evaluate --run`
+/// checks before it predicts anything.
 pub fn check_scorable(dataset: &Dataset) -> Result<(), ReportError> {
     let root = dataset.root.display();
     let Some(split) = &dataset.split else {
@@ -38,12 +38,13 @@ pub fn check_scorable(dataset: &Dataset) -> Result<(), ReportError> {
                     "{root}: the split names session {name}, which it does not have"
                 )))
             }
-            Some(session) if session.ground_truth.is_none() => {
-                return Err(ReportError::Missing(format!(
-                    "{root}: session {name} has no ground truth"
-                )))
+            Some(session) => {
+                if session.ground_truth()?.is_none() {
+                    return Err(ReportError::Missing(format!(
+                        "{root}: session {name} has no ground truth"
+                    )));
+                }
             }
-            Some(_) => {}
         }
     }
     Ok(())
@@ -71,7 +72,7 @@ pub fn score_dataset(
                         "{root}: the split names session {name}, which it does not have"
                     ))
                 })?;
-                let truth = session.ground_truth.clone().ok_or_else(|| {
+                let truth = session.ground_truth()?.ok_or_else(|| {
                     ReportError::Missing(format!("{root}: session {name} has no ground truth"))
                 })?;
                 let prediction = predictions
