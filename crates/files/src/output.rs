@@ -205,18 +205,27 @@ pub fn check_replaceable(path: &Path, command: &str) -> Result<Found, OutputErro
     Ok(found)
 }
 
+/// Refuses `path` when something other than a folder is there (a file, link, pipe or device,
+/// which no command writes into or replaces); returns whether a folder is there. Safe to ask
+/// before taking the folder's lock, where what a folder holds is not: a racing command may be
+/// between making its folder and marking it.
+pub fn check_folder_kind(path: &Path, command: &str) -> Result<bool, OutputError> {
+    match path_kind(path).map_err(|e| WriteError::new(path, e))? {
+        None => Ok(false),
+        Some(PathKind::Folder) => Ok(true),
+        Some(found) => Err(OutputError::NotAFolder {
+            path: path.to_path_buf(),
+            found,
+            command: command.to_string(),
+        }),
+    }
+}
+
 /// Checks that `command` may write into the folder `path` (adding or rewriting its own files,
 /// deleting none): nothing there, an empty folder, or one with its own marker.
 pub fn check_writable(path: &Path, command: &str) -> Result<Found, OutputError> {
-    let refuse_kind = |found| OutputError::NotAFolder {
-        path: path.to_path_buf(),
-        found,
-        command: command.to_string(),
-    };
-    match path_kind(path).map_err(|e| WriteError::new(path, e))? {
-        None => return Ok(Found::Nothing),
-        Some(PathKind::Folder) => {}
-        Some(other) => return Err(refuse_kind(other)),
+    if !check_folder_kind(path, command)? {
+        return Ok(Found::Nothing);
     }
     let mut entries = std::fs::read_dir(path).map_err(|e| WriteError::new(path, e))?;
     if entries.next().is_none() {

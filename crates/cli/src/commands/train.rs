@@ -57,8 +57,9 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     // One writer per run: a second train or resume of it refuses while this one holds it.
     if let (None, Some(out)) = (&args.resume, &args.out) {
-        // Refused before the lock too, so that no lock file is made beside what is not a run.
-        run::check_new_run(out)?;
+        // A file, link, pipe or device is refused before the lock, so that no lock file is
+        // made beside it; what a folder holds is checked under the lock.
+        files::output::check_folder_kind(out, run::folder::TRAIN)?;
     }
     let folder = args.resume.as_ref().or(args.out.as_ref());
     let _lock = folder

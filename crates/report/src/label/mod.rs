@@ -435,7 +435,7 @@ pub fn write_labelled_videos(
             out: options.out.clone(),
         });
     }
-    files::output::check_writable(&options.out, LABEL)?;
+    files::output::check_folder_kind(&options.out, LABEL)?;
     let _lock = files::OutputLock::acquire(
         &options.out,
         LABEL,
