@@ -5,6 +5,8 @@
 //! metrics and final weights agree; a writer that does not get its turn refuses with a message
 //! saying who holds the run, and none crashes or leaves a temporary behind.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
@@ -38,22 +40,7 @@ impl Shared {
             _dir: dir,
         };
         let ds = s(&shared.dataset);
-        shared.ok(&[
-            "synth",
-            "--sessions",
-            "2",
-            "--frames",
-            "24",
-            "--cameras",
-            "2",
-            "--size",
-            "32x32",
-            "--output",
-            "png",
-            "--clean",
-            "--out",
-            &ds,
-        ]);
+        shared.ok(&common::small_synth(&ds, "24"));
         shared.ok(&train(&shared.dataset, &shared.run, 2));
         shared
     }

@@ -12,6 +12,8 @@
 //! shared folder (`BKIND3D_FRAME_STORE`). `BKIND3D_FAULTS_VERBOSE=1` prints each case's
 //! error line.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::path::{Path, PathBuf};
@@ -1781,22 +1783,7 @@ fn cases() -> Vec<Case> {
             "train: a dataset too short for a training pair (no folder is left)",
             &["no training pair"],
             |c| {
-                c.ok(&[
-                    "synth",
-                    "--sessions",
-                    "2",
-                    "--frames",
-                    "3",
-                    "--cameras",
-                    "2",
-                    "--size",
-                    "32x32",
-                    "--output",
-                    "png",
-                    "--clean",
-                    "--out",
-                    &c.at("short"),
-                ]);
+                c.ok(&common::small_synth(&c.at("short"), "3"));
                 args(&[
                     "train",
                     "--data",

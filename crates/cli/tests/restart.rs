@@ -3,18 +3,9 @@
 //! checkpoint is replaced by `train --out` with a sane learning rate (it once answered
 //! "already holds a run; resume it", while `--resume` failed again with the saved options).
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-const BIN: &str = env!("CARGO_BIN_EXE_bkind3d");
-
-fn bkind3d(arguments: &[&str], frames: &Path) -> Output {
-    Command::new(BIN)
-        .args(arguments)
-        .env("BKIND3D_FRAME_STORE", frames)
-        .output()
-        .unwrap()
-}
+use std::process::Output;
 
 fn said(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
@@ -24,28 +15,8 @@ fn said(output: &Output) -> String {
 fn a_failed_start_leaves_nothing_or_a_run_that_starts_again() {
     let dir = tempfile::tempdir().unwrap();
     let at = |name: &str| dir.path().join(name).display().to_string();
-    let frames = dir.path().join("frame-store");
     for (name, count) in [("short", "3"), ("data", "24")] {
-        let made = bkind3d(
-            &[
-                "synth",
-                "--sessions",
-                "2",
-                "--frames",
-                count,
-                "--cameras",
-                "2",
-                "--size",
-                "32x32",
-                "--output",
-                "png",
-                "--clean",
-                "--out",
-                &at(name),
-            ],
-            &frames,
-        );
-        assert!(made.status.success(), "{}", said(&made));
+        common::succeed(&common::small_synth(&at(name), count), dir.path());
     }
     let train = |data: &str, out: &str, extra: &[&str]| {
         let mut arguments = vec![
@@ -53,7 +24,7 @@ fn a_failed_start_leaves_nothing_or_a_run_that_starts_again() {
             "cpu",
         ];
         arguments.extend(extra);
-        bkind3d(&arguments, &frames)
+        common::bkind3d(&arguments, dir.path())
     };
     let short = train(&at("short"), &at("never"), &[]);
     assert!(!short.status.success());

@@ -30,3 +30,24 @@ pub fn fail(args: &[&str], dir: &Path) -> String {
     assert!(!output.status.success(), "{args:?} should fail:\n{stderr}");
     stderr
 }
+
+/// The `synth` arguments of a small clean dataset at `out`: 2 sessions of `frames` frames
+/// from 2 cameras, 32x32 PNGs.
+pub fn small_synth<'a>(out: &'a str, frames: &'a str) -> [&'a str; 14] {
+    [
+        "synth",
+        "--sessions",
+        "2",
+        "--frames",
+        frames,
+        "--cameras",
+        "2",
+        "--size",
+        "32x32",
+        "--output",
+        "png",
+        "--clean",
+        "--out",
+        out,
+    ]
+}
