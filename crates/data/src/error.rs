@@ -21,6 +21,9 @@ pub enum DataError {
     /// A file could not be written (atomically: nothing half-written is left).
     #[error(transparent)]
     Write(#[from] files::WriteError),
+    /// An output folder the command may not write (another's files, a file in the way).
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
     /// A TOML file parses but does not hold what it should (a missing section, a bad value).
     #[error("{path}: invalid TOML: {message}")]
     Toml {
@@ -90,9 +93,6 @@ pub enum DataError {
     /// An output folder already exists and was not to be replaced.
     #[error("{} already exists (choose another folder, or allow overwriting: `--force`)", .0.display())]
     OutputExists(PathBuf),
-    /// An output folder's path is a file.
-    #[error("{} is a file, not a dataset folder: choose another --out", .0.display())]
-    OutputIsAFile(PathBuf),
     /// A program the work needs is not on `PATH`.
     #[error("{needed_for} needs the `{tool}` binary on PATH (e.g. `apt-get install ffmpeg`)")]
     ToolNotOnPath {

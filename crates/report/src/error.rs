@@ -32,6 +32,14 @@ pub enum ReportError {
         /// The dataset folder.
         dataset: PathBuf,
     },
+    /// The split names no session for a part that scoring needs.
+    #[error("{}: {} names no {part} session", dataset.display(), data::project::SPLIT)]
+    EmptySplitPart {
+        /// The dataset folder.
+        dataset: PathBuf,
+        /// `train` or `test`.
+        part: &'static str,
+    },
     /// The split names a session the dataset does not have.
     #[error("{}: the split names session {session}, which it does not have", dataset.display())]
     UnknownSession {
@@ -51,4 +59,10 @@ pub enum ReportError {
     /// A session of the split has no prediction.
     #[error("no prediction for session {0}")]
     NoPrediction(String),
+    /// The output folder is not one the report may replace (checked before any work).
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
+    /// Stopped by the caller (Ctrl-C, SIGTERM) before the page was in place; nothing written.
+    #[error("interrupted")]
+    Interrupted,
 }

@@ -8,12 +8,53 @@ use crate::error::ReportError;
 use data::Dataset;
 use eval::{evaluate_with_validation, Evaluation, EvaluationOptions, PoseSequence, SessionPoses};
 
+/// Checks that `dataset` can be scored ([`score_dataset`]): a split naming train and test
+/// sessions, each in the dataset with its ground truth, which reads. What `evaluate --run`
+/// checks before it predicts anything.
+pub fn check_scorable(dataset: &Dataset) -> Result<(), ReportError> {
+    let root = &dataset.root;
+    let Some(split) = &dataset.split else {
+        return Err(ReportError::NoSplit {
+            dataset: root.clone(),
+        });
+    };
+    for (part, names) in [("train", &split.train), ("test", &split.test)] {
+        if names.is_empty() {
+            return Err(ReportError::EmptySplitPart {
+                dataset: root.clone(),
+                part,
+            });
+        }
+    }
+    for name in split
+        .train
+        .iter()
+        .chain(&split.validation)
+        .chain(&split.test)
+    {
+        let Some(session) = dataset.session(name) else {
+            return Err(ReportError::UnknownSession {
+                dataset: root.clone(),
+                session: name.clone(),
+            });
+        };
+        if session.ground_truth()?.is_none() {
+            return Err(ReportError::NoGroundTruth {
+                dataset: root.clone(),
+                session: name.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Scores `predictions` (by session name) against the ground truth of `dataset`'s split.
 pub fn score_dataset(
     dataset: &Dataset,
     predictions: &[(String, PoseSequence)],
     options: &EvaluationOptions,
 ) -> Result<Evaluation, ReportError> {
+    check_scorable(dataset)?;
     let root = &dataset.root;
     let Some(split) = &dataset.split else {
         return Err(ReportError::NoSplit {

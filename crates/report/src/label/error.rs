@@ -1,6 +1,7 @@
 //! Why labelled videos could not be made: every error names the session, camera or file at
 //! fault.
 
+use super::MAX_VIDEO_SIDE;
 use data::DataError;
 use std::path::PathBuf;
 
@@ -128,6 +129,25 @@ pub enum LabelError {
     /// Stopped by the caller (Ctrl-C); the unfinished videos were removed.
     #[error("interrupted")]
     Interrupted,
+    /// `ffmpeg`, which encodes the videos, cannot be run (checked before anything is written).
+    #[error("labelled videos are encoded by ffmpeg, which cannot be run here: install it (e.g. `apt-get install ffmpeg`); nothing was written to {}", out.display())]
+    NoEncoder {
+        /// The output folder.
+        out: PathBuf,
+    },
+    /// A video would be larger than an encoder takes.
+    #[error("session {session:?}, camera {camera}: the labelled video would be {}x{} pixels, over the {MAX_VIDEO_SIDE}-pixel side an H.264 encoder takes (lower --min-width)", size[0], size[1])]
+    TooLarge {
+        /// The session.
+        session: String,
+        /// The camera.
+        camera: String,
+        /// The size asked for, `[width, height]` (saturated at `u32::MAX`).
+        size: [u32; 2],
+    },
+    /// The output folder is not one `label` may write into.
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
     /// A video could not be encoded, or the dataset could not be read.
     #[error(transparent)]
     Data(#[from] DataError),

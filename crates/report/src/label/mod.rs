@@ -17,8 +17,11 @@
 //! when complete: an error or an interrupt leaves no partial video, and videos of other
 //! sessions already in `OUT` are kept.
 //!
-//! Everything is checked before the first frame: every session asked for exists and has
-//! predictions, every camera exists, no video is shorter than its predictions.
+//! Everything is checked before the first frame, and before anything is written: every
+//! session asked for exists and has predictions, every camera exists, no video is shorter than
+//! its predictions or larger than an encoder takes, ffmpeg runs, and the output folder is one
+//! `label` made (its marker) or a new or empty one; it stays locked while the videos are
+//! written, so that two `label`s into one folder take turns.
 
 mod error;
 mod frame;
@@ -39,6 +42,10 @@ use std::path::PathBuf;
 pub const SKELETON_3D: &str = "skeleton-3d";
 /// Default output folder inside a run folder.
 pub const DEFAULT_FOLDER: &str = "videos-labeled";
+/// The command whose marker a labelled-videos folder carries.
+pub const LABEL: &str = "label";
+/// The largest side of a labelled video, pixels (4K; H.264 level 5.2 and every browser play it).
+pub const MAX_VIDEO_SIDE: u32 = 4096;
 
 /// How the labels look.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,11 +1,12 @@
-//! Writing the videos: every session checked first, then each session's videos streamed in
+//! Writing the videos: every session, the encoder and the output folder checked first (the
+//! folder then locked), then each session's videos streamed in
 //! parallel threads (one per camera, and the 3D view), frame by frame, each into a temporary
 //! renamed into place when complete; an interrupt or an error in one video stops the others
 //! and leaves no partial video.
 
 use super::frame::{enlargement, label_frame, marks, pixel_of, radius_for};
-use super::plan::{plan, Plan};
-use super::{turn, LabelError, LabelOptions, LabelledVideo, SKELETON_3D};
+use super::plan::{check_sizes, plan, Plan};
+use super::{turn, LabelError, LabelOptions, LabelledVideo, LABEL, SKELETON_3D};
 use crate::page::overlay::EDGE_COLOUR;
 use data::video::{OddSize, VideoWriter};
 use data::Dataset;
@@ -42,6 +43,22 @@ pub fn write_labelled_videos(
         .iter()
         .map(|name| plan(dataset, name, options))
         .collect::<Result<Vec<_>, _>>()?;
+    for plan in &plans {
+        check_sizes(plan, options.style.min_width)?;
+    }
+    if !data::video::ffmpeg_available() {
+        return Err(LabelError::NoEncoder {
+            out: options.out.clone(),
+        });
+    }
+    files::output::check_folder_kind(&options.out, LABEL)?;
+    let _lock = files::OutputLock::acquire(
+        &options.out,
+        LABEL,
+        files::Contended::Wait(&mut |busy| eprintln!("waiting: {busy}")),
+    )
+    .map_err(files::OutputError::from)?;
+    files::output::claim_folder(&options.out, LABEL)?;
     let total: usize = plans
         .iter()
         .map(|p| p.session.frame_count * (p.views.len() + usize::from(options.skeleton_3d)))

@@ -40,9 +40,9 @@ pub enum ReportPageError {
         /// Its height.
         height: u32,
     },
-    /// The output folder exists and is not a report.
-    #[error("{}: exists and holds no index.html; refusing to replace it", .0.display())]
-    NotAReport(PathBuf),
+    /// The output folder is not one the report may replace.
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
     /// The folder could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),
@@ -117,23 +117,45 @@ pub fn frame_strip(frame_set: &FrameSet, edges: &[([usize; 2], f64)]) -> RgbImag
     draw::side_by_side(&drawn, &overlay::STRIP)
 }
 
+/// The command whose marker a report folder carries.
+pub const REPORT: &str = "report";
+
 /// Draws every part of `input` and writes `out/index.html` with its PNGs. The page is built
 /// in a temporary sibling folder then swapped in for `out` whole; an existing `out` is replaced
-/// only when it is a report (holds `index.html`) or empty.
+/// only when it is empty or a report holding only the files the report wrote
+/// ([`files::output::check_replaceable`]).
 pub fn write_report(out: &Path, input: &ReportInput) -> Result<WrittenReport, ReportPageError> {
-    if out.exists() && !out.join("index.html").is_file() {
-        let mut entries = std::fs::read_dir(out).map_err(io_error(out))?;
-        if entries.next().is_some() {
-            return Err(ReportPageError::NotAReport(out.to_path_buf()));
-        }
-    }
-    let staged = files::StagedDir::new(out)?;
+    adopt_unmarked(out)?;
+    let staged = files::StagedDir::new(out, REPORT)?;
     let files = draw_into(staged.path(), input)?;
     staged.commit()?;
     Ok(WrittenReport {
         index: out.join("index.html"),
         images: files.iter().map(|f| out.join(f)).collect(),
     })
+}
+
+/// What every report page says in its head.
+const GENERATOR: &str = "<meta name=\"generator\" content=\"bkind3d\">";
+
+/// Marks a report folder written before folders carried markers as the report's, when it
+/// holds a bkind3d report page and nothing but the page and the files it shows.
+pub fn adopt_unmarked(out: &Path) -> Result<(), files::OutputError> {
+    let Ok(page) = std::fs::read_to_string(out.join("index.html")) else {
+        return Ok(());
+    };
+    if !(page.contains(GENERATOR) || page.contains("<title>bkind3d report")) {
+        return Ok(());
+    }
+    let shown: Vec<&str> = page
+        .split("src=\"")
+        .skip(1)
+        .filter_map(|rest| rest.split('"').next())
+        .collect();
+    files::output::adopt_unmarked(out, REPORT, |f| {
+        f == Path::new("index.html") || shown.iter().any(|s| Path::new(s) == f)
+    })?;
+    Ok(())
 }
 
 fn save(dir: &Path, file: &str, image: &RgbImage) -> Result<String, ReportPageError> {

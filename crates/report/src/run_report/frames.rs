@@ -139,6 +139,7 @@ pub(super) fn make_video(
     predicted: &[Option<SessionKeypoints>],
     edges: &[([usize; 2], f64)],
     out: &Path,
+    stop: &dyn Fn() -> bool,
 ) -> Result<Option<PathBuf>, ReportError> {
     let Some(&index) = shown_sessions(dataset, predicted).first() else {
         return Ok(None);
@@ -152,6 +153,9 @@ pub(super) fn make_video(
     let truth = session_truth(dataset, index, &mut Vec::new());
     let mut writer: Option<VideoWriter> = None;
     for t in 0..session.frame_count {
+        if stop() {
+            return Err(ReportError::Interrupted);
+        }
         let strip = frame_strip(
             &frame_set(dataset, prediction, truth.as_ref(), index, t)?,
             edges,
