@@ -5,6 +5,8 @@
 //! half-written file; an existing output untouched), end with the stated status (130, never a
 //! crash), and leave a run that resumes and finishes.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::path::{Path, PathBuf};
@@ -48,24 +50,7 @@ fn shared() -> &'static Shared {
         let small = dir.path().join("small");
         let long = dir.path().join("long");
         let run = dir.path().join("run");
-        let synth = |out: &Path, frames: &str| {
-            ok(&[
-                "synth",
-                "--sessions",
-                "2",
-                "--frames",
-                frames,
-                "--cameras",
-                "2",
-                "--size",
-                "32x32",
-                "--output",
-                "png",
-                "--clean",
-                "--out",
-                &s(out),
-            ])
-        };
+        let synth = |out: &Path, frames: &str| ok(&common::small_synth(&s(out), frames));
         synth(&small, "60");
         synth(&long, "1500");
         let shared = Shared {

@@ -147,14 +147,17 @@ pub fn sha256(path: &Path) -> String {
         .collect()
 }
 
-/// Every file below `folder`, relative to it, sorted, `/`-separated.
+/// Every file below `folder`, relative to it, sorted, `/`-separated, except the folder's
+/// output marker (`files::output::MARKER`): the field's tools were run on folders written
+/// before folders carried one, and they read files by extension, which the marker has none
+/// of.
 pub fn listing(folder: &Path) -> Vec<String> {
     fn walk(root: &Path, folder: &Path, found: &mut Vec<String>) {
         for entry in std::fs::read_dir(folder).unwrap() {
             let path = entry.unwrap().path();
             if path.is_dir() {
                 walk(root, &path, found);
-            } else {
+            } else if path.file_name() != Some(std::ffi::OsStr::new(files::output::MARKER)) {
                 let relative = path.strip_prefix(root).unwrap();
                 let parts: Vec<String> = relative
                     .components()

@@ -1,11 +1,9 @@
 //! One session checked against what is asked before its first frame is drawn: the session
-//! and its predictions exist, the cameras exist, the video is long enough and not larger
-//! than an encoder takes; and the opacity
+//! and its predictions exist, the cameras exist, the video is long enough; and the opacity
 //! of every keypoint of every frame.
 
-use super::frame::enlargement;
 use super::marks::opacity;
-use super::{LabelError, LabelOptions, LabelStyle, MAX_VIDEO_SIDE, SKELETON_3D};
+use super::{LabelError, LabelOptions, LabelStyle, SKELETON_3D};
 use data::{Dataset, Session};
 use predictions::SessionKeypoints;
 
@@ -19,23 +17,6 @@ pub(super) struct Plan<'a> {
     pub rows: Vec<Option<usize>>,
     /// `[T * J]` opacity of every keypoint.
     pub opacities: Vec<f64>,
-}
-
-/// Checks that every camera's video, enlarged to `min_width`, fits an encoder.
-pub(super) fn check_sizes(plan: &Plan, min_width: u32) -> Result<(), LabelError> {
-    for &view in &plan.views {
-        let camera = &plan.session.rig.cameras()[view];
-        let factor = enlargement(camera.size[0], min_width);
-        let size = camera.size.map(|s| s.saturating_mul(factor));
-        if size.iter().any(|&s| s > MAX_VIDEO_SIDE) {
-            return Err(LabelError::TooLarge {
-                session: plan.session.name.clone(),
-                camera: camera.name.clone(),
-                size,
-            });
-        }
-    }
-    Ok(())
 }
 
 /// The median of the finite values, `None` when there is none.

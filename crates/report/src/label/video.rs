@@ -5,14 +5,31 @@
 //! and leaves no partial video.
 
 use super::frame::{enlargement, label_frame, marks, pixel_of, radius_for};
-use super::plan::{check_sizes, plan, Plan};
-use super::{turn, LabelError, LabelOptions, LabelledVideo, LABEL, SKELETON_3D};
+use super::plan::{plan, Plan};
+use super::{turn, LabelError, LabelOptions, LabelledVideo, LABEL, MAX_VIDEO_SIDE, SKELETON_3D};
 use crate::page::overlay::EDGE_COLOUR;
 use data::video::{OddSize, VideoWriter};
 use data::Dataset;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
+
+/// Checks that every camera's video, enlarged to `min_width`, fits an encoder.
+fn check_sizes(plan: &Plan, min_width: u32) -> Result<(), LabelError> {
+    for &view in &plan.views {
+        let camera = &plan.session.rig.cameras()[view];
+        let factor = enlargement(camera.size[0], min_width);
+        let size = camera.size.map(|s| s.saturating_mul(factor));
+        if size.iter().any(|&s| s > MAX_VIDEO_SIDE) {
+            return Err(LabelError::TooLarge {
+                session: plan.session.name.clone(),
+                camera: camera.name.clone(),
+                size,
+            });
+        }
+    }
+    Ok(())
+}
 
 /// Writes the labelled videos of `dataset`'s sessions (all, or `options.sessions`) into
 /// `options.out`; `progress(done, total)` counts frames written over all videos. `stop`, when
