@@ -45,6 +45,7 @@ pub mod cube;
 pub mod dataset;
 pub mod error;
 mod frame_source;
+pub mod image_file;
 pub mod info;
 pub mod options;
 pub mod picture;
