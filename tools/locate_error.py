@@ -1,45 +1,64 @@
-"""Scores `bkind3d locate` against ground truth (evaluation only; nothing here feeds training):
-the distance from each frame's track point to the mean of the true joints, as a median and
-90th percentile, in world units and in % of a given side.
+"""The localiser's error against the ground truth: per session, the median and 90th
+percentile of the distance from `bkind3d locate`'s centre to the mean of the true joints,
+the subject size and the frames measured; then over all sessions. Reads ground truth, so
+it is an evaluation tool only (nothing in training reads it).
 
-Usage (any Python with numpy): python3 tools/locate_error.py DATASET SIDE [DATASET SIDE ...]
-where DATASET holds ground-truth/<session>.csv and bkind3d-locate/<session>.csv.
+    bkind3d synth --arena 1000 --out arena1000 && bkind3d locate --data arena1000
+    python3 tools/locate_error.py arena1000 [TRACKS_DIR]
 """
 
-import glob
+import csv
+import math
 import os
 import sys
 
-import numpy as np
+
+def read_track(path):
+    """The `# key = value` header and the rows (frame, x, y, z, confidence) of a track."""
+    header, rows = {}, []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#"):
+                key, _, value = line[2:].partition(" = ")
+                header[key.strip()] = value.strip()
+            else:
+                rows.append(line.strip().split(","))
+    return header, rows[1:]
 
 
-def session_errors(dataset):
-    errors = []
-    for track_path in sorted(glob.glob(os.path.join(dataset, "bkind3d-locate", "*.csv"))):
-        session = os.path.basename(track_path)[:-4]
-        rows = [line for line in open(track_path) if not line.startswith("#")]
-        track = np.genfromtxt(rows, delimiter=",", names=True)
-        truth = np.genfromtxt(os.path.join(dataset, "ground-truth", session + ".csv"),
-                              delimiter=",", names=True)
-        joints = np.stack([truth[c] for c in truth.dtype.names[1:]], 1)
-        centroid = np.nanmean(joints.reshape(len(truth), -1, 3), axis=1)
-        by_frame = dict(zip(truth["frame"].astype(int), centroid))
-        for frame, x, y, z in zip(track["frame"].astype(int), track["x"], track["y"], track["z"]):
-            if frame in by_frame:
-                errors.append(np.linalg.norm(np.array([x, y, z]) - by_frame[frame]))
-    return np.array(errors)
+def joint_mean(row):
+    values = [float(v) for v in row[1:]]
+    joints = [values[i : i + 3] for i in range(0, len(values), 3)]
+    return [sum(j[a] for j in joints) / len(joints) for a in range(3)]
 
 
-def main(args):
-    if len(args) % 2 or not args:
-        sys.exit(__doc__)
-    for dataset, side in zip(args[::2], args[1::2]):
-        e = session_errors(dataset)
-        side = float(side)
-        print(f"{dataset}: {len(e)} frames, median {np.median(e):.1f} "
-              f"({100 * np.median(e) / side:.2f} % of {side:g}), "
-              f"90th percentile {np.percentile(e, 90):.1f}")
+def percentile(sorted_values, p):
+    return sorted_values[min(int(p * len(sorted_values)), len(sorted_values) - 1)]
+
+
+def main():
+    root = sys.argv[1]
+    tracks = sys.argv[2] if len(sys.argv) > 2 else os.path.join(root, "bkind3d-locate")
+    everything = []
+    for name in sorted(f for f in os.listdir(tracks) if f.endswith(".csv")):
+        header, rows = read_track(os.path.join(tracks, name))
+        with open(os.path.join(root, "ground-truth", name)) as f:
+            truth = list(csv.reader(f))[1:]
+        errors = sorted(
+            math.dist(joint_mean(t), [float(v) for v in r[1:4]]) for r, t in zip(rows, truth)
+        )
+        everything += errors
+        print(
+            f"{name[:-4]}: median {percentile(errors, 0.5):.1f}, 90th percentile "
+            f"{percentile(errors, 0.9):.1f}; size {float(header['size']):.0f}; measured "
+            f"{header['measured']} of {header['processed']} frames"
+        )
+    everything.sort()
+    print(
+        f"all: median {percentile(everything, 0.5):.1f}, 90th percentile "
+        f"{percentile(everything, 0.9):.1f}"
+    )
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()
