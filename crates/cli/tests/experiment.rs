@@ -119,10 +119,12 @@ fn a_grid_of_two_variants_and_two_seeds_runs_two_at_a_time_into_results_and_a_ta
             model_metrics(row)["pmpjpe"]
         );
         if let Some(commit) = row.get("commit") {
-            let commit = commit.as_str().unwrap();
+            let stamp = commit.as_str().unwrap();
+            // A checkout with uncommitted changes to tracked files is marked so.
+            let commit = stamp.strip_suffix("-dirty").unwrap_or(stamp);
             assert!(
                 commit.len() == 40 && commit.chars().all(|c| c.is_ascii_hexdigit()),
-                "{commit}"
+                "{stamp}"
             );
         }
         let run = out.join(format!(

@@ -43,8 +43,8 @@ pub struct Row {
     /// The `--device` the runs were given (absent: each command's default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub device: Option<String>,
-    /// The git HEAD of the checkout the binary was built in, when known (uncommitted
-    /// changes are not noted).
+    /// The git HEAD of the checkout the binary was built in, when known, with `-dirty`
+    /// appended when tracked files differed from it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub commit: Option<String>,
     /// The headline metrics, taken from `evaluation`.
