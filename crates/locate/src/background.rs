@@ -1,6 +1,6 @@
 //! The static background of every view: the per-pixel, per-channel median of frames sampled
-//! evenly over the session at the work size (their light matched to one another's), and each view's foreground threshold from the
-//! differences of those same frames to it.
+//! evenly over the session at the work size (their light matched to one another's), and each
+//! view's foreground threshold from the differences of those same frames to it.
 
 use super::light::matched_to;
 use super::options::LocateOptions;
