@@ -15,6 +15,7 @@
 
 #![warn(missing_docs)]
 
+pub mod auto;
 pub mod loss;
 pub mod model;
 pub mod train;
@@ -101,6 +102,10 @@ pub struct ConfigError(pub String);
 pub struct Preset {
     /// Name of the preset it was built from.
     pub name: String,
+    /// Why `--preset auto` chose it (one line, the sizes compared); `None` for a preset named
+    /// by the user.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choice: Option<String>,
     /// The network (`[model]` table).
     pub model: ModelConfig,
     /// The losses (`[loss]` table).

@@ -4,7 +4,10 @@
 //! sets libtorch's intra-op threads; the run records the count it trained with and a resume
 //! uses it again unless told otherwise. The run is locked for the command's life: a second
 //! `train` or `--resume` of it refuses. A run that failed before its first checkpoint is
-//! started again by `train --out` with corrected options.
+//! started again by `train --out` with corrected options. `--preset auto` (the default) finds
+//! the subject with `locate` where the dataset has no tracks yet and trains `cpu-room` or
+//! `cpu-subject` by the subject's size against the room cube (`preset::auto`); the run's
+//! preset records which and why.
 
 use crate::args::{DataArgs, Device, FrameStoreArgs};
 use crate::progress;
@@ -22,8 +25,10 @@ pub struct Args {
     /// Dataset folder (as written by `bkind3d synth` or a supported layout).
     #[arg(long, required_unless_present = "resume")]
     data: Option<PathBuf>,
-    /// Named preset: cpu-small, cpu-room, cpu-subject, cpu-small-vgg, fast, paper or smoke.
-    #[arg(long, default_value = "cpu-small")]
+    /// Named preset: auto (cpu-room or cpu-subject, by the size of the subject that `locate`
+    /// finds against the room cube), cpu-small, cpu-room, cpu-subject, cpu-small-vgg, fast,
+    /// paper or smoke.
+    #[arg(long, default_value = preset::auto::AUTO)]
     preset: String,
     /// TOML file merged over the preset (same tables: [model], [loss], [train]).
     #[arg(long)]
@@ -97,13 +102,8 @@ pub fn run(args: Args) -> Result<()> {
         }
         (None, Some(out), Some(data)) => {
             set_threads(args.threads)?;
-            let mut overrides = args.overrides.clone();
-            if let Some(steps) = args.steps {
-                overrides.push(format!("train.steps={steps}"));
-            }
-            let preset = Preset::resolve(&args.preset, args.config.as_deref(), &overrides)
-                .with_context(|| format!("presets: {}", preset_names().join(", ")))?;
             let options = args.data_args.apply(&OpenOptions::default());
+            let preset = resolve_preset(&args, data, &options, out)?;
             if preset.model.cube == preset::model::CubeMode::Subject {
                 progress::locate_missing(data, &options)?;
             }
@@ -126,6 +126,49 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     trained
+}
+
+/// The preset `args` name, with their `--config`, `--set` and `--steps` over it; for
+/// `auto`, the overrides are checked first, then the subject located where it has no track
+/// yet, and the choice said in one line.
+fn resolve_preset(
+    args: &Args,
+    data: &std::path::Path,
+    options: &OpenOptions,
+    out: &std::path::Path,
+) -> Result<Preset> {
+    let mut overrides = args.overrides.clone();
+    if let Some(steps) = args.steps {
+        overrides.push(format!("train.steps={steps}"));
+    }
+    let resolve = |name: &str| {
+        Preset::resolve(name, args.config.as_deref(), &overrides).with_context(|| {
+            format!(
+                "presets: {}, {}",
+                preset::auto::AUTO,
+                preset_names().join(", ")
+            )
+        })
+    };
+    if args.preset != preset::auto::AUTO {
+        return resolve(&args.preset);
+    }
+    // Refuse what would fail anyway before the minutes that locating takes.
+    let room = resolve(preset::auto::ROOM)?;
+    run::check_new_run(out)?;
+    progress::locate_missing(data, options).context(
+        "--preset auto weighs the subject found by `bkind3d locate` against the room cube;          name a preset (--preset cpu-room) to train without it",
+    )?;
+    let scene = data::Dataset::open_with(data, options)?.scene;
+    let unit = scene.units.map_or("units", |u| u.symbol());
+    let choice = preset::auto::choose(scene.cube_side, scene.subject_side, unit);
+    eprintln!("{}", choice.reason);
+    let mut chosen = match choice.preset {
+        preset::auto::ROOM => room,
+        name => resolve(name)?,
+    };
+    chosen.choice = Some(choice.reason);
+    Ok(chosen)
 }
 
 /// How the tracks of the run's dataset differ from those it recorded (empty when the same, or
