@@ -6,6 +6,8 @@ mod args;
 mod commands;
 mod interrupt;
 mod progress;
+#[cfg(test)]
+mod reference;
 mod training;
 
 use clap::{Parser, Subcommand};
@@ -21,7 +23,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Synthetic benchmark -> train (cpu-small) -> predict -> evaluate -> report.
+    /// Synthetic benchmark -> train (cpu-room) -> predict -> evaluate -> report.
     Demo(commands::demo::Args),
     /// Generate a synthetic multi-view behavioural recording with exact 3D truth.
     Synth(commands::synth::Args),

@@ -18,7 +18,7 @@ pub fn train_to_end(trainer: &mut Trainer) -> Result<()> {
     let (frames, status) = trainer.frames();
     let how = match status {
         model::frames::StoreStatus::Reused => "reused".to_string(),
-        model::frames::StoreStatus::Built(why) => format!("built, as {why}"),
+        model::frames::StoreStatus::Built(why) => format!("new: {why}"),
     };
     eprintln!(
         "{}: {pairs} training pairs, {per_epoch} steps per epoch; frames in {} ({:.1} MiB, {how})",

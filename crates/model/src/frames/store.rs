@@ -124,7 +124,10 @@ impl FrameStore {
 
     /// Opens `path` if it is a complete, current cache of `spec`; else says why not.
     fn open(path: &Path, spec: &StoreSpec) -> Result<FrameStore, String> {
-        let mut file = File::open(path).map_err(|e| format!("there is none ({e})"))?;
+        let mut file = File::open(path).map_err(|e| match e.kind() {
+            std::io::ErrorKind::NotFound => "none held these frames yet".to_string(),
+            _ => format!("it cannot be opened ({e})"),
+        })?;
         let mut magic = [0u8; MAGIC.len()];
         let mut length = [0u8; 8];
         file.read_exact(&mut magic)
