@@ -1,12 +1,19 @@
 //! With the `cuda` feature, force-links libtorch_cuda: the linker's --as-needed would drop it
 //! (no symbol is referenced directly) and `tch::Cuda::is_available()` would then be false.
-//! In a git checkout, records the commit the binary is built from (`BKIND3D_COMMIT`, which
+//! Records libtorch's folder (`$LIBTORCH/lib`, as `scripts/env.sh` sets it) as the binary's
+//! run-time search path, so that an installed `bkind3d` finds libtorch without
+//! `LD_LIBRARY_PATH`. In a git checkout, records the commit the binary is built from (`BKIND3D_COMMIT`, which
 //! `bkind3d experiment` writes into its results), marked `-dirty` when tracked files differ
 //! from it.
 fn main() {
     println!("cargo:rerun-if-env-changed=CARGO_FEATURE_CUDA");
     if std::env::var_os("CARGO_FEATURE_CUDA").is_some() {
         println!("cargo:rustc-link-arg-bins=-Wl,--no-as-needed,-ltorch_cuda,--as-needed");
+    }
+    println!("cargo:rerun-if-env-changed=LIBTORCH");
+    if let Some(libtorch) = std::env::var_os("LIBTORCH") {
+        let lib = std::path::Path::new(&libtorch).join("lib");
+        println!("cargo:rustc-link-arg-bins=-Wl,-rpath,{}", lib.display());
     }
     record_commit();
 }
