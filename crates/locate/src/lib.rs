@@ -66,6 +66,8 @@ pub mod light;
 pub mod morphology;
 pub mod options;
 pub mod picture;
+pub mod residual_picture;
+pub mod residuals;
 pub mod size;
 pub mod smooth;
 pub mod threshold;

@@ -1,5 +1,6 @@
-//! `bkind3d calib info|project|convert`: check a rig's calibration (any format
-//! `geometry::calib::load` reads) and convert it to an anipose calibration.toml.
+//! `bkind3d calib info|project|convert|check`: inspect a rig's calibration (any format
+//! `geometry::calib::load` reads), convert it to an anipose calibration.toml, and check a
+//! dataset's cameras against each other on its own videos (`calib_check`).
 
 use crate::args::parse_size;
 use anyhow::Result;
@@ -38,6 +39,9 @@ pub enum Command {
         /// The anipose calibration.toml to write.
         output: PathBuf,
     },
+    /// Check a dataset's cameras against each other without labels: each view's subject
+    /// centre against the other views' triangulation; names the cameras that are off.
+    Check(crate::commands::calib_check::Args),
 }
 
 /// The calibration file to read.
@@ -87,6 +91,7 @@ pub fn run(command: Command) -> Result<()> {
                 print!("{}", projections_csv(&projections));
             }
         }
+        Command::Check(args) => crate::commands::calib_check::run(args)?,
         Command::Convert { source, output } => {
             let calibration = source.load()?;
             anipose::write(&calibration.rig, &output)?;

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod calib;
+pub mod calib_check;
 pub mod data_info;
 pub mod demo;
 pub mod evaluate;

@@ -1,0 +1,194 @@
+//! `bkind3d calib check --data DIR`: does each camera's calibration agree with the others?
+//! Without labels: in frames spread over every session, the label-free localiser's subject
+//! centre in each view against the projection of the centre triangulated from the other
+//! views (`locate::residuals`). Prints per camera the residuals' median and 90th percentile
+//! and their constant offset, names the cameras that are off, and with `--picture` draws the
+//! residuals over the views. Exit status 0 unless `--strict` and a camera is off.
+
+use crate::args::DataArgs;
+use crate::progress;
+use anyhow::{bail, Result};
+use data::{Dataset, OpenOptions};
+use locate::residuals::{check_rig, observe_session, Observations, OffLimits, RigCheck};
+use locate::LocateOptions;
+use std::path::PathBuf;
+
+/// A camera is off when its offset is at least this many times the others' median offset
+/// (and at least `--min-offset` pixels).
+const FACTOR: f64 = 2.0;
+
+/// Arguments of `bkind3d calib check`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The dataset folder (its calibration and videos; nothing else is read).
+    #[arg(long)]
+    data: PathBuf,
+    /// Frames measured per session, spread evenly over it (10 to 100000).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(10..=100_000))]
+    frames: u64,
+    /// Smallest constant offset, pixels, that makes a camera off (beside standing out
+    /// from the others: twice their median offset).
+    #[arg(long, value_name = "PX", default_value_t = 2.0, value_parser = parse_pixels, allow_hyphen_values = true)]
+    min_offset: f64,
+    /// Exit with an error when a camera is off.
+    #[arg(long)]
+    strict: bool,
+    /// Also draw the residuals over the first frame of every view (PNG).
+    #[arg(long, value_name = "FILE.png")]
+    picture: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    data_args: DataArgs,
+}
+
+fn parse_pixels(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(px) if px.is_finite() && (0.0..=10_000.0).contains(&px) => Ok(px),
+        _ => Err(format!(
+            "'{text}' is not a number of pixels from 0 to 10000"
+        )),
+    }
+}
+
+/// Runs `bkind3d calib check`.
+pub fn run(args: Args) -> Result<()> {
+    let options = args.data_args.apply(&OpenOptions::default());
+    let dataset = Dataset::open_with(&args.data, &options)?;
+    let locate = LocateOptions::default();
+    let names = dataset.rig.names();
+    let mut sessions = Vec::with_capacity(dataset.sessions.len());
+    for session in &dataset.sessions {
+        if session.rig.names() != names {
+            bail!(
+                "{}: session {} has cameras {} where the first has {}: check each rig alone \
+                 (a dataset of one of them)",
+                args.data.display(),
+                session.name,
+                session.rig.names().join(", "),
+                names.join(", ")
+            );
+        }
+        let backgrounds = locate::estimate_backgrounds(session, &locate)?;
+        let frames = spread(session.frame_count, args.frames as usize);
+        let mut bar = progress::callback("checking the cameras", "frames");
+        sessions.push(observe_session(
+            session,
+            &backgrounds,
+            &frames,
+            &locate,
+            &mut bar,
+        )?);
+    }
+    let limits = OffLimits {
+        min_px: args.min_offset,
+        factor: FACTOR,
+    };
+    let check = check_rig(&sessions, &locate, limits);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json(&check))?);
+    } else {
+        print!("{}", table(&args, &sessions, &check));
+    }
+    if let Some(path) = &args.picture {
+        let picture = locate::residual_picture::residual_picture(&dataset.sessions[0], &check)?;
+        draw::save_png(&picture, path)?;
+        eprintln!(
+            "wrote {}: residuals {}x their length (green: agrees, red: off), each camera's \
+             offset {}x as a thick line from its view's centre",
+            path.display(),
+            locate::residual_picture::MAGNIFICATION,
+            locate::residual_picture::OFFSET_MAGNIFICATION
+        );
+    }
+    if args.strict && !check.off.is_empty() {
+        bail!("{} camera(s) off (--strict)", check.off.len());
+    }
+    Ok(())
+}
+
+/// `count` frames spread evenly over `0..frame_count` (every frame when there are fewer).
+fn spread(frame_count: usize, count: usize) -> Vec<usize> {
+    if frame_count <= count {
+        return (0..frame_count).collect();
+    }
+    let mut frames: Vec<usize> = (0..count)
+        .map(|i| i * (frame_count - 1) / (count - 1).max(1))
+        .collect();
+    frames.dedup();
+    frames
+}
+
+fn table(args: &Args, sessions: &[Observations], check: &RigCheck) -> String {
+    let measured: usize = sessions.iter().map(|s| s.frames.len()).sum();
+    let mut out = format!(
+        "calibration check of {} ({} sessions, {measured} frame sets): each view's subject \
+         centre against the other views' triangulation, pixels\n",
+        args.data.display(),
+        sessions.len()
+    );
+    out.push_str("camera      frames  median     p90   offset x   offset y   verdict\n");
+    for (i, c) in check.cameras.iter().enumerate() {
+        let verdict = if check.off.contains(&i) {
+            format!("OFF by {:.1} px", c.offset_length_px)
+        } else if c.frames == 0 {
+            "not seen with two others".to_string()
+        } else {
+            "agrees".to_string()
+        };
+        out.push_str(&format!(
+            "{:<10} {:>7} {:>7.2} {:>7.2} {:>+10.2} {:>+10.2}   {verdict}\n",
+            c.camera, c.frames, c.median_px, c.p90_px, c.offset_px[0], c.offset_px[1]
+        ));
+    }
+    if check.off.is_empty() {
+        out.push_str(&format!(
+            "no camera is off (off: a constant offset of at least {} px and {FACTOR} times the \
+             others' median)\n",
+            args.min_offset
+        ));
+    } else {
+        let named: Vec<String> = check
+            .off
+            .iter()
+            .map(|&i| {
+                let c = &check.cameras[i];
+                format!(
+                    "{} by ({:+.1}, {:+.1}) px",
+                    c.camera, c.offset_px[0], c.offset_px[1]
+                )
+            })
+            .collect();
+        out.push_str(&format!(
+            "off: {}: its calibration disagrees with the other cameras' (a principal point, \
+             rotation or position that moved since calibrating?)\n",
+            named.join("; ")
+        ));
+    }
+    out
+}
+
+fn json(check: &RigCheck) -> serde_json::Value {
+    let cameras: Vec<serde_json::Value> = check
+        .cameras
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            serde_json::json!({
+                "camera": c.camera,
+                "frames": c.frames,
+                "median_px": finite(c.median_px),
+                "p90_px": finite(c.p90_px),
+                "offset_px": c.offset_px.map(finite),
+                "off": check.off.contains(&i),
+            })
+        })
+        .collect();
+    serde_json::json!({ "cameras": cameras })
+}
+
+/// `NaN` as JSON null.
+fn finite(value: f64) -> Option<f64> {
+    value.is_finite().then_some(value)
+}
