@@ -1,12 +1,15 @@
-//! `bkind3d calib check` run as a user would on a synthetic recording: an exact rig has no
-//! camera off; a camera whose principal point moved by (+3, -2) px after calibrating is named,
-//! with that shift seen as an offset of about (-3, +2) px; `--strict` turns it into an error;
-//! `--json` and `--picture` write what they say; bad options are refused.
+//! `bkind3d calib check` and `calib refine` run as a user would on a synthetic recording: an
+//! exact rig has no camera off and nothing to refine; a camera whose principal point moved by
+//! (+3, -2) px after calibrating is named, with that shift seen as an offset of about (-3, +2)
+//! px, and `calib refine` writes a rig in which it agrees again; `--strict` turns a camera
+//! off into an error; `--json` and `--picture` write what they say; bad options and an
+//! existing output are refused.
 
 mod common;
 
 use common::{bkind3d, fail, succeed};
 use geometry::calib::{anipose, load};
+use geometry::refine::pose_change;
 use geometry::Rig;
 use std::path::Path;
 
@@ -103,6 +106,53 @@ fn an_exact_rig_agrees_and_a_moved_camera_is_named_with_its_shift() {
     let text = String::from_utf8_lossy(&output.stdout);
     assert!(output.status.success());
     assert!(text.contains("off: cam_2 by (-"), "{text}");
+
+    // Refined, the rig agrees with itself again; only the camera found off moved.
+    let refine = [
+        "calib",
+        "refine",
+        "--data",
+        "d",
+        "--frames",
+        "60",
+        "--out",
+        "refined.toml",
+    ];
+    let said = succeed(&refine, dir.path());
+    assert!(
+        said.contains("moved (only the cameras found off)"),
+        "{said}"
+    );
+    let original = load(&dir.path().join("d/calibration/calibration.toml")).unwrap();
+    let refined = load(&dir.path().join("refined.toml")).unwrap();
+    let moved = |i: usize| pose_change(&original.rig.cameras()[i], &refined.rig.cameras()[i]);
+    for i in [0, 2, 3] {
+        // Written and read back as Rodrigues vectors: the same to rounding.
+        assert!(
+            moved(i).rotation_deg < 1e-9 && moved(i).position < 1e-9,
+            "{:?}",
+            moved(i)
+        );
+        assert_eq!(refined.rig.cameras()[i].k, original.rig.cameras()[i].k);
+    }
+    assert!(moved(1).rotation_deg > 0.5, "{:?}", moved(1));
+    std::fs::copy(
+        dir.path().join("refined.toml"),
+        dir.path().join("d/calibration/calibration.toml"),
+    )
+    .unwrap();
+    let again = json(dir.path(), &[]);
+    for camera in again["cameras"].as_array().unwrap() {
+        assert_eq!(camera["off"], false, "{again}");
+        let offset = &camera["offset_px"];
+        let length = offset[0]
+            .as_f64()
+            .unwrap()
+            .hypot(offset[1].as_f64().unwrap());
+        assert!(length < 1.0, "{again}");
+    }
+    let said = fail(&refine, dir.path());
+    assert!(said.contains("refined.toml: already exists"), "{said}");
 }
 
 #[test]

@@ -49,6 +49,7 @@ pub mod distortion;
 mod error;
 pub mod matv5;
 pub mod pixel;
+pub mod refine;
 pub mod rig;
 pub mod rotation;
 #[cfg(test)]

@@ -1,6 +1,7 @@
-//! `bkind3d calib info|project|convert|check`: inspect a rig's calibration (any format
+//! `bkind3d calib info|project|convert|check|refine`: inspect a rig's calibration (any format
 //! `geometry::calib::load` reads), convert it to an anipose calibration.toml, and check a
-//! dataset's cameras against each other on its own videos (`calib_check`).
+//! dataset's cameras against each other on its own videos (`calib_check`) and re-pose them
+//! to agree (`calib_refine`).
 
 use crate::args::parse_size;
 use anyhow::Result;
@@ -42,6 +43,9 @@ pub enum Command {
     /// Check a dataset's cameras against each other without labels: each view's subject
     /// centre against the other views' triangulation; names the cameras that are off.
     Check(crate::commands::calib_check::Args),
+    /// Re-pose every camera but the first to agree with the others on the dataset's own
+    /// videos, without labels, and write the rig as an anipose calibration.toml.
+    Refine(crate::commands::calib_refine::Args),
 }
 
 /// The calibration file to read.
@@ -92,6 +96,7 @@ pub fn run(command: Command) -> Result<()> {
             }
         }
         Command::Check(args) => crate::commands::calib_check::run(args)?,
+        Command::Refine(args) => crate::commands::calib_refine::run(args)?,
         Command::Convert { source, output } => {
             let calibration = source.load()?;
             anipose::write(&calibration.rig, &output)?;

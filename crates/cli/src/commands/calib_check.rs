@@ -11,21 +11,17 @@ use anyhow::{bail, Result};
 use data::{Dataset, OpenOptions};
 use locate::residuals::{check_rig, observe_session, Observations, OffLimits, RigCheck};
 use locate::LocateOptions;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A camera is off when its offset is at least this many times the others' median offset
 /// (and at least `--min-offset` pixels).
-const FACTOR: f64 = 2.0;
+pub const FACTOR: f64 = 2.0;
 
 /// Arguments of `bkind3d calib check`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The dataset folder (its calibration and videos; nothing else is read).
-    #[arg(long)]
-    data: PathBuf,
-    /// Frames measured per session, spread evenly over it (10 to 100000).
-    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(10..=100_000))]
-    frames: u64,
+    #[command(flatten)]
+    observe: Observe,
     /// Smallest constant offset, pixels, that makes a camera off (beside standing out
     /// from the others: twice their median offset).
     #[arg(long, value_name = "PX", default_value_t = 2.0, value_parser = parse_pixels, allow_hyphen_values = true)]
@@ -39,11 +35,10 @@ pub struct Args {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
-    #[command(flatten)]
-    data_args: DataArgs,
 }
 
-fn parse_pixels(text: &str) -> Result<f64, String> {
+/// A number of pixels from 0 to 10000.
+pub fn parse_pixels(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
         Ok(px) if px.is_finite() && (0.0..=10_000.0).contains(&px) => Ok(px),
         _ => Err(format!(
@@ -52,35 +47,57 @@ fn parse_pixels(text: &str) -> Result<f64, String> {
     }
 }
 
+/// How `calib check` and `calib refine` read the localiser's view of a dataset.
+#[derive(clap::Args)]
+pub struct Observe {
+    /// The dataset folder (its calibration and videos; nothing else is read).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Frames measured per session, spread evenly over it (10 to 100000).
+    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(10..=100_000))]
+    pub frames: u64,
+    #[command(flatten)]
+    pub data_args: DataArgs,
+}
+
+impl Observe {
+    /// The dataset and, per session, the localiser's detections in the frames measured. Every
+    /// session must have the first one's cameras.
+    pub fn observe(&self, locate: &LocateOptions) -> Result<(Dataset, Vec<Observations>)> {
+        let options = self.data_args.apply(&OpenOptions::default());
+        let dataset = Dataset::open_with(&self.data, &options)?;
+        let names = dataset.rig.names();
+        let mut sessions = Vec::with_capacity(dataset.sessions.len());
+        for session in &dataset.sessions {
+            if session.rig.names() != names {
+                bail!(
+                    "{}: session {} has cameras {} where the first has {}: check each rig \
+                     alone (a dataset of one of them)",
+                    self.data.display(),
+                    session.name,
+                    session.rig.names().join(", "),
+                    names.join(", ")
+                );
+            }
+            let backgrounds = locate::estimate_backgrounds(session, locate)?;
+            let frames = spread(session.frame_count, self.frames as usize);
+            let mut bar = progress::callback("measuring the subject in every view", "frames");
+            sessions.push(observe_session(
+                session,
+                &backgrounds,
+                &frames,
+                locate,
+                &mut bar,
+            )?);
+        }
+        Ok((dataset, sessions))
+    }
+}
+
 /// Runs `bkind3d calib check`.
 pub fn run(args: Args) -> Result<()> {
-    let options = args.data_args.apply(&OpenOptions::default());
-    let dataset = Dataset::open_with(&args.data, &options)?;
     let locate = LocateOptions::default();
-    let names = dataset.rig.names();
-    let mut sessions = Vec::with_capacity(dataset.sessions.len());
-    for session in &dataset.sessions {
-        if session.rig.names() != names {
-            bail!(
-                "{}: session {} has cameras {} where the first has {}: check each rig alone \
-                 (a dataset of one of them)",
-                args.data.display(),
-                session.name,
-                session.rig.names().join(", "),
-                names.join(", ")
-            );
-        }
-        let backgrounds = locate::estimate_backgrounds(session, &locate)?;
-        let frames = spread(session.frame_count, args.frames as usize);
-        let mut bar = progress::callback("checking the cameras", "frames");
-        sessions.push(observe_session(
-            session,
-            &backgrounds,
-            &frames,
-            &locate,
-            &mut bar,
-        )?);
-    }
+    let (dataset, sessions) = args.observe.observe(&locate)?;
     let limits = OffLimits {
         min_px: args.min_offset,
         factor: FACTOR,
@@ -89,7 +106,10 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&json(&check))?);
     } else {
-        print!("{}", table(&args, &sessions, &check));
+        print!(
+            "{}",
+            table(&args.observe.data, args.min_offset, &sessions, &check)
+        );
     }
     if let Some(path) = &args.picture {
         let picture = locate::residual_picture::residual_picture(&dataset.sessions[0], &check)?;
@@ -120,12 +140,13 @@ fn spread(frame_count: usize, count: usize) -> Vec<usize> {
     frames
 }
 
-fn table(args: &Args, sessions: &[Observations], check: &RigCheck) -> String {
+/// The check as a table for people, with the rule for off (`min_offset` pixels).
+pub fn table(data: &Path, min_offset: f64, sessions: &[Observations], check: &RigCheck) -> String {
     let measured: usize = sessions.iter().map(|s| s.frames.len()).sum();
     let mut out = format!(
         "calibration check of {} ({} sessions, {measured} frame sets): each view's subject \
          centre against the other views' triangulation, pixels\n",
-        args.data.display(),
+        data.display(),
         sessions.len()
     );
     out.push_str("camera      frames  median     p90   offset x   offset y   verdict\n");
@@ -146,7 +167,7 @@ fn table(args: &Args, sessions: &[Observations], check: &RigCheck) -> String {
         out.push_str(&format!(
             "no camera is off (off: a constant offset of at least {} px and {FACTOR} times the \
              others' median)\n",
-            args.min_offset
+            min_offset
         ));
     } else {
         let named: Vec<String> = check
