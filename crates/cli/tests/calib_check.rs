@@ -52,6 +52,16 @@ fn json(dir: &Path, extra: &[&str]) -> serde_json::Value {
     serde_json::from_str(&succeed(&args, dir)).expect("stdout is JSON")
 }
 
+/// Every camera of a `--json` check agrees, its offset under a pixel.
+fn assert_all_agree(check: &serde_json::Value) {
+    for camera in check["cameras"].as_array().unwrap() {
+        assert_eq!(camera["off"], false, "{check}");
+        let offset = &camera["offset_px"];
+        let (x, y) = (offset[0].as_f64().unwrap(), offset[1].as_f64().unwrap());
+        assert!(x.hypot(y) < 1.0, "{check}");
+    }
+}
+
 #[test]
 fn an_exact_rig_agrees_and_a_moved_camera_is_named_with_its_shift() {
     let dir = tempfile::tempdir().unwrap();
@@ -59,15 +69,9 @@ fn an_exact_rig_agrees_and_a_moved_camera_is_named_with_its_shift() {
     let exact = json(dir.path(), &[]);
     let cameras = exact["cameras"].as_array().unwrap();
     assert_eq!(cameras.len(), 4);
+    assert_all_agree(&exact);
     for camera in cameras {
-        assert_eq!(camera["off"], false, "{exact}");
         assert!(camera["frames"].as_u64().unwrap() > 60, "{exact}");
-        let offset = &camera["offset_px"];
-        let length = offset[0]
-            .as_f64()
-            .unwrap()
-            .hypot(offset[1].as_f64().unwrap());
-        assert!(length < 1.0, "{exact}");
     }
     let text = succeed(
         &["calib", "check", "--data", "d", "--frames", "60"],
@@ -142,15 +146,7 @@ fn an_exact_rig_agrees_and_a_moved_camera_is_named_with_its_shift() {
     )
     .unwrap();
     let again = json(dir.path(), &[]);
-    for camera in again["cameras"].as_array().unwrap() {
-        assert_eq!(camera["off"], false, "{again}");
-        let offset = &camera["offset_px"];
-        let length = offset[0]
-            .as_f64()
-            .unwrap()
-            .hypot(offset[1].as_f64().unwrap());
-        assert!(length < 1.0, "{again}");
-    }
+    assert_all_agree(&again);
     let said = fail(&refine, dir.path());
     assert!(said.contains("refined.toml: already exists"), "{said}");
 }
