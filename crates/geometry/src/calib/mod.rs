@@ -1,6 +1,6 @@
 //! Calibration files labs use, read into one [`Rig`]: anipose / aniposelib
-//! `calibration.toml` (read and write), Pose2Sim `Calib.toml`, DANNCE `*dannce.mat` and
-//! Rat7M `mocap-*.mat`. [`load`] recognizes the format from the extension and content.
+//! `calibration.toml` (read and write), Pose2Sim `Calib.toml`, Qualisys `*.qca.txt`, DANNCE
+//! `*dannce.mat` and Rat7M `mocap-*.mat`. [`load`] recognizes the format from the content.
 
 pub mod anipose;
 pub mod dannce;
@@ -8,6 +8,7 @@ mod error;
 pub mod inspect;
 mod mat_camera;
 pub mod pose2sim;
+pub mod qualisys;
 pub mod rat7m;
 mod toml_section;
 
@@ -26,6 +27,8 @@ pub enum CalibFormat {
     Anipose,
     /// Pose2Sim `Calib*.toml` (metres).
     Pose2Sim,
+    /// Qualisys `*.qca.txt` (XML, millimetres).
+    Qualisys,
     /// DANNCE `*dannce.mat` / `*_label3d_dannce.mat` (`params` cell of camera structs).
     Dannce,
     /// Rat7M `mocap-sX-dY.mat` (`cameras.CameraN` structs).
@@ -38,6 +41,7 @@ impl CalibFormat {
         match self {
             CalibFormat::Anipose => "anipose",
             CalibFormat::Pose2Sim => "Pose2Sim",
+            CalibFormat::Qualisys => "Qualisys",
             CalibFormat::Dannce => "DANNCE",
             CalibFormat::Rat7m => "Rat7M",
         }
@@ -89,7 +93,7 @@ pub struct LoadOptions {
 }
 
 /// Reads a calibration of any supported format, recognized from the content (a MAT file
-/// with `params` or `cameras`, or TOML text of anipose or Pose2Sim).
+/// with `params` or `cameras`, Qualisys XML, or TOML text of anipose or Pose2Sim).
 pub fn load(path: &Path) -> Result<Calibration, CalibError> {
     load_with(path, &LoadOptions::default())
 }
@@ -134,8 +138,15 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Calibration, Cali
     }
     let text = String::from_utf8(bytes).map_err(|_| CalibError::UnknownFormat {
         path: path.to_path_buf(),
-        problem: "neither a MATLAB v5 MAT file nor UTF-8 TOML text".into(),
+        problem: "neither a MATLAB v5 MAT file nor UTF-8 text (TOML or Qualisys XML)".into(),
     })?;
+    if qualisys::looks_like_qualisys(&text) {
+        return Ok(Calibration {
+            rig: qualisys::from_xml(&text, path)?,
+            format: CalibFormat::Qualisys,
+            unit: Some(qualisys::UNIT),
+        });
+    }
     let table = anipose::parse_table(&text, path)?;
     let rig = anipose::rig_from_table(&table, path)?;
     Ok(if pose2sim::looks_like_pose2sim(&table, path) {
