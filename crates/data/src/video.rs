@@ -11,7 +11,7 @@ pub use cache::FrameCache;
 pub use decode::{decode_range, FrameReader};
 pub use probe::{check_decodes, probe, VideoInfo};
 pub use stream::VideoStream;
-pub use writer::{OddSize, VideoWriter, QUALITY_CRF};
+pub use writer::{encoded_bytes, OddSize, VideoWriter, QUALITY_CRF};
 
 use std::process::{Command, Stdio};
 

@@ -9,7 +9,9 @@
 //!   [`output::MARKER`] says so) or an empty one, and never replaces a path of another kind
 //!   (a file, link, pipe or device; [`check_replaceable_file`]);
 //! - [`OutputLock`]: one writer at a time per run and per output folder;
-//! - [`remove_stale`]: what a killed process provably left behind, cleaned on the next run.
+//! - [`remove_stale`]: what a killed process provably left behind, cleaned on the next run;
+//! - [`DiskNeed`]: an output's estimated bytes against the free space, checked before work
+//!   starts.
 //!
 //! ```
 //! let dir = tempfile::tempdir().unwrap();
@@ -32,7 +34,7 @@ mod stale;
 pub use kind::{check_replaceable_file, path_kind, NotAFile, PathKind};
 pub use lock::{Busy, Contended, LockError, OutputLock};
 pub use output::OutputError;
-pub use space::free_disk_bytes;
+pub use space::{free_disk_bytes, human_bytes, DiskNeed, NoSpace};
 pub use staged::StagedDir;
 pub use stale::remove_stale;
 

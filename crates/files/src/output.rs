@@ -56,6 +56,9 @@ pub enum OutputError {
     /// Another process holds the folder's lock.
     #[error(transparent)]
     Busy(#[from] crate::Busy),
+    /// What the command would write does not fit on the folder's file system.
+    #[error(transparent)]
+    NoSpace(#[from] crate::NoSpace),
     /// The folder or its marker could not be read or written.
     #[error(transparent)]
     Write(#[from] WriteError),

@@ -46,6 +46,5 @@ pub mod skeleton;
 pub mod subject;
 
 pub use generator::{
-    estimate, generate, human_bytes, Generator, Realism, Recording, SynthConfig, SynthEstimate,
-    SynthSummary,
+    estimate, generate, Generator, Realism, Recording, SynthConfig, SynthEstimate, SynthSummary,
 };

@@ -5,12 +5,12 @@
 
 use crate::args::{parse_count, parse_seed, parse_size};
 use crate::interrupt::{stop_flag, Interrupted};
-use anyhow::{bail, Context};
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::Instant;
-use synth::{human_bytes, Realism, SynthConfig};
+use synth::{Realism, SynthConfig};
 
 /// Which frame outputs to write.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -191,25 +191,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         PathBuf::from(format!("synth-{stem}"))
     });
     let estimate = synth::estimate(&config)?;
-    if let Some(free) = files::free_disk_bytes(&out) {
-        // An existing folder replaced with --force frees its space only at the end.
-        if estimate.disk_bytes > free {
-            bail!(
-                "{}: {} frame sets of {} images need about {} of disk ({}), the file system \
-                 there has {} free: use fewer --sessions, --frames or --cameras, or a smaller --size",
-                out.display(),
-                estimate.frame_sets,
-                config.cameras,
-                human_bytes(estimate.disk_bytes),
-                match (config.png, config.video) {
-                    (true, true) => "PNG frames and videos",
-                    (true, false) => "PNG frames",
-                    _ => "videos",
-                },
-                human_bytes(free)
-            );
-        }
+    // An existing folder replaced with --force frees its space only at the end.
+    files::DiskNeed {
+        path: out.clone(),
+        bytes: estimate.disk_bytes,
+        what: format!(
+            "{} frame sets of {} images ({})",
+            estimate.frame_sets,
+            config.cameras,
+            match (config.png, config.video) {
+                (true, true) => "PNG frames and videos",
+                (true, false) => "PNG frames",
+                _ => "videos",
+            }
+        ),
+        advice: "use fewer --sessions, --frames or --cameras, or a smaller --size".into(),
     }
+    .check()?;
     eprintln!("generating {}: {}", out.display(), estimate.describe());
     let started = Instant::now();
     let generator = synth::Generator::new(&config)?;

@@ -32,6 +32,14 @@ pub struct VideoWriter {
 /// The constant rate factor of videos bkind3d writes for people to look at (nearly lossless).
 pub const QUALITY_CRF: u8 = 15;
 
+/// Bytes of an H.264 video of `frames` frames of `size`, estimated before it is encoded (to
+/// check the free space): 100 bytes plus 0.1 byte per pixel per frame, what synthetic
+/// recordings measured at CRF 15 and above (flat scenes and enlarged frames take less).
+pub fn encoded_bytes(size: [u32; 2], frames: usize) -> u128 {
+    let pixels = u128::from(size[0]) * u128::from(size[1]);
+    (frames as u128).saturating_mul(100 + pixels / 10)
+}
+
 impl VideoWriter {
     /// Starts encoding frames of `size` (`[width, height]`) at `fps` into `path` (its
     /// temporary, until [`VideoWriter::finish`]), at constant rate factor [`QUALITY_CRF`].
@@ -242,5 +250,22 @@ impl Drop for VideoWriter {
             let _ = child.wait();
             let _ = std::fs::remove_file(&self.temporary);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_video_is_estimated_at_a_tenth_of_a_byte_per_pixel_and_frame() {
+        assert_eq!(encoded_bytes([640, 480], 30), 30 * (100 + 30_720));
+        assert_eq!(encoded_bytes([0, 0], 5), 500);
+        // The largest sizes and counts do not overflow.
+        let side = u128::from(u32::MAX);
+        assert_eq!(
+            encoded_bytes([u32::MAX; 2], usize::MAX),
+            usize::MAX as u128 * (100 + side * side / 10)
+        );
     }
 }

@@ -6,6 +6,7 @@
 use super::{write, SynthConfig};
 use crate::skeleton::Skeleton;
 use data::DataError;
+use files::human_bytes;
 
 /// What generating a dataset needs, estimated from its settings before anything is built
 /// (figures measured on the renderer and the PNG encoder; see [`SynthEstimate::of`]).
@@ -52,13 +53,14 @@ impl SynthEstimate {
             };
             (800.0 + per_pixel * p) as u128
         };
-        let video_per_image = 100 + pixels / 10;
         let mut disk = 0u128;
         if config.png {
             disk += images.saturating_mul(png_per_image);
         }
         if config.video {
-            disk += images.saturating_mul(video_per_image);
+            disk += cameras.saturating_mul(
+                sessions.saturating_mul(data::video::encoded_bytes(config.size, frames)),
+            );
         }
         // Ground truth: about 19 characters per coordinate.
         disk += frame_sets * joints as u128 * 3 * 19;
@@ -87,22 +89,6 @@ impl SynthEstimate {
             human_bytes(self.disk_bytes),
             human_bytes(self.memory_bytes)
         )
-    }
-}
-
-/// `bytes` with a binary unit (KiB ... EiB), 3 significant digits.
-pub fn human_bytes(bytes: u128) -> String {
-    const UNITS: [&str; 7] = ["bytes", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
-    let mut value = bytes as f64;
-    let mut unit = 0;
-    while value >= 1024.0 && unit + 1 < UNITS.len() {
-        value /= 1024.0;
-        unit += 1;
-    }
-    if unit == 0 {
-        format!("{bytes} bytes")
-    } else {
-        format!("{value:.1} {}", UNITS[unit])
     }
 }
 

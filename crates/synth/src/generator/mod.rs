@@ -24,7 +24,7 @@ mod write;
 
 pub use crate::realism::Realism;
 use distractors::Distractions;
-pub use limits::{available_memory, estimate, human_bytes, SynthEstimate};
+pub use limits::{available_memory, estimate, SynthEstimate};
 use limits::{check_limits, check_memory, check_settings, check_split_counts};
 pub use limits::{MAX_CAMERAS, MAX_FRAMES, MAX_SESSIONS};
 use photometry::Photometry;
