@@ -45,6 +45,7 @@
 
 pub mod anipose;
 pub mod error;
+mod estimate;
 pub mod format;
 pub mod manifest;
 pub mod metadata;

@@ -202,13 +202,14 @@ fn adopt_unmarked(out: &Path) -> Result<(), PredictionsError> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::metadata::Metadata;
     use crate::{read_poses, read_session};
     use geometry::nalgebra::{Point3, Vector3};
 
-    fn camera(name: &str, x: f64) -> Camera {
+    /// A 64x64 camera at `x` looking at the origin (the folder tests' rig).
+    pub(crate) fn camera(name: &str, x: f64) -> Camera {
         Camera::look_at(
             name,
             [64, 64],

@@ -6,8 +6,8 @@ use super::{PredictError, Predictor};
 use data::Dataset;
 use pose::PoseSequence;
 use predictions::{
-    FolderSpec, Format, Metadata, PredictionsWriter, SessionInput, SessionPrediction,
-    SubjectDetails,
+    FolderSpec, Format, Metadata, PredictionsError, PredictionsWriter, SessionInput,
+    SessionPrediction, SubjectDetails,
 };
 use run::{RunData, RunPaths};
 use serde::Deserialize;
@@ -20,9 +20,10 @@ pub const BATCH: usize = 16;
 
 /// Predicts every session of `dataset` from the cameras `views` and writes the predictions
 /// folder `out` (replacing an old one only once the new one is complete) in the file
-/// formats `outputs` asks for (at least one; repeats ignored), the NWB files with the
-/// dataset's `metadata.toml` under `outputs`' subject details and experimenter (read, and
-/// checked, before the first frame, and only when NWB files are asked for).
+/// formats `outputs` asks for (at least one; repeats ignored; refused before the first frame
+/// when they would not fit on the disk), the NWB files with the dataset's `metadata.toml`
+/// under `outputs`' subject details and experimenter (read, and checked, before the first
+/// frame, and only when NWB files are asked for).
 /// `progress(done, total)` counts frame sets; `run` and the dataset's folder are recorded in
 /// the manifest. A set `stop` ends it before the next batch with
 /// [`PredictError::Interrupted`], the old folder untouched.
@@ -66,6 +67,10 @@ pub fn write_predictions_as(
         unit: dataset.scene.units.map(|unit| unit.symbol().to_string()),
         metadata,
     };
+    let frames: Vec<usize> = dataset.sessions.iter().map(|s| s.frame_count).collect();
+    spec.disk_need(out, &frames)
+        .check()
+        .map_err(|e| PredictionsError::Output(e.into()))?;
     let mut writer = PredictionsWriter::create(out, spec)?;
     let total: usize = dataset.sessions.iter().map(|s| s.frame_count).sum();
     let subjects = subjects_of(dataset);
