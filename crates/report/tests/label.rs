@@ -13,7 +13,7 @@ use image::RgbImage;
 use pose::{KeypointArchive, PoseSequence};
 use report::label::marks::keypoint_colour;
 use report::label::turn::BACKGROUND;
-use report::label::{write_labelled_videos, LabelError, LabelOptions, LabelStyle};
+use report::label::{disk_need, write_labelled_videos, LabelError, LabelOptions, LabelStyle};
 use std::path::{Path, PathBuf};
 use synth::SynthConfig;
 
@@ -233,6 +233,39 @@ fn keypoints_are_drawn_at_their_projected_pixels_in_their_colours() {
         );
     }
     assert_ne!(turning[0], turning[FRAMES - 1], "the view turns");
+}
+
+#[test]
+fn the_videos_are_estimated_before_the_first_frame_and_take_no_more() {
+    if !data::video::ffmpeg_available() {
+        eprintln!("skipped: ffmpeg is not installed");
+        return;
+    }
+    let fixture = fixture();
+    let options = options(&fixture);
+    let need = disk_need(&fixture.dataset, &options).unwrap();
+    // Two cameras of 96x64 enlarged 3x to 288x192, and the 512x512 3D view, 8 frames each.
+    let encoded = data::video::encoded_bytes;
+    assert_eq!(
+        need.bytes,
+        2 * encoded([288, 192], FRAMES) + encoded([512, 512], FRAMES)
+    );
+    assert_eq!(need.path, fixture.out);
+    assert!(
+        need.what.starts_with("3 labelled video(s)"),
+        "{}",
+        need.what
+    );
+    let videos = write_labelled_videos(&fixture.dataset, &options, None, &mut |_, _| {}).unwrap();
+    let written: u128 = videos
+        .iter()
+        .map(|v| u128::from(std::fs::metadata(&v.path).unwrap().len()))
+        .sum();
+    assert!(
+        written <= need.bytes,
+        "{written} bytes written, {} estimated",
+        need.bytes
+    );
 }
 
 #[test]

@@ -19,9 +19,10 @@
 //!
 //! Everything is checked before the first frame, and before anything is written: every
 //! session asked for exists and has predictions, every camera exists, no video is shorter than
-//! its predictions or larger than an encoder takes, ffmpeg runs, and the output folder is one
-//! `label` made (its marker) or a new or empty one; it stays locked while the videos are
-//! written, so that two `label`s into one folder take turns.
+//! its predictions or larger than an encoder takes, ffmpeg runs, the videos fit on the disk
+//! ([`disk_need`]), and the output folder is one `label` made (its marker) or a new or empty
+//! one; it stays locked while the videos are written, so that two `label`s into one folder
+//! take turns.
 
 mod error;
 mod frame;
@@ -34,7 +35,7 @@ mod video;
 pub use error::LabelError;
 pub use frame::label_frame;
 pub use of_run::{label_run, LabelRun, LabelSummary};
-pub use video::write_labelled_videos;
+pub use video::{disk_need, write_labelled_videos};
 
 use std::path::PathBuf;
 

@@ -31,16 +31,9 @@ fn check_sizes(plan: &Plan, min_width: u32) -> Result<(), LabelError> {
     Ok(())
 }
 
-/// Writes the labelled videos of `dataset`'s sessions (all, or `options.sessions`) into
-/// `options.out`; `progress(done, total)` counts frames written over all videos. `stop`, when
-/// set (a Ctrl-C handler's flag), ends the work at the next frame, removing the unfinished
-/// videos ([`LabelError::Interrupted`]).
-pub fn write_labelled_videos(
-    dataset: &Dataset,
-    options: &LabelOptions,
-    stop: Option<&AtomicBool>,
-    progress: &mut dyn FnMut(usize, usize),
-) -> Result<Vec<LabelledVideo>, LabelError> {
+/// The sessions of `options` (all of `dataset`'s by default), each checked ([`plan`]) with its
+/// videos' sizes.
+fn plans<'a>(dataset: &'a Dataset, options: &LabelOptions) -> Result<Vec<Plan<'a>>, LabelError> {
     let names: Vec<String> = match &options.sessions {
         Some(names) => {
             let mut unique: Vec<String> = Vec::new();
@@ -63,12 +56,55 @@ pub fn write_labelled_videos(
     for plan in &plans {
         check_sizes(plan, options.style.min_width)?;
     }
+    Ok(plans)
+}
+
+/// What the labelled videos of `options` take on disk, estimated before any frame is drawn:
+/// every video's frames at its size ([`data::video::encoded_bytes`]). The sessions and
+/// cameras are checked as [`write_labelled_videos`] checks them.
+pub fn disk_need(dataset: &Dataset, options: &LabelOptions) -> Result<files::DiskNeed, LabelError> {
+    Ok(need_of(&plans(dataset, options)?, options))
+}
+
+fn need_of(plans: &[Plan], options: &LabelOptions) -> files::DiskNeed {
+    let (mut bytes, mut videos, mut frames) = (0u128, 0usize, 0usize);
+    for plan in plans {
+        for job in jobs(plan, options) {
+            let size = video_size(plan, job, options);
+            bytes += data::video::encoded_bytes(size, plan.session.frame_count);
+            videos += 1;
+            frames += plan.session.frame_count;
+        }
+    }
+    files::DiskNeed {
+        path: options.out.clone(),
+        bytes,
+        what: format!("{videos} labelled video(s) of {frames} frames in all"),
+        advice: "label fewer --session or --cameras, or give a smaller --min-width".into(),
+    }
+}
+
+/// Writes the labelled videos of `dataset`'s sessions (all, or `options.sessions`) into
+/// `options.out`; `progress(done, total)` counts frames written over all videos. `stop`, when
+/// set (a Ctrl-C handler's flag), ends the work at the next frame, removing the unfinished
+/// videos ([`LabelError::Interrupted`]). Videos that would not fit on the disk
+/// ([`disk_need`]) are refused before the first frame.
+pub fn write_labelled_videos(
+    dataset: &Dataset,
+    options: &LabelOptions,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<LabelledVideo>, LabelError> {
+    let plans = plans(dataset, options)?;
     if !data::video::ffmpeg_available() {
         return Err(LabelError::NoEncoder {
             out: options.out.clone(),
         });
     }
     files::output::check_folder_kind(&options.out, LABEL)?;
+    need_of(&plans, options)
+        .check()
+        .map_err(files::OutputError::from)?;
     let _lock = files::OutputLock::acquire(
         &options.out,
         LABEL,
@@ -78,7 +114,7 @@ pub fn write_labelled_videos(
     files::output::claim_folder(&options.out, LABEL)?;
     let total: usize = plans
         .iter()
-        .map(|p| p.session.frame_count * (p.views.len() + usize::from(options.skeleton_3d)))
+        .map(|p| p.session.frame_count * jobs(p, options).len())
         .sum();
     let counter = AtomicUsize::new(0);
     let never = AtomicBool::new(false);
@@ -101,6 +137,28 @@ enum Job {
     Skeleton3d,
 }
 
+/// The videos of a session: its cameras', and the 3D one when asked for.
+fn jobs(plan: &Plan, options: &LabelOptions) -> Vec<Job> {
+    let mut jobs: Vec<Job> = plan.views.iter().map(|&v| Job::Camera(v)).collect();
+    if options.skeleton_3d {
+        jobs.push(Job::Skeleton3d);
+    }
+    jobs
+}
+
+/// The size of a job's video: its camera's frames enlarged to the style's `min_width`, or the
+/// 3D view's square (even sides, at least 16).
+fn video_size(plan: &Plan, job: Job, options: &LabelOptions) -> [u32; 2] {
+    match job {
+        Job::Camera(view) => {
+            let camera = &plan.session.rig.cameras()[view];
+            let factor = enlargement(camera.size[0], options.style.min_width);
+            camera.size.map(|s| s * factor)
+        }
+        Job::Skeleton3d => [options.style.size_3d.max(16).div_ceil(2) * 2; 2],
+    }
+}
+
 /// Writes one session's videos, one thread per video; the calling thread reports progress.
 fn label_session(
     dataset: &Dataset,
@@ -114,10 +172,7 @@ fn label_session(
     let folder = options.out.join(&plan.session.name);
     std::fs::create_dir_all(&folder).map_err(|e| files::WriteError::new(&folder, e))?;
     files::remove_stale(&folder)?;
-    let mut jobs: Vec<Job> = plan.views.iter().map(|&v| Job::Camera(v)).collect();
-    if options.skeleton_3d {
-        jobs.push(Job::Skeleton3d);
-    }
+    let jobs = jobs(plan, options);
     let failed = AtomicBool::new(false);
     let done = AtomicUsize::new(0);
     let results: Vec<Result<LabelledVideo, LabelError>> = std::thread::scope(|scope| {
@@ -190,24 +245,14 @@ fn write_video(
     let fps = dataset.scene.fps;
     let edges = &plan.keypoints.drawn_edges()[..];
     let frames = session.frame_count;
-    let (camera_name, path, size) = match job {
+    let size = video_size(plan, job, options);
+    let (camera_name, path) = match job {
         Job::Camera(view) => {
-            let camera = &session.rig.cameras()[view];
-            let factor = enlargement(camera.size[0], options.style.min_width);
-            (
-                Some(camera.name.clone()),
-                folder.join(format!("{}.mp4", camera.name)),
-                camera.size.map(|s| s * factor),
-            )
+            let name = session.rig.cameras()[view].name.clone();
+            let path = folder.join(format!("{name}.mp4"));
+            (Some(name), path)
         }
-        Job::Skeleton3d => {
-            let side = options.style.size_3d.max(16).div_ceil(2) * 2;
-            (
-                None,
-                folder.join(format!("{SKELETON_3D}.mp4")),
-                [side, side],
-            )
-        }
+        Job::Skeleton3d => (None, folder.join(format!("{SKELETON_3D}.mp4"))),
     };
     let mut writer = VideoWriter::spawn(&path, size, fps, OddSize::PadWhite)?;
     match job {

@@ -107,6 +107,16 @@ pub fn enlargement(width: u32) -> u32 {
     MIN_VIEW_WIDTH.div_ceil(width.max(1)).max(1)
 }
 
+/// The size of [`frame_strip`] for views of `sizes` (`[width, height]` each).
+pub fn strip_size(sizes: &[[u32; 2]]) -> [u32; 2] {
+    let enlarged = sizes
+        .iter()
+        .map(|&[w, h]| [w, h].map(|s| s * enlargement(w)));
+    let gaps = overlay::STRIP.gap * sizes.len().saturating_sub(1) as u32;
+    let [width, height] = enlarged.fold([0, 0], |[w, h], [vw, vh]| [w + vw, h.max(vh)]);
+    [width + gaps, height].map(|s| s.max(1))
+}
+
 /// The frame set drawn view by view, side by side.
 pub fn frame_strip(frame_set: &FrameSet, edges: &[([usize; 2], f64)]) -> RgbImage {
     let drawn: Vec<RgbImage> = frame_set

@@ -132,6 +132,60 @@ pub(super) fn add_frames(
     }
 }
 
+/// Bytes of the charts and the page, at most: the loss curves, the per-keypoint errors and
+/// the edge weights as uncompressed pixels, and the HTML.
+const CHARTS_BYTES: u128 = 16 << 20;
+/// Bytes of one 3D view of a frame's keypoints (1080x380), uncompressed.
+const POSE_VIEW_BYTES: u128 = 1080 * 380 * 3;
+
+/// Bytes of the report of a session whose cameras have `sizes`, with `shown` overlay
+/// strips and 3D views as uncompressed PNGs (an upper bound), the charts and, with
+/// `video_frames`, that many frames of the strip encoded ([`data::video::encoded_bytes`]).
+fn report_bytes(sizes: &[[u32; 2]], shown: usize, video_frames: Option<usize>) -> u128 {
+    let strip = crate::page::strip_size(sizes);
+    let strip_bytes = 3 * u128::from(strip[0]) * u128::from(strip[1]);
+    let video = video_frames.map_or(0, |frames| data::video::encoded_bytes(strip, frames));
+    CHARTS_BYTES + shown as u128 * (strip_bytes + POSE_VIEW_BYTES) + video
+}
+
+/// What the report writes of the first shown session, estimated before any frame is drawn
+/// ([`report_bytes`]).
+pub(super) fn disk_need(
+    dataset: &Dataset,
+    predicted: &[Option<SessionKeypoints>],
+    count: usize,
+    video: bool,
+    out: &Path,
+) -> files::DiskNeed {
+    let advice = match video {
+        true => "leave out --video, or show fewer --frames",
+        false => "show fewer --frames",
+    };
+    let mut need = files::DiskNeed {
+        path: out.to_path_buf(),
+        bytes: CHARTS_BYTES,
+        what: "the report's charts".into(),
+        advice: advice.into(),
+    };
+    let Some(&index) = shown_sessions(dataset, predicted).first() else {
+        return need;
+    };
+    let session = &dataset.sessions[index];
+    let sizes: Vec<[u32; 2]> = session.rig.cameras().iter().map(|c| c.size).collect();
+    let shown = count.min(session.frame_count);
+    let frames = video.then_some(session.frame_count);
+    need.bytes = report_bytes(&sizes, shown, frames);
+    need.what = format!("the report's charts and {shown} frame(s) over every camera");
+    if video {
+        let [width, height] = crate::page::strip_size(&sizes);
+        need.what += &format!(
+            ", and a video of {} frames of {width}x{height}",
+            session.frame_count
+        );
+    }
+    need
+}
+
 /// Encodes every frame of the first shown session, streamed through ffmpeg, to a temporary
 /// mp4 beside `out` (the page moves it in).
 pub(super) fn make_video(
@@ -174,5 +228,26 @@ pub(super) fn make_video(
     match writer {
         Some(writer) => Ok(Some(writer.finish()?)),
         None => Ok(None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_report_takes_its_charts_its_frames_uncompressed_and_its_video() {
+        // Two 128x96 views, each enlarged twice to 256x192, side by side with an 8-pixel gap.
+        let sizes = [[128, 96], [128, 96]];
+        assert_eq!(crate::page::strip_size(&sizes), [520, 192]);
+        let strip = 3 * 520 * 192;
+        assert_eq!(
+            report_bytes(&sizes, 3, None),
+            CHARTS_BYTES + 3 * (strip + 1080 * 380 * 3)
+        );
+        assert_eq!(
+            report_bytes(&sizes, 3, Some(50)) - report_bytes(&sizes, 3, None),
+            50 * (100 + 520 * 192 / 10)
+        );
     }
 }

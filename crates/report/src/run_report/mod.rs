@@ -143,6 +143,9 @@ fn add_predictions(
         Ok(evaluation) => input.evaluation = Some(evaluation),
         Err(e) => input.notes.push(format!("no metrics: {e}")),
     }
+    frames::disk_need(dataset, &predicted, options.frames, options.video, out)
+        .check()
+        .map_err(files::OutputError::from)?;
     frames::add_frames(dataset, &predicted, options.frames, input);
     if options.video {
         let stop = || stopped(options);
