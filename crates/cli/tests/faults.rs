@@ -1211,6 +1211,55 @@ fn cases() -> Vec<Case> {
                 ])
             },
         ),
+        case(
+            "train: checkpoints that cannot fit on disk",
+            &[
+                "new-run",
+                "checkpoints of",
+                "need about",
+                "of disk",
+                "free",
+                "checkpoint_every",
+            ],
+            |c| {
+                args(&[
+                    "train",
+                    "--data",
+                    &s(&c.shared.dataset),
+                    "--out",
+                    &c.at("new-run"),
+                    "--preset",
+                    "smoke",
+                    "--steps",
+                    "1000000000000",
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
+        case(
+            "train --resume: more steps than their checkpoints can fit on disk",
+            &[
+                "run",
+                "checkpoints of",
+                "need about",
+                "of disk",
+                "free",
+                "--steps",
+            ],
+            |c| {
+                let run = c.run();
+                args(&[
+                    "train",
+                    "--resume",
+                    &s(&run),
+                    "--steps",
+                    "1000000000000",
+                    "--device",
+                    "cpu",
+                ])
+            },
+        ),
         case("train: missing --config file", &["missing.toml"], |c| {
             args(&[
                 "train",

@@ -4,6 +4,7 @@
 
 pub mod colour;
 pub mod curriculum;
+pub mod disk;
 pub mod inputs;
 pub mod optim;
 pub mod sampling;
@@ -90,6 +91,9 @@ pub enum TrainError {
     /// A run file (`config.toml`) could not be written.
     #[error(transparent)]
     Write(#[from] files::WriteError),
+    /// The run's checkpoints would not fit on the disk (found before the first step).
+    #[error(transparent)]
+    NoSpace(#[from] files::NoSpace),
     /// The folder cannot become a new run (another's files, a run with training done).
     #[error(transparent)]
     RunFolder(#[from] run::RunFolderError),
@@ -145,7 +149,9 @@ impl Trainer {
     /// Starts a new run in `run` (which must not hold a run already) on the dataset at
     /// `data`, opened with `options`, its frames stored under `frames_dir`; `config.toml`
     /// records libtorch's thread count at this moment (`tch::get_num_threads`), the one the
-    /// run trains with. `progress(done, total)` follows the building of the frame store.
+    /// run trains with. `progress(done, total)` follows the building of the frame store. A run
+    /// whose checkpoints would not fit on the disk ([`Setup::disk_need`]) is refused before
+    /// its folder is made.
     pub fn start(
         data: &Path,
         options: &OpenOptions,
@@ -163,6 +169,7 @@ impl Trainer {
             scene: None,
         };
         let setup = Setup::new(&source, preset, device, frames_dir, progress)?;
+        setup.disk_need(run, 0).check()?;
         let config = RunConfig {
             data: std::path::absolute(data).unwrap_or_else(|_| data.to_path_buf()),
             data_options: run::config::absolute_tracks(options),
@@ -212,6 +219,7 @@ impl Trainer {
         let mut setup = setup_of(&config, planned, run, device, frames_dir, progress)?;
         setup.restore(&saved)?;
         let step = saved.sidecar.step;
+        setup.disk_need(run, step).check()?;
         let mut trainer = Trainer::assemble(setup, paths, step)?;
         let lookup = |name: &str| saved.tensors.get(name).map(Tensor::shallow_clone);
         let [network_steps, edge_steps] = saved.sidecar.optimizer_steps;
@@ -242,6 +250,7 @@ impl Trainer {
     ) -> Result<Trainer, TrainError> {
         let planned = steps.map(|s| (s, 0));
         let setup = setup_of(&config, planned, &paths.root, device, frames_dir, progress)?;
+        setup.disk_need(&paths.root, 0).check()?;
         std::fs::create_dir_all(&paths.checkpoints).map_err(|source| TrainError::Io {
             path: paths.checkpoints.clone(),
             source,
