@@ -7,18 +7,13 @@
 
 mod common;
 
+use common::{s, train_args};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-const BIN: &str = env!("CARGO_BIN_EXE_bkind3d");
-
 /// How many times each pair is raced.
 const RACES: u64 = 10;
-
-fn s(path: &Path) -> String {
-    path.display().to_string()
-}
 
 struct Shared {
     _dir: tempfile::TempDir,
@@ -41,25 +36,18 @@ impl Shared {
         };
         let ds = s(&shared.dataset);
         shared.ok(&common::small_synth(&ds, "24"));
-        shared.ok(&train(&shared.dataset, &shared.run, 2));
+        shared.ok(&train_args(&shared.dataset, &shared.run, 2, &[]));
         shared
     }
 
     fn command(&self, arguments: &[String]) -> Command {
-        let mut command = Command::new(BIN);
-        command
-            .args(arguments)
-            .env("BKIND3D_FRAME_STORE", &self.frames)
-            .stdin(Stdio::null())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped());
+        let mut command = common::command(arguments, &self.frames, None);
+        command.stdout(Stdio::piped()).stderr(Stdio::piped());
         command
     }
 
-    fn ok(&self, arguments: &[impl AsRef<str>]) {
-        let arguments: Vec<String> = arguments.iter().map(|a| a.as_ref().to_string()).collect();
-        let output = self.command(&arguments).output().unwrap();
-        assert!(output.status.success(), "{arguments:?}: {}", text(&output));
+    fn ok(&self, arguments: &[impl AsRef<std::ffi::OsStr>]) {
+        common::ok(arguments, &self.frames, None);
     }
 
     /// Starts `first`, then `second` after `offset`; both outputs.
@@ -77,24 +65,6 @@ fn text(output: &Output) -> String {
         String::from_utf8_lossy(&output.stdout),
         String::from_utf8_lossy(&output.stderr)
     )
-}
-
-fn train(data: &Path, out: &Path, steps: u64) -> Vec<String> {
-    [
-        "train",
-        "--data",
-        &s(data),
-        "--preset",
-        "smoke",
-        "--steps",
-        &steps.to_string(),
-        "--out",
-        &s(out),
-        "--device",
-        "cpu",
-    ]
-    .map(String::from)
-    .to_vec()
 }
 
 /// A pseudo-random offset of 0 to 400 ms for race `i` (splitmix64).
@@ -238,8 +208,8 @@ fn two_trains_into_one_new_run_never_mix() {
     for i in 0..RACES {
         let run = root.path().join(format!("run-{i}"));
         let outputs = shared.race(
-            &train(&shared.dataset, &run, 3),
-            &train(&shared.dataset, &run, 5),
+            &train_args(&shared.dataset, &run, 3, &[]),
+            &train_args(&shared.dataset, &run, 5, &[]),
             offset(i + 100),
         );
         for (output, who) in outputs.iter().zip(["first", "second"]) {
@@ -260,7 +230,7 @@ fn two_resumes_of_one_run_never_lose_steps() {
     let root = tempfile::tempdir().unwrap();
     for i in 0..RACES {
         let run = root.path().join(format!("run-{i}"));
-        shared.ok(&train(&shared.dataset, &run, 2));
+        shared.ok(&train_args(&shared.dataset, &run, 2, &[]));
         let resume = |steps: &str| {
             [
                 "train",
@@ -287,3 +257,4 @@ fn two_resumes_of_one_run_never_lose_steps() {
         assert_run_whole(&run, i, Some(reached));
     }
 }
+

@@ -14,15 +14,14 @@
 
 mod common;
 
+use common::s;
 use std::collections::BTreeMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_bkind3d");
 
 /// A command running longer than this is a hang.
 const LIMIT: Duration = Duration::from_secs(120);
@@ -104,17 +103,7 @@ impl Ctx<'_> {
 
     /// Runs the binary on the case's inputs before the case (it must succeed).
     fn ok(&self, arguments: &[&str]) {
-        let output = Command::new(BIN)
-            .args(arguments)
-            .current_dir(&self.dir)
-            .env("BKIND3D_FRAME_STORE", &self.shared.frames)
-            .output()
-            .unwrap();
-        assert!(
-            output.status.success(),
-            "{arguments:?}: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        common::ok(arguments, &self.shared.frames, Some(&self.dir));
     }
 
     /// A copy of the run whose `config.toml` names the dataset copy `ds` (made too).
@@ -174,6 +163,19 @@ fn case_if(
 
 fn args(list: &[&str]) -> Vec<String> {
     list.iter().map(|s| s.to_string()).collect()
+}
+
+/// `train --resume run --steps steps` on the CPU.
+fn resume_args(run: &Path, steps: &str) -> Vec<String> {
+    args(&[
+        "train",
+        "--resume",
+        &s(run),
+        "--steps",
+        steps,
+        "--device",
+        "cpu",
+    ])
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -243,12 +245,8 @@ fn run(dir: &Path, shared: &Shared, arguments: &[String]) -> Result<(Option<i32>
     let stdout = dir.join(".stdout");
     let stderr = dir.join(".stderr");
     let started = Instant::now();
-    let mut child = Command::new(BIN)
-        .args(arguments)
-        .current_dir(dir)
-        .env("BKIND3D_FRAME_STORE", &shared.frames)
+    let mut child = common::command(arguments, &shared.frames, Some(dir))
         .env("RUST_BACKTRACE", "0")
-        .stdin(Stdio::null())
         .stdout(std::fs::File::create(&stdout).unwrap())
         .stderr(std::fs::File::create(&stderr).unwrap())
         .spawn()
@@ -279,18 +277,7 @@ fn make_shared(root: &Path) -> Shared {
     let frames = root.join("frame-store");
     let dataset = root.join("dataset");
     let run_dir = root.join("run");
-    let ok = |arguments: &[&str]| {
-        let output = Command::new(BIN)
-            .args(arguments)
-            .env("BKIND3D_FRAME_STORE", &frames)
-            .output()
-            .unwrap();
-        assert!(
-            output.status.success(),
-            "{arguments:?}: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
-    };
+    let ok = |arguments: &[&str]| common::ok(arguments, &frames, None);
     let synth = |out: &Path, extra: &[&str]| {
         let out = out.display().to_string();
         let mut arguments = vec![
@@ -314,12 +301,12 @@ fn make_shared(root: &Path) -> Shared {
         ok(&arguments);
     };
     synth(&dataset, &[]);
-    let (data, out) = (dataset.display().to_string(), run_dir.display().to_string());
-    ok(&[
-        "train", "--data", &data, "--preset", "smoke", "--steps", "2", "--out", &out, "--device",
-        "cpu",
-    ]);
-    ok(&["predict", "--run", &out, "--device", "cpu"]);
+    common::ok(
+        &common::train_args(&dataset, &run_dir, 2, &[]),
+        &frames,
+        None,
+    );
+    ok(&["predict", "--run", &s(&run_dir), "--device", "cpu"]);
     let ffmpeg = Command::new("ffmpeg")
         .arg("-version")
         .output()
@@ -386,10 +373,6 @@ fn frame(ds: &Path, session: &str, camera: &str, index: usize) -> PathBuf {
         .join(session)
         .join(camera)
         .join(format!("{index:06}.png"))
-}
-
-fn s(path: &Path) -> String {
-    path.display().to_string()
 }
 
 /// Overwrites 200 bytes a third of the way into `path` (its container still reads).
@@ -1222,19 +1205,12 @@ fn cases() -> Vec<Case> {
                 "checkpoint_every",
             ],
             |c| {
-                args(&[
-                    "train",
-                    "--data",
-                    &s(&c.shared.dataset),
-                    "--out",
-                    &c.at("new-run"),
-                    "--preset",
-                    "smoke",
-                    "--steps",
-                    "1000000000000",
-                    "--device",
-                    "cpu",
-                ])
+                common::train_args(
+                    &c.shared.dataset,
+                    &c.dir.join("new-run"),
+                    1_000_000_000_000,
+                    &[],
+                )
             },
         ),
         case(
@@ -1247,18 +1223,7 @@ fn cases() -> Vec<Case> {
                 "free",
                 "--steps",
             ],
-            |c| {
-                let run = c.run();
-                args(&[
-                    "train",
-                    "--resume",
-                    &s(&run),
-                    "--steps",
-                    "1000000000000",
-                    "--device",
-                    "cpu",
-                ])
-            },
+            |c| resume_args(&c.run(), "1000000000000"),
         ),
         case("train: missing --config file", &["missing.toml"], |c| {
             args(&[
@@ -1342,18 +1307,7 @@ fn cases() -> Vec<Case> {
         case(
             "train --resume: --steps below the steps done",
             &["--steps 1", "at least 2"],
-            |c| {
-                let run = c.run();
-                args(&[
-                    "train",
-                    "--resume",
-                    &s(&run),
-                    "--steps",
-                    "1",
-                    "--device",
-                    "cpu",
-                ])
-            },
+            |c| resume_args(&c.run(), "1"),
         ),
         case(
             "train --resume: truncated tensor file",

@@ -7,14 +7,13 @@
 
 mod common;
 
+use common::s;
 use std::collections::BTreeMap;
 use std::hash::{DefaultHasher, Hash, Hasher};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Child, Command, ExitStatus};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
-
-const BIN: &str = env!("CARGO_BIN_EXE_bkind3d");
 
 /// Longest a command may take to start working or to stop after a signal.
 const LIMIT: Duration = Duration::from_secs(180);
@@ -50,7 +49,9 @@ fn shared() -> &'static Shared {
         let small = dir.path().join("small");
         let long = dir.path().join("long");
         let run = dir.path().join("run");
-        let synth = |out: &Path, frames: &str| ok(&common::small_synth(&s(out), frames));
+        let synth = |out: &Path, count: &str| {
+            common::ok(&common::small_synth(&s(out), count), &frames, None)
+        };
         synth(&small, "60");
         synth(&long, "1500");
         let shared = Shared {
@@ -60,8 +61,8 @@ fn shared() -> &'static Shared {
             run,
             frames,
         };
-        shared.ok_with_store(&train_args(&shared.small, &shared.run, 2));
-        shared.ok_with_store(&strings(&[
+        shared.ok(&train_args(&shared.small, &shared.run, 2));
+        shared.ok(&strings(&[
             "predict",
             "--run",
             &s(&shared.run),
@@ -75,25 +76,13 @@ fn shared() -> &'static Shared {
 }
 
 impl Shared {
-    fn ok_with_store(&self, arguments: &[String]) {
-        let output = Command::new(BIN)
-            .args(arguments)
-            .env("BKIND3D_FRAME_STORE", &self.frames)
-            .output()
-            .unwrap();
-        assert!(
-            output.status.success(),
-            "{arguments:?}: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+    fn ok(&self, arguments: &[String]) {
+        common::ok(arguments, &self.frames, None);
     }
 
     /// Starts the binary with its output in `log`.
     fn spawn(&self, arguments: &[String], log: &Path) -> Child {
-        Command::new(BIN)
-            .args(arguments)
-            .env("BKIND3D_FRAME_STORE", &self.frames)
-            .stdin(Stdio::null())
+        common::command(arguments, &self.frames, None)
             .stdout(std::fs::File::create(log.with_extension("out")).unwrap())
             .stderr(std::fs::File::create(log).unwrap())
             .spawn()
@@ -101,39 +90,13 @@ impl Shared {
     }
 }
 
-fn ok(arguments: &[&str]) {
-    let output = Command::new(BIN).args(arguments).output().unwrap();
-    assert!(
-        output.status.success(),
-        "{arguments:?}: {}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-}
-
-fn s(path: &Path) -> String {
-    path.display().to_string()
-}
-
 fn strings(list: &[&str]) -> Vec<String> {
     list.iter().map(|s| s.to_string()).collect()
 }
 
+/// A `smoke` training of `steps` steps into `out`, checkpointing every 3 steps.
 fn train_args(data: &Path, out: &Path, steps: u64) -> Vec<String> {
-    strings(&[
-        "train",
-        "--data",
-        &s(data),
-        "--preset",
-        "smoke",
-        "--steps",
-        &steps.to_string(),
-        "--out",
-        &s(out),
-        "--set",
-        "train.checkpoint_every=3",
-        "--device",
-        "cpu",
-    ])
+    common::train_args(data, out, steps, &["--set", "train.checkpoint_every=3"])
 }
 
 /// Waits until `ready()` holds (the command is at work); a failure when the command ends or
@@ -301,7 +264,7 @@ fn train_interrupted(signal: Signal) {
     // The run resumes and finishes a few steps later.
     let done = std::fs::read_to_string(&metrics).unwrap().lines().count() as u64;
     let total = (done + 3).to_string();
-    shared.ok_with_store(&strings(&[
+    shared.ok(&strings(&[
         "train",
         "--resume",
         &s(&run),
@@ -381,7 +344,7 @@ fn synth_interrupted(signal: Signal) {
     match signal {
         Signal::DoubleInt => {
             // Killed at once: at most the hidden staging folder, which the next run removes.
-            ok(&[
+            shared.ok(&strings(&[
                 "synth",
                 "--sessions",
                 "2",
@@ -394,7 +357,7 @@ fn synth_interrupted(signal: Signal) {
                 "--clean",
                 "--out",
                 &s(&dir.path().join("next")),
-            ]);
+            ]));
             assert!(
                 temporaries(dir.path()).is_empty(),
                 "{:?}",
@@ -461,7 +424,7 @@ fn predict_interrupted(signal: Signal) {
         "the old predictions changed"
     );
     // The next predict replaces them whole (and clears what the killed one left).
-    shared.ok_with_store(&arguments);
+    shared.ok(&arguments);
     let after = hash_tree(&predictions);
     assert!(after.contains_key(Path::new("manifest.toml")));
     assert_eq!(after.len(), before.len());

@@ -2,17 +2,70 @@
 
 #![allow(dead_code)]
 
+use std::ffi::OsStr;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+
+/// The command `bkind3d arguments` with its frame store in `frames`, run from `dir` (else
+/// from the test's folder), reading nothing from standard input.
+pub fn command(arguments: &[impl AsRef<OsStr>], frames: &Path, dir: Option<&Path>) -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_bkind3d"));
+    command
+        .args(arguments)
+        .env("BKIND3D_FRAME_STORE", frames)
+        .stdin(Stdio::null());
+    if let Some(dir) = dir {
+        command.current_dir(dir);
+    }
+    command
+}
+
+/// Runs `bkind3d arguments` as [`command`] makes it; it must succeed.
+pub fn ok(arguments: &[impl AsRef<OsStr>], frames: &Path, dir: Option<&Path>) {
+    let output = command(arguments, frames, dir)
+        .output()
+        .expect("run bkind3d");
+    let shown: Vec<_> = arguments.iter().map(|a| a.as_ref()).collect();
+    assert!(
+        output.status.success(),
+        "{shown:?}: {}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
 
 /// Runs `bkind3d args` in `dir`, with its frame store inside `dir`.
 pub fn bkind3d(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bkind3d"))
-        .args(args)
-        .current_dir(dir)
-        .env("BKIND3D_FRAME_STORE", dir.join("frame-store"))
+    command(args, &dir.join("frame-store"), Some(dir))
         .output()
         .expect("run bkind3d")
+}
+
+/// `path` as a command-line argument.
+pub fn s(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// The arguments of a `smoke` training of `steps` steps on `data` into the new run `out`, on
+/// the CPU, then `extra`.
+pub fn train_args(data: &Path, out: &Path, steps: u64, extra: &[&str]) -> Vec<String> {
+    let mut arguments: Vec<String> = [
+        "train",
+        "--data",
+        &s(data),
+        "--preset",
+        "smoke",
+        "--steps",
+        &steps.to_string(),
+        "--out",
+        &s(out),
+        "--device",
+        "cpu",
+    ]
+    .map(String::from)
+    .to_vec();
+    arguments.extend(extra.iter().map(|a| a.to_string()));
+    arguments
 }
 
 /// The standard output of a command that must succeed.
