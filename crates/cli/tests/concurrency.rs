@@ -1,9 +1,11 @@
 //! Two writers on one run or one output folder, started 10 times at pseudo-random offsets
 //! through the real binary: `predict` twice into one folder, `train` twice into one new run
-//! folder, `train --resume` twice on one run. Each pair must end without a mixed result: the
-//! folder whole from one writer (its manifest, marker and files agree), a run whose config,
-//! metrics and final weights agree; a writer that does not get its turn refuses with a message
-//! saying who holds the run, and none crashes or leaves a temporary behind.
+//! folder, `train --resume` twice on one run, `locate` twice into one dataset's tracks,
+//! `report` twice into one folder, `label` twice into one folder. Each pair must end without a
+//! mixed result: the folder whole from one writer (its manifest or page, marker and files
+//! agree), a run whose config, metrics and final weights agree, every labelled video whole; a
+//! writer that does not get its turn waits for it, or refuses with a message saying who holds
+//! the run, and none crashes or leaves a temporary behind.
 
 mod common;
 
@@ -23,21 +25,24 @@ struct Shared {
 }
 
 impl Shared {
+    /// The small dataset (2 sessions x 24 frames, 2 cameras, 32x32) and a run of 2 steps on it.
     fn new() -> Shared {
-        let dir = tempfile::tempdir().unwrap();
-        let dataset = dir.path().join("dataset");
-        let run = dir.path().join("run");
-        let frames = dir.path().join("frame-store");
-        let shared = Shared {
-            dataset,
-            run,
-            frames,
-            _dir: dir,
-        };
+        let shared = Shared::empty();
         let ds = s(&shared.dataset);
         shared.ok(&common::small_synth(&ds, "24"));
         shared.ok(&train_args(&shared.dataset, &shared.run, 2, &[]));
         shared
+    }
+
+    /// A folder where the dataset and the run are still to be made.
+    fn empty() -> Shared {
+        let dir = tempfile::tempdir().unwrap();
+        Shared {
+            dataset: dir.path().join("dataset"),
+            run: dir.path().join("run"),
+            frames: dir.path().join("frame-store"),
+            _dir: dir,
+        }
     }
 
     fn command(&self, arguments: &[String]) -> Command {
@@ -258,3 +263,158 @@ fn two_resumes_of_one_run_never_lose_steps() {
     }
 }
 
+/// The files a folder's marker lists.
+fn marker_files(folder: &Path) -> Vec<String> {
+    let marker = std::fs::read_to_string(folder.join(".bkind3d-output")).unwrap();
+    let mut listed: Vec<String> = marker
+        .lines()
+        .filter_map(|l| l.strip_prefix("file = ").map(String::from))
+        .collect();
+    listed.sort();
+    listed
+}
+
+/// Both writers of a race ended well (the second waited for the first's lock).
+fn assert_both_finished(outputs: &[Output; 2], race: u64, what: &str) {
+    for (output, who) in outputs.iter().zip(["first", "second"]) {
+        assert!(
+            output.status.success(),
+            "race {race}: {who} {what}: {}",
+            text(output)
+        );
+    }
+}
+
+#[test]
+fn two_locates_into_one_tracks_folder_never_mix() {
+    // 48x48 frames, where the localiser finds the subject (at 32x32 it is too small).
+    let shared = Shared::empty();
+    let ds = s(&shared.dataset);
+    shared.ok(&common::synth_sized(&ds, "24", "48x48"));
+    let tracks = shared.dataset.join("bkind3d-locate");
+    let locate = |extra: &[&str]| {
+        let mut arguments = vec!["locate".to_string(), "--data".into(), s(&shared.dataset)];
+        arguments.extend(extra.iter().map(|a| a.to_string()));
+        arguments
+    };
+    let sessions = ["s01-d1", "s02-d1"];
+    for i in 0..RACES {
+        let outputs = shared.race(&locate(&["--pictures"]), &locate(&[]), offset(i + 300));
+        assert_both_finished(&outputs, i, "locate");
+        // One writer's folder whole: every session's track, with a picture or with none.
+        let files = files_in(&tracks);
+        let csvs: Vec<String> = sessions.iter().map(|s| format!("{s}.csv")).collect();
+        let with_pictures: Vec<String> = sessions
+            .iter()
+            .flat_map(|s| [format!("{s}.csv"), format!("{s}.png")])
+            .collect();
+        assert!(
+            files == csvs || files == with_pictures,
+            "race {i}: a mixed tracks folder {files:?}"
+        );
+        assert_eq!(
+            marker_files(&tracks),
+            files,
+            "race {i}: the marker lists other files"
+        );
+        assert!(
+            leftovers(&shared.dataset).is_empty(),
+            "race {i}: {:?}",
+            leftovers(&shared.dataset)
+        );
+    }
+}
+
+/// The pictures an HTML page shows (its `src="..."`), sorted.
+fn shown_on(page: &Path) -> Vec<String> {
+    let html = std::fs::read_to_string(page).unwrap();
+    let mut shown: Vec<String> = html
+        .split("src=\"")
+        .skip(1)
+        .filter_map(|rest| rest.split('"').next().map(String::from))
+        .collect();
+    shown.sort();
+    shown.dedup();
+    shown
+}
+
+#[test]
+fn two_reports_into_one_folder_never_mix() {
+    let shared = Shared::new();
+    shared.ok(&["predict", "--run", &s(&shared.run), "--device", "cpu"]);
+    let out = shared.run.join("report");
+    let report = |frames: &str| {
+        ["report", "--run", &s(&shared.run), "--frames", frames]
+            .map(String::from)
+            .to_vec()
+    };
+    for i in 0..RACES {
+        let outputs = shared.race(&report("1"), &report("2"), offset(i + 400));
+        assert_both_finished(&outputs, i, "report");
+        // One writer's page whole: the folder holds the page and exactly what it shows.
+        let mut files = files_in(&out);
+        files.retain(|f| f != "index.html");
+        let shown = shown_on(&out.join("index.html"));
+        assert_eq!(files, shown, "race {i}: the folder and its page disagree");
+        let mut listed = marker_files(&out);
+        listed.retain(|f| f != "index.html");
+        assert_eq!(listed, shown, "race {i}: the marker lists other files");
+        assert!(
+            leftovers(&shared.run).is_empty(),
+            "race {i}: {:?}",
+            leftovers(&shared.run)
+        );
+    }
+}
+
+#[test]
+fn two_labels_into_one_folder_never_leave_a_partial_video() {
+    if !data::video::ffmpeg_available() {
+        eprintln!("skipped: ffmpeg is not installed");
+        return;
+    }
+    let shared = Shared::new();
+    shared.ok(&["predict", "--run", &s(&shared.run), "--device", "cpu"]);
+    let out = shared.run.join("videos-labeled");
+    // One session, at the frames' own size: the race, not the drawing, is under test.
+    let label = |extra: &[&str]| {
+        let mut arguments = vec![
+            "label".to_string(),
+            "--run".into(),
+            s(&shared.run),
+            "--session".into(),
+            "s01-d1".into(),
+            "--min-width".into(),
+            "0".into(),
+        ];
+        arguments.extend(extra.iter().map(|a| a.to_string()));
+        arguments
+    };
+    for i in 0..RACES {
+        if out.exists() {
+            std::fs::remove_dir_all(&out).unwrap();
+        }
+        let outputs = shared.race(
+            &label(&["--cameras", "cam_1"]),
+            &label(&[]),
+            offset(i + 500),
+        );
+        assert_both_finished(&outputs, i, "label");
+        // Every video whole (all 24 frames): each camera's, written by one writer or both.
+        let files = files_in(&out);
+        assert_eq!(
+            files,
+            ["s01-d1/cam_1.mp4", "s01-d1/cam_2.mp4"],
+            "race {i}: the videos written"
+        );
+        for file in &files {
+            let frames = data::video::probe(&out.join(file)).unwrap().frame_count();
+            assert_eq!(frames, 24, "race {i}: {file} holds {frames} frames");
+        }
+        assert!(
+            leftovers(&shared.run).is_empty(),
+            "race {i}: {:?}",
+            leftovers(&shared.run)
+        );
+    }
+}

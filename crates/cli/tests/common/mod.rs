@@ -87,6 +87,11 @@ pub fn fail(args: &[&str], dir: &Path) -> String {
 /// The `synth` arguments of a small clean dataset at `out`: 2 sessions of `frames` frames
 /// from 2 cameras, 32x32 PNGs.
 pub fn small_synth<'a>(out: &'a str, frames: &'a str) -> [&'a str; 14] {
+    synth_sized(out, frames, "32x32")
+}
+
+/// [`small_synth`] with frames of `size` (`WxH`).
+pub fn synth_sized<'a>(out: &'a str, frames: &'a str, size: &'a str) -> [&'a str; 14] {
     [
         "synth",
         "--sessions",
@@ -96,7 +101,7 @@ pub fn small_synth<'a>(out: &'a str, frames: &'a str) -> [&'a str; 14] {
         "--cameras",
         "2",
         "--size",
-        "32x32",
+        size,
         "--output",
         "png",
         "--clean",
