@@ -86,6 +86,16 @@ impl DataInfo {
 /// checksums up to `IEND`, a JPEG's start and end markers) are checked, every video frame is
 /// decoded on ffmpeg's fast path, and the split is checked against the sessions found.
 pub fn inspect(root: &Path, options: &OpenOptions) -> DataInfo {
+    inspect_with(root, options, &mut |_, _| {})
+}
+
+/// [`inspect`], telling `progress(done, total)` how many of the files whose frames are checked
+/// (each video file, each image) are done, in order, ending at `(total, total)`.
+pub fn inspect_with(
+    root: &Path,
+    options: &OpenOptions,
+    progress: &mut (dyn FnMut(usize, usize) + Send),
+) -> DataInfo {
     let options = OpenOptions {
         skip_bad_sessions: true,
         ..options.clone()
@@ -93,7 +103,7 @@ pub fn inspect(root: &Path, options: &OpenOptions) -> DataInfo {
     match Dataset::open_with(root, &options) {
         Ok(dataset) => {
             let mut info = describe(&dataset);
-            let mut errors = frame_problems(&dataset);
+            let mut errors = frame_problems(&dataset, progress);
             errors.extend(split_problems(&dataset, &mut info.problems));
             let (left_out, warnings): (Vec<String>, Vec<String>) =
                 info.problems.drain(..).partition(|p| stops_training(p));
@@ -149,15 +159,55 @@ fn split_problems(dataset: &Dataset, problems: &mut Vec<String>) -> Vec<String> 
     errors
 }
 
+/// A `progress(done, total)` callback that rayon's threads may call in turn.
+type Progress<'a> = &'a mut (dyn FnMut(usize, usize) + Send);
+
+/// The files checked so far, told to a progress callback from rayon's threads in order.
+struct Checked<'a> {
+    done: std::sync::Mutex<(usize, Progress<'a>)>,
+    total: usize,
+}
+
+impl<'a> Checked<'a> {
+    fn new(total: usize, progress: Progress<'a>) -> Checked<'a> {
+        progress(0, total);
+        Checked {
+            done: std::sync::Mutex::new((0, progress)),
+            total,
+        }
+    }
+
+    /// Counts one more file checked.
+    fn one(&self) {
+        let mut done = self.done.lock().unwrap_or_else(|e| e.into_inner());
+        done.0 += 1;
+        let count = done.0;
+        (done.1)(count, self.total);
+    }
+}
+
 /// At most this many damaged frames are listed one by one; the rest are counted.
 const LISTED_FRAMES: usize = 5;
 
 /// The damaged, unreadable or wrongly sized frames of every session read: each image file's
 /// header and structure ([`crate::image_file::check_image_file`]), every frame of each video decoded on
-/// ffmpeg's fast path ([`video_problems`]).
-fn frame_problems(dataset: &Dataset) -> Vec<String> {
+/// ffmpeg's fast path ([`video_problems`]); `progress` counts the files checked.
+fn frame_problems(
+    dataset: &Dataset,
+    progress: &mut (dyn FnMut(usize, usize) + Send),
+) -> Vec<String> {
     use rayon::prelude::*;
-    let mut bad = video_problems(dataset);
+    let videos = video_files(dataset);
+    let images: usize = dataset
+        .sessions
+        .iter()
+        .map(|s| match &s.source {
+            FrameSource::ImageFolders { files, .. } => files.iter().map(Vec::len).sum(),
+            FrameSource::Video(_) => 0,
+        })
+        .sum();
+    let checked = Checked::new(videos.len() + images, progress);
+    let mut bad = video_problems(&videos, &checked);
     let mut expected: Option<([u32; 2], PathBuf)> = None;
     for session in &dataset.sessions {
         let FrameSource::ImageFolders { files, .. } = &session.source else {
@@ -168,7 +218,11 @@ fn frame_problems(dataset: &Dataset) -> Vec<String> {
             let checked: Vec<(usize, Result<[u32; 2], String>)> = view
                 .par_iter()
                 .enumerate()
-                .map(|(i, path)| (i, check_image_file(path)))
+                .map(|(i, path)| {
+                    let result = check_image_file(path);
+                    checked.one();
+                    (i, result)
+                })
                 .collect();
             for (i, result) in checked {
                 let path = &view[i];
@@ -201,11 +255,9 @@ fn frame_problems(dataset: &Dataset) -> Vec<String> {
     bad
 }
 
-/// What decoding reports of each video file of every session read
-/// ([`crate::video::check_decodes`]), one line per damaged file.
-fn video_problems(dataset: &Dataset) -> Vec<String> {
-    use rayon::prelude::*;
-    let videos: Vec<&Path> = dataset
+/// Every video file of every session read.
+fn video_files(dataset: &Dataset) -> Vec<&Path> {
+    dataset
         .sessions
         .iter()
         .filter_map(|s| match &s.source {
@@ -214,11 +266,19 @@ fn video_problems(dataset: &Dataset) -> Vec<String> {
         })
         .flat_map(|v| v.views.iter().flat_map(|view| view.stream.chunks()))
         .map(|chunk| chunk.path.as_path())
-        .collect();
+        .collect()
+}
+
+/// What decoding reports of each of `videos` ([`crate::video::check_decodes`]), one line per
+/// damaged file, each counted in `checked`.
+fn video_problems(videos: &[&Path], checked: &Checked) -> Vec<String> {
+    use rayon::prelude::*;
     videos
         .par_iter()
         .filter_map(|path| {
-            crate::video::check_decodes(path)
+            let decoded = crate::video::check_decodes(path);
+            checked.one();
+            decoded
                 .err()
                 .map(|problem| format!("{}: {problem}", path.display()))
         })

@@ -231,7 +231,13 @@ fn videos_of_different_lengths_are_cut_to_their_common_range_with_a_warning() {
     );
     assert!(dataset.sessions[0].load_frame(0, 20).is_err());
 
-    let info = data::info::inspect(&root, &OpenOptions::default());
+    let mut seen = Vec::new();
+    let info = data::info::inspect_with(&root, &OpenOptions::default(), &mut |done, total| {
+        seen.push((done, total))
+    });
+    // Every video file of the two sessions of three cameras decoded, counted one by one.
+    let counted: Vec<(usize, usize)> = (0..=6).map(|done| (done, 6)).collect();
+    assert_eq!(seen, counted);
     assert!(!info.is_clean());
     let walk = &info.sessions[0];
     let recorded: Vec<usize> = walk.cameras.iter().map(|c| c.recorded_frames).collect();

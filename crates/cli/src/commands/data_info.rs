@@ -1,12 +1,12 @@
 //! `bkind3d data info DIR [--layout L ...] [--picture cube.png]`: what a dataset folder holds
 //! (layout, sessions, cameras, frame counts, resolution, fps, ground truth, the scene and its
-//! reconstruction cube) and every problem found; `--picture` draws the cube over a frame of
-//! every view.
+//! reconstruction cube) and every problem found, with a progress bar over the files whose
+//! frames are checked; `--picture` draws the cube over a frame of every view.
 
 use crate::args::DataArgs;
 use anyhow::{bail, Context, Result};
 use data::cube::cube_picture;
-use data::info::inspect;
+use data::info::inspect_with;
 use data::{Dataset, OpenOptions};
 use std::path::PathBuf;
 
@@ -47,7 +47,8 @@ pub fn run(command: Command) -> Result<()> {
         frame,
     } = command;
     let options = data_args.apply(&OpenOptions::default());
-    let report = inspect(&dir, &options);
+    let mut bar = crate::progress::callback("checking frames", "files");
+    let report = inspect_with(&dir, &options, &mut bar);
     print!("{report}");
     if report.layout.is_none() {
         bail!("{}: could not be read as a dataset", dir.display());
