@@ -201,6 +201,9 @@ fn all_residuals(
     per_view
 }
 
+/// How many uncertainties an offset must be to count.
+pub const SURE: f64 = 3.0;
+
 /// One camera's summary.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CameraCheck {
@@ -217,6 +220,10 @@ pub struct CameraCheck {
     pub offset_px: [f64; 2],
     /// The offset's length, pixels.
     pub offset_length_px: f64,
+    /// The offset's uncertainty, pixels: the standard error of a median (1.25 sigma /
+    /// sqrt(n), sigma from the median absolute deviation of each axis), both axes together.
+    /// An offset within a few of these may be the scatter of the centres, not the camera.
+    pub uncertainty_px: f64,
 }
 
 impl CameraCheck {
@@ -231,6 +238,15 @@ impl CameraCheck {
             median(&mut values).unwrap_or(f64::NAN)
         };
         let offset_px = [axis(0), axis(1)];
+        let spread = |a: usize| {
+            let mut deviations: Vec<f64> = residuals
+                .iter()
+                .map(|r| (r.vector()[a] - offset_px[a]).abs())
+                .collect();
+            1.4826 * median(&mut deviations).unwrap_or(f64::NAN)
+        };
+        let n = residuals.len().max(1) as f64;
+        let uncertainty_px = 1.2533 * spread(0).hypot(spread(1)) / n.sqrt();
         CameraCheck {
             camera: camera.to_string(),
             frames: residuals.len(),
@@ -238,14 +254,30 @@ impl CameraCheck {
             p90_px: percentile(&mut lengths, 90.0).unwrap_or(f64::NAN),
             offset_px,
             offset_length_px: offset_px[0].hypot(offset_px[1]),
+            uncertainty_px,
         }
     }
 
     /// Whether this camera is off against `others` ([`OffLimits`]; an exact rig's offsets,
-    /// left by the silhouette's centre not being the body's, are alike across cameras).
+    /// left by the silhouette's centre not being the body's, are alike across cameras), its
+    /// offset beyond [`SURE`] times its uncertainty.
     pub fn is_off(&self, others: &[&CameraCheck], limits: OffLimits) -> bool {
         self.offset_length_px >= limits.min_px
             && self.offset_length_px >= limits.factor * typical_offset(others)
+            && self.offset_length_px >= SURE * self.uncertainty_px
+    }
+
+    /// Whether the offset is at least `min_px` and [`SURE`] uncertainties: not the scatter
+    /// of the centres (though, when other cameras have one too, maybe the localiser's).
+    pub fn is_significant(&self, min_px: f64) -> bool {
+        self.offset_length_px >= min_px && self.offset_length_px >= SURE * self.uncertainty_px
+    }
+
+    /// Whether the centres scatter too much for an offset of `min_px` to be told from the
+    /// scatter ([`SURE`] uncertainties above it).
+    pub fn is_inconclusive(&self, min_px: f64) -> bool {
+        // An unknown (NaN) uncertainty cannot tell either.
+        SURE * self.uncertainty_px > min_px || self.uncertainty_px.is_nan()
     }
 }
 
@@ -384,6 +416,7 @@ mod tests {
             p90_px: offset,
             offset_px: [offset, 0.0],
             offset_length_px: offset,
+            uncertainty_px: 0.1,
         };
         let (a, b, c) = (check(3.0), check(3.5), check(2.8));
         assert!(!check(3.2).is_off(&[&a, &b, &c], LIMITS));
@@ -391,5 +424,18 @@ mod tests {
         // Under the pixel floor, however alone.
         let tiny = [check(0.1), check(0.1), check(0.1)];
         assert!(!check(1.5).is_off(&tiny.iter().collect::<Vec<_>>(), LIMITS));
+        // Alone and large, but within the scatter of its centres.
+        let scattered = CameraCheck {
+            uncertainty_px: 3.0,
+            ..check(7.0)
+        };
+        assert!(!scattered.is_off(&[&a, &b, &c], LIMITS));
+        assert!(scattered.is_inconclusive(2.0) && !check(7.0).is_inconclusive(2.0));
+        assert!(!scattered.is_significant(2.0) && check(7.0).is_significant(2.0));
+        assert!(CameraCheck {
+            uncertainty_px: 3.0,
+            ..check(30.0)
+        }
+        .is_significant(2.0));
     }
 }

@@ -104,7 +104,10 @@ pub fn run(args: Args) -> Result<()> {
     };
     let check = check_rig(&sessions, &locate, limits);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&json(&check))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json(&check, args.min_offset))?
+        );
     } else {
         print!(
             "{}",
@@ -149,21 +152,63 @@ pub fn table(data: &Path, min_offset: f64, sessions: &[Observations], check: &Ri
         data.display(),
         sessions.len()
     );
-    out.push_str("camera      frames  median     p90   offset x   offset y   verdict\n");
+    out.push_str("camera      frames  median     p90   offset x   offset y      +-   verdict\n");
     for (i, c) in check.cameras.iter().enumerate() {
         let verdict = if check.off.contains(&i) {
             format!("OFF by {:.1} px", c.offset_length_px)
         } else if c.frames == 0 {
             "not seen with two others".to_string()
+        } else if c.is_significant(min_offset) {
+            "offset beyond the scatter, as others' (localiser or calibration?)".to_string()
+        } else if c.is_inconclusive(min_offset) {
+            "cannot tell (the centres scatter too much)".to_string()
         } else {
             "agrees".to_string()
         };
         out.push_str(&format!(
-            "{:<10} {:>7} {:>7.2} {:>7.2} {:>+10.2} {:>+10.2}   {verdict}\n",
-            c.camera, c.frames, c.median_px, c.p90_px, c.offset_px[0], c.offset_px[1]
+            "{:<10} {:>7} {:>7.2} {:>7.2} {:>+10.2} {:>+10.2} {:>7.2}   {verdict}\n",
+            c.camera,
+            c.frames,
+            c.median_px,
+            c.p90_px,
+            c.offset_px[0],
+            c.offset_px[1],
+            c.uncertainty_px
         ));
     }
-    if check.off.is_empty() {
+    let unsure: Vec<&str> = check
+        .cameras
+        .iter()
+        .filter(|c| c.frames > 0 && c.is_inconclusive(min_offset) && !c.is_significant(min_offset))
+        .map(|c| c.camera.as_str())
+        .collect();
+    let alike: Vec<&str> = check
+        .cameras
+        .iter()
+        .enumerate()
+        .filter(|(i, c)| !check.off.contains(i) && c.is_significant(min_offset))
+        .map(|(_, c)| c.camera.as_str())
+        .collect();
+    if !alike.is_empty() {
+        out.push_str(&format!(
+            "offsets beyond the scatter in {}, alike enough that none stands out: either \
+             several cameras are off, or the localiser's centre is not the subject's in some \
+             views (other people or moving things in them: see --picture)\n",
+            alike.join(", ")
+        ));
+    }
+    if !unsure.is_empty() {
+        out.push_str(&format!(
+            "cannot tell for {}: the localiser's centres scatter so much that an offset of \
+             {min_offset} px is within {} uncertainties (+-) of none; more --frames, or a \
+             recording with one subject and a still background, give a sharper check\n",
+            unsure.join(", "),
+            locate::residuals::SURE
+        ));
+    }
+    if check.off.is_empty() && unsure.len() + alike.len() == check.cameras.len() {
+        out.push_str("no camera is found off, but the check cannot clear them\n");
+    } else if check.off.is_empty() {
         out.push_str(&format!(
             "no camera is off (off: a constant offset of at least {} px and {FACTOR} times the \
              others' median)\n",
@@ -190,7 +235,7 @@ pub fn table(data: &Path, min_offset: f64, sessions: &[Observations], check: &Ri
     out
 }
 
-fn json(check: &RigCheck) -> serde_json::Value {
+fn json(check: &RigCheck, check_min_offset: f64) -> serde_json::Value {
     let cameras: Vec<serde_json::Value> = check
         .cameras
         .iter()
@@ -202,6 +247,9 @@ fn json(check: &RigCheck) -> serde_json::Value {
                 "median_px": finite(c.median_px),
                 "p90_px": finite(c.p90_px),
                 "offset_px": c.offset_px.map(finite),
+                "uncertainty_px": finite(c.uncertainty_px),
+                "inconclusive": c.is_inconclusive(check_min_offset) && !c.is_significant(check_min_offset),
+                "significant": c.is_significant(check_min_offset),
                 "off": check.off.contains(&i),
             })
         })
