@@ -148,7 +148,7 @@ fn write_split(f: &mut fmt::Formatter<'_>, name: &str, s: &SplitSummary) -> fmt:
 }
 
 fn write_row(f: &mut fmt::Formatter<'_>, label: &str, units: &Metrics, body: f64) -> fmt::Result {
-    write!(f, "{label:<20}")?;
+    write!(f, "{label:<22}")?;
     for v in metric_values(units) {
         write!(f, " {v:>10.3}")?;
     }
@@ -160,7 +160,7 @@ fn write_row(f: &mut fmt::Formatter<'_>, label: &str, units: &Metrics, body: f64
 }
 
 fn write_header(f: &mut fmt::Formatter<'_>, first: &str) -> fmt::Result {
-    write!(f, "{first:<20}")?;
+    write!(f, "{first:<22}")?;
     for h in HEADERS {
         write!(f, " {h:>10}")?;
     }
