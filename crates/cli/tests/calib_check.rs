@@ -3,7 +3,7 @@
 //! (+3, -2) px after calibrating is named, with that shift seen as an offset of about (-3, +2)
 //! px, and `calib refine` writes a rig in which it agrees again; `--strict` turns a camera
 //! off into an error; `--json` and `--picture` write what they say; bad options and an
-//! existing output are refused.
+//! existing output are refused; `data info --cameras` adds the check to its report.
 
 mod common;
 
@@ -78,6 +78,12 @@ fn an_exact_rig_agrees_and_a_moved_camera_is_named_with_its_shift() {
         dir.path(),
     );
     assert!(text.contains("no camera is off"), "{text}");
+    let info = succeed(&["data", "info", "d", "--cameras"], dir.path());
+    assert!(info.contains("problems: none"), "{info}");
+    assert!(
+        info.contains("calibration check of d") && info.contains("no camera is off"),
+        "{info}"
+    );
 
     shift_camera(dir.path(), 1, [3.0, -2.0]);
     let moved = json(dir.path(), &["--picture", "check.png"]);

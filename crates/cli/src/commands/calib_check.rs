@@ -16,6 +16,8 @@ use std::path::{Path, PathBuf};
 /// A camera is off when its offset is at least this many times the others' median offset
 /// (and at least `--min-offset` pixels).
 pub const FACTOR: f64 = 2.0;
+/// The default of `--min-offset`, pixels.
+pub const MIN_OFFSET_PX: f64 = 2.0;
 
 /// Arguments of `bkind3d calib check`.
 #[derive(clap::Args)]
@@ -24,7 +26,7 @@ pub struct Args {
     observe: Observe,
     /// Smallest constant offset, pixels, that makes a camera off (beside standing out
     /// from the others: twice their median offset).
-    #[arg(long, value_name = "PX", default_value_t = 2.0, value_parser = parse_pixels, allow_hyphen_values = true)]
+    #[arg(long, value_name = "PX", default_value_t = MIN_OFFSET_PX, value_parser = parse_pixels, allow_hyphen_values = true)]
     min_offset: f64,
     /// Exit with an error when a camera is off.
     #[arg(long)]
@@ -94,15 +96,28 @@ impl Observe {
     }
 }
 
+/// When a camera is off, with `min_offset` pixels at least.
+pub fn limits(min_offset: f64) -> OffLimits {
+    OffLimits {
+        min_px: min_offset,
+        factor: FACTOR,
+    }
+}
+
+/// The check of the cameras of the dataset `observe` names, as a table (what `data info
+/// --cameras` prints).
+pub fn check_table(observe: &Observe) -> Result<String> {
+    let locate = LocateOptions::default();
+    let (_, sessions) = observe.observe(&locate)?;
+    let check = check_rig(&sessions, &locate, limits(MIN_OFFSET_PX));
+    Ok(table(&observe.data, MIN_OFFSET_PX, &sessions, &check))
+}
+
 /// Runs `bkind3d calib check`.
 pub fn run(args: Args) -> Result<()> {
     let locate = LocateOptions::default();
     let (dataset, sessions) = args.observe.observe(&locate)?;
-    let limits = OffLimits {
-        min_px: args.min_offset,
-        factor: FACTOR,
-    };
-    let check = check_rig(&sessions, &locate, limits);
+    let check = check_rig(&sessions, &locate, limits(args.min_offset));
     if args.json {
         println!(
             "{}",

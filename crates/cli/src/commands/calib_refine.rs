@@ -8,10 +8,10 @@
 //! whole rig drift to fit the scatter of one point per frame (measured: 10-14 degrees on the
 //! synthetic benchmark), so only cameras found off move.
 
-use crate::commands::calib_check::{parse_pixels, table, Observe, FACTOR};
+use crate::commands::calib_check::{limits, parse_pixels, table, Observe, MIN_OFFSET_PX};
 use anyhow::{bail, Result};
 use geometry::refine::{refine_poses, FrameObservations, RefineOptions};
-use locate::residuals::{check_rig, Observations, OffLimits};
+use locate::residuals::{check_rig, Observations};
 use locate::LocateOptions;
 use std::path::PathBuf;
 
@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long, value_name = "CALIB.toml")]
     out: PathBuf,
     /// Smallest constant offset, pixels, that makes a camera off (as `calib check`'s).
-    #[arg(long, value_name = "PX", default_value_t = 2.0, value_parser = parse_pixels, allow_hyphen_values = true)]
+    #[arg(long, value_name = "PX", default_value_t = MIN_OFFSET_PX, value_parser = parse_pixels, allow_hyphen_values = true)]
     min_offset: f64,
 }
 
@@ -64,10 +64,7 @@ pub fn run(args: Args) -> Result<()> {
         position_prior: 0.05 * rig_span(&dataset.rig),
         ..RefineOptions::default()
     };
-    let limits = OffLimits {
-        min_px: args.min_offset,
-        factor: FACTOR,
-    };
+    let limits = limits(args.min_offset);
     let before = check_rig(&sessions, &locate, limits);
     if before.off.is_empty() {
         print!(

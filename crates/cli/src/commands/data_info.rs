@@ -1,7 +1,8 @@
 //! `bkind3d data info DIR [--layout L ...] [--picture cube.png]`: what a dataset folder holds
 //! (layout, sessions, cameras, frame counts, resolution, fps, ground truth, the scene and its
 //! reconstruction cube) and every problem found, with a progress bar over the files whose
-//! frames are checked; `--picture` draws the cube over a frame of every view.
+//! frames are checked; `--picture` draws the cube over a frame of every view, `--cameras`
+//! adds `calib check`'s table.
 
 use crate::args::DataArgs;
 use anyhow::{bail, Context, Result};
@@ -33,6 +34,10 @@ pub enum Command {
         /// The frame of the picture (default: 0).
         #[arg(long, default_value_t = 0, requires = "picture")]
         frame: usize,
+        /// Also check the cameras against each other on the videos, as `bkind3d calib
+        /// check` does (300 frames of each session; about a minute for 8 sessions).
+        #[arg(long)]
+        cameras: bool,
     },
 }
 
@@ -45,6 +50,7 @@ pub fn run(command: Command) -> Result<()> {
         picture,
         session,
         frame,
+        cameras,
     } = command;
     let options = data_args.apply(&OpenOptions::default());
     let mut bar = crate::progress::callback("checking frames", "files");
@@ -84,6 +90,14 @@ pub fn run(command: Command) -> Result<()> {
             path.display(),
             dataset.sessions[index].name
         );
+    }
+    if cameras {
+        let observe = crate::commands::calib_check::Observe {
+            data: dir.clone(),
+            frames: 300,
+            data_args: data_args.clone(),
+        };
+        print!("{}", crate::commands::calib_check::check_table(&observe)?);
     }
     if strict && !report.problems.is_empty() {
         bail!(
