@@ -6,7 +6,10 @@
 //! and the rig is written as an anipose calibration. Prints `calib check`'s residuals before
 //! and after and what moved (degrees, world units). Re-posing every camera would let the
 //! whole rig drift to fit the scatter of one point per frame (measured: 10-14 degrees on the
-//! synthetic benchmark), so only cameras found off move.
+//! synthetic benchmark), so only cameras found off move. Even so one centre per frame makes
+//! the rig agree with itself without pinning a camera's true pose: on the benchmark a camera
+//! turned by 1 degree and moved 20 mm ends 3.4 degrees and 46 mm from its true pose, its
+//! offset gone all the same; the command says so.
 
 use crate::commands::calib_check::{limits, parse_pixels, table, Observe, MIN_OFFSET_PX};
 use anyhow::{bail, Result};
@@ -61,7 +64,8 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let options = RefineOptions {
-        position_prior: 0.05 * rig_span(&dataset.rig),
+        position_prior: 0.01 * rig_span(&dataset.rig),
+        rotation_prior_deg: 1.0,
         ..RefineOptions::default()
     };
     let limits = limits(args.min_offset);
@@ -116,6 +120,12 @@ pub fn run(args: Args) -> Result<()> {
         "wrote {}: the refined rig ({} frames with the subject seen by 3 or more cameras)",
         args.out.display(),
         seen
+    );
+    eprintln!(
+        "note: the refined cameras agree with the others, but one subject centre per frame \
+         does not pin a camera's true pose (on the synthetic benchmark a camera turned 1 \
+         degree and moved 20 mm ended 3.4 degrees and 46 mm from its true pose): use the \
+         refined rig where the cameras must agree, and recalibrate for a true pose"
     );
     Ok(())
 }
