@@ -196,6 +196,20 @@ fn write_on_body(
     Ok(())
 }
 
+impl Evaluation {
+    /// The rows whose regressor has more inputs (3 per input joint) than train frames to fit
+    /// it: (row name, inputs).
+    pub fn underdetermined(&self) -> Vec<(&'static str, usize)> {
+        [
+            (MODEL_ROW, 3 * self.prediction_joints),
+            (TRUTH_ROW, 3 * self.joint_names.len()),
+        ]
+        .into_iter()
+        .filter(|(_, inputs)| self.train.used_frames < *inputs)
+        .collect()
+    }
+}
+
 impl fmt::Display for Evaluation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "regressor: {}", self.regressor)?;
@@ -240,6 +254,15 @@ impl fmt::Display for Evaluation {
             )?;
         }
         write_on_body(f, [&self.on_body, &self.on_body_tight], body)?;
+        for (row, inputs) in self.underdetermined() {
+            writeln!(
+                f,
+                "note: {} train frames for the {inputs} inputs of the {row} regressor: too few \
+                 to fit it, so its row is not what more frames would give{}",
+                self.train.used_frames,
+                if row == TRUTH_ROW { " (and not 0)" } else { "" }
+            )?;
+        }
         if let Some(model) = self.row(MODEL_ROW) {
             writeln!(
                 f,

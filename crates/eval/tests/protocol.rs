@@ -109,6 +109,29 @@ fn known_answers_for_the_model_and_the_reference_rows() {
 }
 
 #[test]
+fn too_few_train_frames_for_a_regressor_are_said_under_the_table() {
+    // 12 truth inputs (4 joints) and 9 model inputs (3 keypoints): 10 frames fit only the
+    // model's, 40 both.
+    let few = evaluate(
+        &[session("s1", 0, 10)],
+        &[session("s3", 7, 20)],
+        &EvaluationOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(few.underdetermined(), [(TRUTH_ROW, 12)]);
+    let text = few.to_string();
+    assert!(
+        text.contains("note: 10 train frames for the 12 inputs of the truth -> truth regressor")
+            && text.contains("(and not 0)"),
+        "{text}"
+    );
+    let (train, test) = splits();
+    let enough = evaluate(&train, &test, &EvaluationOptions::default()).unwrap();
+    assert!(enough.underdetermined().is_empty());
+    assert!(!enough.to_string().contains("note:"));
+}
+
+#[test]
 fn validation_is_scored_as_test_would_be_with_the_same_fit() {
     let (train, test) = splits();
     let validation = vec![scrambled(&session("s4", 3, 25))];
