@@ -3,7 +3,8 @@
 //! (+3, -2) px after calibrating is named, with that shift seen as an offset of about (-3, +2)
 //! px, and `calib refine` writes a rig in which it agrees again; `--strict` turns a camera
 //! off into an error; `--json` and `--picture` write what they say; bad options and an
-//! existing output are refused; `data info --cameras` adds the check to its report.
+//! existing output, a rig of two cameras and a recording where nothing moves are refused;
+//! `data info --cameras` adds the check to its report.
 
 mod common;
 
@@ -155,6 +156,49 @@ fn an_exact_rig_agrees_and_a_moved_camera_is_named_with_its_shift() {
     assert_all_agree(&again);
     let said = fail(&refine, dir.path());
     assert!(said.contains("refined.toml: already exists"), "{said}");
+}
+
+#[test]
+fn a_recording_where_nothing_moves_is_refused_with_a_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    dataset(dir.path());
+    // Every frame of every camera becomes the session's first: nothing moves.
+    for entry in walk(&dir.path().join("d/frames")) {
+        let first = entry.with_file_name("000000.png");
+        if entry != first {
+            std::fs::copy(&first, &entry).unwrap();
+        }
+    }
+    let said = fail(
+        &["calib", "check", "--data", "d", "--frames", "20"],
+        dir.path(),
+    );
+    assert!(
+        said.contains("did 3 or more cameras see a moving subject"),
+        "{said}"
+    );
+    let said = fail(
+        &[
+            "calib", "refine", "--data", "d", "--frames", "20", "--out", "r.toml",
+        ],
+        dir.path(),
+    );
+    assert!(said.contains("moving subject"), "{said}");
+    assert!(!dir.path().join("r.toml").exists());
+}
+
+/// Every file under `dir`.
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            files.extend(walk(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
 }
 
 #[test]

@@ -69,6 +69,15 @@ impl Observe {
         let options = self.data_args.apply(&OpenOptions::default());
         let dataset = Dataset::open_with(&self.data, &options)?;
         let names = dataset.rig.names();
+        if names.len() < 3 {
+            bail!(
+                "{}: {} camera(s) ({}): a camera is checked against the point the others \
+                 triangulate, which needs 3 or more cameras",
+                self.data.display(),
+                names.len(),
+                names.join(", ")
+            );
+        }
         let mut sessions = Vec::with_capacity(dataset.sessions.len());
         for session in &dataset.sessions {
             if session.rig.names() != names {
@@ -91,6 +100,27 @@ impl Observe {
                 locate,
                 &mut bar,
             )?);
+        }
+        let seen = sessions
+            .iter()
+            .flat_map(|s| &s.frames)
+            .filter(|views| {
+                views
+                    .iter()
+                    .flatten()
+                    .filter(|d| d.confidence > 0.0)
+                    .count()
+                    >= 3
+            })
+            .count();
+        if seen == 0 {
+            bail!(
+                "{}: in none of the {} frames measured did 3 or more cameras see a moving \
+                 subject (the localiser's foreground against each view's background): is \
+                 anything moving in these recordings?",
+                self.data.display(),
+                sessions.iter().map(|s| s.frames.len()).sum::<usize>()
+            );
         }
         Ok((dataset, sessions))
     }
