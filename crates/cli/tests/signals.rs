@@ -239,7 +239,9 @@ fn train_interrupted(signal: Signal) {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
     let log = dir.path().join("train.log");
-    let mut child = shared.spawn(&train_args(&shared.small, &run, 100_000), &log);
+    // Long enough to be stopped at work, short enough that its checkpoints (one every 3
+    // steps, 0.5 MiB each) fit the free-space check on a machine with 1 GiB free.
+    let mut child = shared.spawn(&train_args(&shared.small, &run, 1_500), &log);
     let metrics = run.join("metrics.jsonl");
     wait_until_working(&mut child, &log, || {
         std::fs::read_to_string(&metrics).is_ok_and(|t| t.lines().count() >= 5)
