@@ -14,7 +14,7 @@ use crate::rotation::{matrix_to_rodrigues, rodrigues_to_matrix};
 use crate::triangulate::{reprojection_errors, triangulate};
 use crate::{Camera, Rig};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
-use nalgebra::{DMatrix, DVector, Dyn, Owned, Point2, Point3, Vector3, Vector6, U6};
+use nalgebra::{DVector, Dyn, Owned, Point2, Point3, Vector3, Vector6, U6};
 
 /// One frame's observations: per camera of the rig, the distorted pixel of the frame's point
 /// (`None`: not seen).
@@ -96,13 +96,21 @@ fn worst_first(
     frames: &[FrameObservations],
     options: &RefineOptions,
 ) -> Vec<usize> {
+    // One camera has no order to find (and its points would be triangulated twice).
+    if movable.len() < 2 {
+        return movable
+            .iter()
+            .copied()
+            .filter(|&i| i < cameras.len())
+            .collect();
+    }
     let mut order: Vec<(usize, f64)> = movable
         .iter()
         .copied()
         .filter(|&index| index < cameras.len())
         .map(|index| {
             let (points, pixels) = correspondences(cameras, index, frames, options);
-            let mut errors: Vec<f64> = points
+            let errors: Vec<f64> = points
                 .iter()
                 .zip(&pixels)
                 .filter_map(|(point, pixel)| {
@@ -110,8 +118,7 @@ fn worst_first(
                     Some((p.x - pixel.x).hypot(p.y - pixel.y))
                 })
                 .collect();
-            errors.sort_by(f64::total_cmp);
-            (index, errors.get(errors.len() / 2).copied().unwrap_or(0.0))
+            (index, upper_median(&errors))
         })
         .collect();
     order.sort_by(|a, b| b.1.total_cmp(&a.1));
@@ -161,6 +168,14 @@ fn correspondences(
         }
     }
     (points, pixels)
+}
+
+/// The middle value of `values` (the upper of the two middle ones for an even count; 0 for
+/// none).
+fn upper_median(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    sorted.get(sorted.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// A view whose pixel is further than this many robust scales from the point the others
@@ -283,9 +298,7 @@ impl Resection {
             return vec![1.0; self.points.len()];
         };
         let lengths: Vec<f64> = errors.iter().map(|e| e[0].hypot(e[1])).collect();
-        let mut sorted = lengths.clone();
-        sorted.sort_by(f64::total_cmp);
-        let typical = sorted.get(sorted.len() / 2).copied().unwrap_or(0.0);
+        let typical = upper_median(&lengths);
         let scale = self.options.robust_px.max(f64::MIN_POSITIVE);
         let cut = OUTLIER_FACTOR * scale.max(typical);
         lengths
@@ -321,8 +334,7 @@ impl LeastSquaresProblem<f64, Dyn, U6> for Resection {
     /// Central differences (the projection's own derivatives through distortion are not
     /// worth writing for 6 parameters).
     fn jacobian(&self) -> Option<nalgebra::OMatrix<f64, Dyn, U6>> {
-        let rows = 2 * self.points.len() + 6;
-        let mut jacobian = DMatrix::zeros(rows, 6);
+        let mut jacobian = nalgebra::OMatrix::<f64, Dyn, U6>::zeros(2 * self.points.len() + 6);
         let scale = self.start.centre().coords.norm().max(1.0);
         for j in 0..6 {
             let h = if j < 3 { 1e-7 } else { 1e-7 * scale };
@@ -333,10 +345,7 @@ impl LeastSquaresProblem<f64, Dyn, U6> for Resection {
             let difference = (self.residuals_at(&plus)? - self.residuals_at(&minus)?) / (2.0 * h);
             jacobian.set_column(j, &difference);
         }
-        Some(nalgebra::OMatrix::<f64, Dyn, U6>::from_iterator(
-            rows,
-            jacobian.iter().copied(),
-        ))
+        Some(jacobian)
     }
 }
 

@@ -37,6 +37,14 @@ impl Residual {
     }
 }
 
+/// The 2D centre of a detection that can be trusted as a correspondence: seen (confidence
+/// above 0) and away from the image border (a cut silhouette's centre is pulled inwards).
+pub fn trusted_centre(detection: Option<&ViewDetection>) -> Option<[f64; 2]> {
+    detection
+        .filter(|d| d.confidence > 0.0 && !d.touches_border)
+        .map(|d| d.centre)
+}
+
 /// The residuals of every view (rig order) in one frame: a view gets one when it saw the
 /// subject away from the image border and at least two other views, none of them in
 /// `excluded`, triangulate a centre.
@@ -48,9 +56,7 @@ pub fn frame_residuals(
 ) -> Vec<Option<Residual>> {
     (0..detections.len())
         .map(|view| {
-            let seen = detections[view]
-                .as_ref()
-                .filter(|d| d.confidence > 0.0 && !d.touches_border)?;
+            let seen = trusted_centre(detections[view].as_ref())?;
             let others: Vec<Option<ViewDetection>> = detections
                 .iter()
                 .enumerate()
@@ -62,7 +68,7 @@ pub fn frame_residuals(
                 .project(&Point3::new(point[0], point[1], point[2]))?;
             Some(Residual {
                 predicted: [predicted.x, predicted.y],
-                seen: seen.centre,
+                seen,
             })
         })
         .collect()

@@ -91,7 +91,8 @@ impl Observe {
                 );
             }
             let backgrounds = locate::estimate_backgrounds(session, locate)?;
-            let frames = spread(session.frame_count, self.frames as usize);
+            let frames =
+                locate::background::sample_frames(session.frame_count, self.frames as usize);
             let mut bar = progress::callback("measuring the subject in every view", "frames");
             sessions.push(observe_session(
                 session,
@@ -174,18 +175,6 @@ pub fn run(args: Args) -> Result<()> {
         bail!("{} camera(s) off (--strict)", check.off.len());
     }
     Ok(())
-}
-
-/// `count` frames spread evenly over `0..frame_count` (every frame when there are fewer).
-fn spread(frame_count: usize, count: usize) -> Vec<usize> {
-    if frame_count <= count {
-        return (0..frame_count).collect();
-    }
-    let mut frames: Vec<usize> = (0..count)
-        .map(|i| i * (frame_count - 1) / (count - 1).max(1))
-        .collect();
-    frames.dedup();
-    frames
 }
 
 /// The check as a table for people, with the rule for off (`min_offset` pixels).

@@ -14,7 +14,8 @@
 use crate::commands::calib_check::{limits, parse_pixels, table, Observe, MIN_OFFSET_PX};
 use anyhow::{bail, Result};
 use geometry::refine::{refine_poses, FrameObservations, RefineOptions};
-use locate::residuals::{check_rig, Observations};
+use geometry::units::centre_spread;
+use locate::residuals::{check_rig, trusted_centre, Observations};
 use locate::LocateOptions;
 use std::path::PathBuf;
 
@@ -63,8 +64,11 @@ pub fn run(args: Args) -> Result<()> {
             frames.len()
         );
     }
+    // The position prior: 1 % of the largest distance between two cameras (of 1 unit if they
+    // all coincide).
+    let span = centre_spread(&dataset.rig);
     let options = RefineOptions {
-        position_prior: 0.01 * rig_span(&dataset.rig),
+        position_prior: 0.01 * if span > 0.0 { span } else { 1.0 },
         rotation_prior_deg: 1.0,
         ..RefineOptions::default()
     };
@@ -136,29 +140,6 @@ fn correspondences(session: &Observations) -> Vec<FrameObservations> {
     session
         .frames
         .iter()
-        .map(|views| {
-            views
-                .iter()
-                .map(|d| {
-                    d.as_ref()
-                        .filter(|d| d.confidence > 0.0 && !d.touches_border)
-                        .map(|d| d.centre)
-                })
-                .collect()
-        })
+        .map(|views| views.iter().map(|d| trusted_centre(d.as_ref())).collect())
         .collect()
-}
-
-/// The largest distance between two camera centres of `rig` (1 for a rig of one camera).
-fn rig_span(rig: &geometry::Rig) -> f64 {
-    let centres: Vec<_> = rig.cameras().iter().map(|c| c.centre()).collect();
-    let span = centres
-        .iter()
-        .flat_map(|a| centres.iter().map(move |b| (a - b).norm()))
-        .fold(0.0, f64::max);
-    if span > 0.0 {
-        span
-    } else {
-        1.0
-    }
 }

@@ -14,16 +14,14 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
-/// Checks that every camera's video, enlarged to `min_width`, fits an encoder.
-fn check_sizes(plan: &Plan, min_width: u32) -> Result<(), LabelError> {
+/// Checks that every camera's video, enlarged to the style's `min_width`, fits an encoder.
+fn check_sizes(plan: &Plan, options: &LabelOptions) -> Result<(), LabelError> {
     for &view in &plan.views {
-        let camera = &plan.session.rig.cameras()[view];
-        let factor = enlargement(camera.size[0], min_width);
-        let size = camera.size.map(|s| s.saturating_mul(factor));
+        let size = video_size(plan, Job::Camera(view), options);
         if size.iter().any(|&s| s > MAX_VIDEO_SIDE) {
             return Err(LabelError::TooLarge {
                 session: plan.session.name.clone(),
-                camera: camera.name.clone(),
+                camera: plan.session.rig.cameras()[view].name.clone(),
                 size,
             });
         }
@@ -54,7 +52,7 @@ fn plans<'a>(dataset: &'a Dataset, options: &LabelOptions) -> Result<Vec<Plan<'a
         .map(|name| plan(dataset, name, options))
         .collect::<Result<Vec<_>, _>>()?;
     for plan in &plans {
-        check_sizes(plan, options.style.min_width)?;
+        check_sizes(plan, options)?;
     }
     Ok(plans)
 }
@@ -153,7 +151,8 @@ fn video_size(plan: &Plan, job: Job, options: &LabelOptions) -> [u32; 2] {
         Job::Camera(view) => {
             let camera = &plan.session.rig.cameras()[view];
             let factor = enlargement(camera.size[0], options.style.min_width);
-            camera.size.map(|s| s * factor)
+            // Saturating: a size past any encoder's is refused by `check_sizes`, not wrapped.
+            camera.size.map(|s| s.saturating_mul(factor))
         }
         Job::Skeleton3d => [options.style.size_3d.max(16).div_ceil(2) * 2; 2],
     }
