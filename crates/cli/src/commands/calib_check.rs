@@ -18,6 +18,8 @@ use std::path::{Path, PathBuf};
 pub const FACTOR: f64 = 2.0;
 /// The default of `--min-offset`, pixels.
 pub const MIN_OFFSET_PX: f64 = 2.0;
+/// The default of `--frames`: frames measured per session.
+pub const FRAMES: u64 = 300;
 
 /// Arguments of `bkind3d calib check`.
 #[derive(clap::Args)]
@@ -56,7 +58,7 @@ pub struct Observe {
     #[arg(long)]
     pub data: PathBuf,
     /// Frames measured per session, spread evenly over it (10 to 100000).
-    #[arg(long, default_value_t = 300, value_parser = clap::value_parser!(u64).range(10..=100_000))]
+    #[arg(long, default_value_t = FRAMES, value_parser = clap::value_parser!(u64).range(10..=100_000))]
     pub frames: u64,
     #[command(flatten)]
     pub data_args: DataArgs,

@@ -94,7 +94,7 @@ pub fn run(command: Command) -> Result<()> {
     if cameras {
         let observe = crate::commands::calib_check::Observe {
             data: dir.clone(),
-            frames: 300,
+            frames: crate::commands::calib_check::FRAMES,
             data_args: data_args.clone(),
         };
         print!("{}", crate::commands::calib_check::check_table(&observe)?);
