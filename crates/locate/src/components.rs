@@ -34,6 +34,16 @@ pub fn components(mask: &Mask, weights: &[u8]) -> Vec<Component> {
     label(mask, weights).1
 }
 
+/// The largest 8-connected component of `mask` as a mask of its own (the first found of
+/// equal ones; an empty mask stays empty).
+pub fn largest_component(mask: &Mask) -> Mask {
+    let (labels, _) = label(mask, &[]);
+    Mask {
+        data: labels.iter().map(|&l| u8::from(l == 1)).collect(),
+        ..mask.clone()
+    }
+}
+
 /// The components of `mask` (largest area first) and a label per pixel: `0` off the mask,
 /// `i + 1` on component `i` of the list.
 pub fn label(mask: &Mask, weights: &[u8]) -> (Vec<u32>, Vec<Component>) {
@@ -156,5 +166,13 @@ mod tests {
         assert!(found[0].touches_border);
         assert_eq!(found[1].bounds, [1, 1, 3, 3]);
         assert!(!found[1].touches_border);
+        let largest = largest_component(&mask);
+        assert_eq!(largest.count(), 4);
+        assert!([6, 7, w + 6, w + 7].iter().all(|&p| largest.data[p] == 1));
+        let empty = Mask {
+            data: vec![0; w * h],
+            ..mask
+        };
+        assert_eq!(largest_component(&empty), empty);
     }
 }

@@ -10,7 +10,7 @@ use model::vgg16::Vgg16;
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::edge_maps;
 use preset::loss::tap_index;
-use preset::loss::{LossConfig, VggInput};
+use preset::loss::{LossConfig, SilhouetteRegion, VggInput};
 use preset::model::{
     BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
     HeadKind, ModelConfig, V2vConfig,
@@ -70,6 +70,8 @@ fn loss_config() -> LossConfig {
         w_len: 1.0,
         w_silhouette: 0.0,
         w_forward: 0.0,
+        forward_share: 1.0,
+        silhouette_region: SilhouetteRegion::All,
         length_momentum: 0.99,
         ssim_window: 11,
         ssim_sigma: 1.5,

@@ -20,7 +20,7 @@ pub mod loss;
 pub mod model;
 pub mod train;
 
-pub use loss::LossConfig;
+pub use loss::{LossConfig, SilhouetteRegion};
 pub use model::ModelConfig;
 pub use train::TrainConfig;
 
@@ -503,6 +503,33 @@ mod tests {
             let old_loss: LossConfig = toml::Value::Table(old_loss).try_into().unwrap();
             assert_eq!(weight(&old_loss), 0.0, "{field}");
         }
+    }
+
+    #[test]
+    fn the_forward_share_and_the_silhouette_region_default_to_the_first_losses_and_are_checked() {
+        let small = Preset::resolve("cpu-small", None, &[]).unwrap();
+        assert_eq!(small.loss.forward_share, 1.0);
+        assert_eq!(small.loss.silhouette_region, SilhouetteRegion::All);
+        let old: toml::Table = small.to_toml().unwrap().parse().unwrap();
+        let mut old_loss = old["loss"].as_table().unwrap().clone();
+        old_loss.remove("forward_share");
+        old_loss.remove("silhouette_region");
+        let old_loss: LossConfig = toml::Value::Table(old_loss).try_into().unwrap();
+        assert_eq!(old_loss, small.loss);
+        let sets = [
+            "loss.forward_share=0.8".to_string(),
+            "loss.silhouette_region=\"subject\"".into(),
+        ];
+        let changed = Preset::resolve("cpu-room", None, &sets).unwrap();
+        assert_eq!(changed.loss.forward_share, 0.8);
+        assert_eq!(changed.loss.silhouette_region, SilhouetteRegion::Subject);
+        for share in ["0.5", "1.2", "nan"] {
+            let set = [format!("loss.forward_share={share}")];
+            let error = Preset::resolve("cpu-small", None, &set).unwrap_err().to_string();
+            assert!(error.contains("forward_share"), "{share}: {error}");
+        }
+        let region = ["loss.silhouette_region=\"hand\"".to_string()];
+        assert!(Preset::resolve("cpu-small", None, &region).is_err());
     }
 
     #[test]

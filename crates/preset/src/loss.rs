@@ -16,6 +16,23 @@ pub enum VggInput {
     Raw,
 }
 
+/// The foreground the silhouette loss measures keypoints against, per view and frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SilhouetteRegion {
+    /// Every foreground region: the subject with whatever else moves (bedding, a hand, a
+    /// reflection).
+    #[default]
+    All,
+    /// The largest connected region only, the one the localiser takes for the subject.
+    Subject,
+}
+
+/// `forward_share`'s default: all travel head first, the loss as it was first written.
+fn all_travel_forward() -> f64 {
+    1.0
+}
+
 /// Weights and shapes of the losses.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -46,6 +63,16 @@ pub struct LossConfig {
     /// constraints (absent: 0).
     #[serde(default)]
     pub w_forward: f64,
+    /// The share of the subject's travel the forward-motion loss expects to be head first, in
+    /// (0.5, 1] (absent: 1). At 1 a frame pair that leads with the convention's back is taken
+    /// for one turned end for end and pushed round however clearly it disagrees; below 1 it
+    /// may be the subject backing up, so the clearer its disagreement the less it pulls (its
+    /// cost never exceeds -ln(1 - share)).
+    #[serde(default = "all_travel_forward")]
+    pub forward_share: f64,
+    /// What the silhouette loss measures each keypoint's distance to (absent: `all`).
+    #[serde(default)]
+    pub silhouette_region: SilhouetteRegion,
     /// Momentum of the running average of edge lengths (0.99).
     pub length_momentum: f64,
     /// SSIM Gaussian window side in pixels (11; odd).
@@ -83,6 +110,13 @@ impl LossConfig {
             if !(weight >= 0.0 && weight.is_finite()) {
                 return bad(format!("{name} must be a finite number >= 0, got {weight}"));
             }
+        }
+        if !(self.forward_share > 0.5 && self.forward_share <= 1.0) {
+            return bad(format!(
+                "forward_share must be in (0.5, 1] (the share of travel that is head first), \
+                 got {}",
+                self.forward_share
+            ));
         }
         if !positive(self.sigma_sep) || !(0.0..1.0).contains(&self.length_momentum) {
             return bad("sigma_sep must be > 0 and length_momentum in [0, 1)".into());

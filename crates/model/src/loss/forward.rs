@@ -8,11 +8,16 @@
 //! keypoint's lead is its offset from the mean along the travel (the two frames' offsets
 //! averaged), in units of the keypoints' spread (RMS distance from their mean), so the loss
 //! cannot be lowered by scaling the set. A running average of the leads, weighted by how far
-//! the subject travelled, is the run's convention: which keypoints lead. The loss is
-//! softplus(-agreement) per pair, the agreement being the pair's leads projected on the
-//! convention's direction, weighted by min(travel / spread, 1) so that standing still says
-//! nothing. A pair that leads with the convention's front costs little; one turned end for end
-//! costs most and is pushed towards the convention. No label enters: only the keypoints.
+//! the subject travelled, is the run's convention: which keypoints lead. A pair's agreement
+//! is its leads projected on the convention's direction; its loss, weighted by
+//! min(travel / spread, 1) so that standing still says nothing, is the negative log-likelihood
+//! of that agreement when a share `p` of travel is head first and the rest backwards:
+//! -ln(p sigmoid(a) + (1 - p) sigmoid(-a)). At p = 1 that is softplus(-a): a pair that leads
+//! with the convention's front costs little, one turned end for end costs most and is pushed
+//! towards the convention however clearly it disagrees. Below 1, a pair that clearly leads
+//! with the back is explained as the subject backing up: its cost levels off at -ln(1 - p) and
+//! its pull fades, while an undecided pair (agreement near 0) is still pushed towards the
+//! convention. No label enters: only the keypoints.
 
 use serde::{Deserialize, Serialize};
 use tch::{Kind, Tensor};
@@ -53,9 +58,15 @@ impl ForwardAverages {
 }
 
 /// The forward-motion loss of keypoints `t`, `tk` `[N, J, 3]` (world units) against the
-/// convention `averages`, and the batch mean of each keypoint's weighted lead (detached, for
+/// convention `averages`, when a share `forward_share` in (0.5, 1] of travel is head first,
+/// and the batch mean of each keypoint's weighted lead (detached, for
 /// [`ForwardAverages::update`]). The travel and its weight carry no gradient.
-pub fn forward_loss(t: &Tensor, tk: &Tensor, averages: &ForwardAverages) -> (Tensor, Vec<f64>) {
+pub fn forward_loss(
+    t: &Tensor,
+    tk: &Tensor,
+    averages: &ForwardAverages,
+    forward_share: f64,
+) -> (Tensor, Vec<f64>) {
     let kind = t.kind();
     let (centre_t, centre_tk) = (t.mean_dim(1, true, kind), tk.mean_dim(1, true, kind));
     let (offsets_t, offsets_tk) = (t - &centre_t, tk - &centre_tk);
@@ -81,8 +92,14 @@ pub fn forward_loss(t: &Tensor, tk: &Tensor, averages: &ForwardAverages) -> (Ten
         .to_device(t.device())
         / norm;
     let agreement = (leads * convention).sum_dim_intlist(-1, false, kind);
-    let loss = ((-agreement).softplus() * weight).mean(kind);
-    (loss, batch_means)
+    let cost = if forward_share >= 1.0 {
+        (-agreement).softplus()
+    } else {
+        let likelihood =
+            agreement.sigmoid() * forward_share + (-agreement).sigmoid() * (1.0 - forward_share);
+        -likelihood.log()
+    };
+    ((cost * weight).mean(kind), batch_means)
 }
 
 #[cfg(test)]
@@ -109,9 +126,9 @@ mod tests {
     fn a_pair_turned_end_for_end_costs_more_than_one_that_leads_with_the_convention() {
         let head_first = convention(&[1.0, 0.0, -1.0]);
         let (t, tk) = body(50.0, [200.0, 0.0, 0.0]);
-        let (along, _) = forward_loss(&t, &tk, &head_first);
+        let (along, _) = forward_loss(&t, &tk, &head_first, 1.0);
         let (t, tk) = body(-50.0, [200.0, 0.0, 0.0]);
-        let (turned, _) = forward_loss(&t, &tk, &head_first);
+        let (turned, _) = forward_loss(&t, &tk, &head_first, 1.0);
         // Spread: RMS distance 50 sqrt(2/3); leads +-sqrt(3/2); agreement +-sqrt(3).
         let agreement = 3f64.sqrt();
         let softplus = |x: f64| (1.0 + x.exp()).ln();
@@ -123,7 +140,7 @@ mod tests {
     fn standing_still_says_nothing_and_a_short_move_says_little() {
         let head_first = convention(&[1.0, 0.0, -1.0]);
         let (t, tk) = body(-50.0, [0.0; 3]);
-        let (still, means) = forward_loss(&t, &tk, &head_first);
+        let (still, means) = forward_loss(&t, &tk, &head_first, 1.0);
         assert!(
             still.double_value(&[]) < 1e-6,
             "{}",
@@ -133,7 +150,7 @@ mod tests {
         // 20.41 of travel against a spread of 40.82: weight 0.5.
         let spread = 50.0 * (2.0f64 / 3.0).sqrt();
         let (t, tk) = body(-50.0, [spread / 2.0, 0.0, 0.0]);
-        let (short, _) = forward_loss(&t, &tk, &head_first);
+        let (short, _) = forward_loss(&t, &tk, &head_first, 1.0);
         let softplus = |x: f64| (1.0 + x.exp()).ln();
         assert!((short.double_value(&[]) - 0.5 * softplus(3f64.sqrt())).abs() < 1e-9);
     }
@@ -142,7 +159,7 @@ mod tests {
     fn there_is_no_loss_before_a_convention_and_the_first_batch_sets_it() {
         let mut averages = ForwardAverages::new(3);
         let (t, tk) = body(50.0, [0.0, 300.0, 0.0]);
-        let (loss, means) = forward_loss(&t, &tk, &averages);
+        let (loss, means) = forward_loss(&t, &tk, &averages, 1.0);
         assert_eq!(loss.double_value(&[]), 0.0);
         averages.update(&means, 0.99);
         assert_eq!(averages.values, means);
@@ -159,12 +176,47 @@ mod tests {
         let loss = |scale: f64| {
             let centre = points.mean_dim(1, true, Kind::Double);
             let t = (&points - &centre) * scale + &centre;
-            forward_loss(&t, &(&t + &travel), &head_first)
+            forward_loss(&t, &(&t + &travel), &head_first, 1.0)
                 .0
                 .double_value(&[])
         };
         assert!((loss(1.0) - loss(2.5)).abs() < 1e-9);
     }
+
+    #[test]
+    fn below_a_share_of_one_a_pair_backing_up_costs_at_most_minus_ln_of_the_rest_and_pulls_less() {
+        let head_first = convention(&[1.0, 0.0, -1.0]);
+        let sigmoid = |x: f64| 1.0 / (1.0 + (-x).exp());
+        let agreement = 3f64.sqrt();
+        let likelihood = |a: f64| -(0.8 * sigmoid(a) + 0.2 * sigmoid(-a)).ln();
+        let cost = |head_x: f64, share: f64| {
+            let (t, tk) = body(head_x, [200.0, 0.0, 0.0]);
+            forward_loss(&t, &tk, &head_first, share)
+                .0
+                .double_value(&[])
+        };
+        assert!((cost(50.0, 0.8) - likelihood(agreement)).abs() < 1e-9);
+        assert!((cost(-50.0, 0.8) - likelihood(-agreement)).abs() < 1e-9);
+        assert!(cost(-50.0, 0.8) < -(0.2f64.ln()));
+        assert!(cost(-50.0, 0.8) < cost(-50.0, 1.0) && cost(50.0, 0.8) > cost(50.0, 1.0));
+        // The pull (gradient norm) of a pair that backs up, in a set not at an extremum of
+        // its agreement: softplus's slope sigmoid(-a) at share 1, (2p - 1) sigmoid'(a) over
+        // the likelihood below it, less than half as strong for any a < 0 at p = 0.8.
+        let slope = |share: f64| {
+            let points = Tensor::from_slice(&[40.0, 5.0, 3.0, -10.0, 20.0, 0.0, -30.0, -25.0, 8.0])
+                .view([1, 3, 3]);
+            let tk = &points - Tensor::from_slice(&[150.0, 80.0, 10.0]).view([1, 1, 3]);
+            let t = points.copy().set_requires_grad(true);
+            let agreed = convention(&[0.7, -0.2, -0.5]);
+            forward_loss(&t, &tk, &agreed, share).0.backward();
+            t.grad().norm().double_value(&[])
+        };
+        let (pull, full) = (slope(0.8), slope(1.0));
+        assert!(pull > 0.0 && pull < full / 2.0, "{pull} against {full}");
+    }
+
+    /// The share of travel taken to be head first in the gradient check.
+    const SHARE: f64 = 0.8;
 
     #[test]
     fn the_gradient_matches_finite_differences() {
@@ -177,7 +229,7 @@ mod tests {
         let travel = Tensor::from_slice(&[150.0, 80.0, 10.0]).view([1, 1, 3]);
         let tk = &points + &travel;
         let t = points.copy().set_requires_grad(true);
-        let (loss, _) = forward_loss(&t, &tk, &head_first);
+        let (loss, _) = forward_loss(&t, &tk, &head_first, SHARE);
         loss.backward();
         let grad = t.grad();
         let h = 1e-4;
@@ -186,7 +238,7 @@ mod tests {
                 let bump = Tensor::zeros([1, 3, 3], (Kind::Double, Device::Cpu));
                 let _ = bump.get(0).get(a).get(axis).fill_(delta);
                 let _ = bump.get(0).get(b).get(axis).fill_(-delta);
-                forward_loss(&(&points + bump), &tk, &head_first)
+                forward_loss(&(&points + bump), &tk, &head_first, SHARE)
                     .0
                     .double_value(&[])
             };

@@ -165,7 +165,12 @@ impl Losses {
         state
             .lengths
             .update(&batch_means, &active, c.length_momentum);
-        let (forward, leads) = forward_loss(&out.t.keypoints, &out.tk.keypoints, &state.forward);
+        let (forward, leads) = forward_loss(
+            &out.t.keypoints,
+            &out.tk.keypoints,
+            &state.forward,
+            c.forward_share,
+        );
         state.forward.update(&leads, FORWARD_MOMENTUM);
         let silhouette = match silhouettes {
             Some(maps) => {

@@ -133,15 +133,15 @@ impl Setup {
                 for pair in &pairs {
                     rows[pair.session].push(pair.first);
                 }
-                Some(Silhouettes::new(&frames, &rows)?)
+                Some(Silhouettes::new(&frames, &rows)?.measuring(preset.loss.silhouette_region))
             }
             (true, Volumes::Subject(_)) => Some(
-                Silhouettes::from_videos(&dataset, &sessions, size).map_err(|source| {
-                    TrainError::Data {
+                Silhouettes::from_videos(&dataset, &sessions, size)
+                    .map_err(|source| TrainError::Data {
                         dataset: dataset.root.clone(),
                         source: Box::new(source),
-                    }
-                })?,
+                    })?
+                    .measuring(preset.loss.silhouette_region),
             ),
         };
         tch::manual_seed(preset.train.seed as i64);

@@ -4,16 +4,19 @@
 //! the network's input size) as a map of distances to it. With the room cube the
 //! backgrounds come from the stored frames; with subject-centred volumes they are made at
 //! each view's full size from the videos and, for every frame, cut to the window its view
-//! was cut to and resized as the frame was. Only the images enter: no label, no ground
-//! truth.
+//! was cut to and resized as the frame was. The silhouette is every foreground region, or
+//! (`silhouette_region = "subject"`) the largest, the one the localiser takes for the subject.
+//! Only the images enter: no label, no ground truth.
 
 use crate::frames::{windowed, BatchError, FrameStore};
 use data::window::Window;
 use data::{DataError, Dataset};
 use image::RgbImage;
 use locate::background::sample_frames;
+use locate::components::largest_component;
 use locate::foreground::foreground_masks;
 use locate::{estimate_backgrounds, Background, LocateOptions};
+use preset::SilhouetteRegion;
 use std::borrow::Cow;
 use tch::{Device, Tensor};
 
@@ -69,6 +72,7 @@ enum Backgrounds {
 pub struct Silhouettes {
     backgrounds: Backgrounds,
     options: LocateOptions,
+    region: SilhouetteRegion,
     views: usize,
     size: u32,
 }
@@ -131,6 +135,7 @@ impl Silhouettes {
         Silhouettes {
             backgrounds: Backgrounds::Input(backgrounds),
             options: LocateOptions::default(),
+            region: SilhouetteRegion::All,
             views,
             size,
         }
@@ -143,6 +148,11 @@ impl Silhouettes {
             backgrounds: Backgrounds::Full(backgrounds),
             ..Silhouettes::at_input_size(Vec::new(), views, size)
         }
+    }
+
+    /// The same backgrounds, measuring `region` of the foreground.
+    pub fn measuring(self, region: SilhouetteRegion) -> Self {
+        Silhouettes { region, ..self }
     }
 
     /// The background of view `view` of a frame from `origin`, at the input size: `None`
@@ -183,7 +193,11 @@ impl Silhouettes {
                 continue;
             };
             *found = true;
-            for (out, d) in block.iter_mut().zip(region.distances()) {
+            let distances = match self.region {
+                SilhouetteRegion::All => region.distances(),
+                SilhouetteRegion::Subject => largest_component(region).distances(),
+            };
+            for (out, d) in block.iter_mut().zip(distances) {
                 *out = d * scale;
             }
         }
@@ -269,6 +283,29 @@ mod tests {
             (at(0, 0) - (81.0f32 + 16.0).sqrt() * pixel).abs() < 1e-5,
             "the far corner"
         );
+    }
+
+    #[test]
+    fn measuring_the_subject_leaves_out_a_smaller_region_elsewhere() {
+        let mut frame = floor();
+        let mut paint = |xs: std::ops::Range<u32>, ys: std::ops::Range<u32>| {
+            for y in ys {
+                for x in xs.clone() {
+                    frame.put_pixel(x, y, Rgb([220, 160, 90]));
+                }
+            }
+        };
+        paint(9..13, 4..8);
+        paint(1..4, 11..14);
+        let pixel = 2.0 / SIZE as f32;
+        let at = |silhouettes: Silhouettes, x: usize, y: usize| {
+            let maps = silhouettes.maps(&planes(&frame), &[ROOM], Device::Cpu);
+            Vec::<f32>::try_from(maps.distances.view([-1])).unwrap()[y * SIZE as usize + x]
+        };
+        assert_eq!(at(silhouettes(), 2, 12), 0.0, "every region");
+        let subject = silhouettes().measuring(SilhouetteRegion::Subject);
+        // From (2, 12) to the block's nearest pixel (9, 7): 7 across, 5 up.
+        assert!((at(subject, 2, 12) - (49.0f32 + 25.0).sqrt() * pixel).abs() < 1e-5);
     }
 
     #[test]
