@@ -5,6 +5,10 @@ use std::path::PathBuf;
 /// Why a predictions folder could not be written or read; each names the file at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum PredictionsError {
+    /// A smoothing that does not suit the recording (its cut-off at or above half the frame
+    /// rate).
+    #[error("cannot smooth the keypoints: {0}")]
+    Smoothing(#[from] smooth::SmoothError),
     /// No per-session format was asked for.
     #[error("no output format: name at least one of anipose, npz, nwb, dlc3d")]
     NoFormat,

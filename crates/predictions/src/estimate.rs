@@ -117,6 +117,7 @@ mod tests {
             fps: 30.0,
             unit: Some("mm".into()),
             metadata: Metadata::default(),
+            smoothing: Default::default(),
         }
     }
 

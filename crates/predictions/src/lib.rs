@@ -60,6 +60,7 @@ pub use format::Format;
 pub use manifest::Manifest;
 pub use metadata::{Metadata, SubjectDetails};
 pub use read::{read_poses, read_session, SessionKeypoints, READ_EXTENSIONS};
+pub use smooth::{self, SmoothError, Smoothing};
 pub use spec::FolderSpec;
 pub use write::{PredictionsWriter, SessionInput, SessionPrediction};
 

@@ -3,6 +3,7 @@
 
 use crate::{Format, PredictionsError, MANIFEST};
 use serde::{Deserialize, Serialize};
+use smooth::Smoothing;
 use std::path::{Path, PathBuf};
 
 fn default_formats() -> Vec<Format> {
@@ -31,6 +32,10 @@ pub struct Manifest {
     /// anipose CSV and the npz).
     #[serde(default = "default_formats")]
     pub formats: Vec<Format>,
+    /// How the tracks were smoothed over time (absent: none, as manifests written before
+    /// smoothing; written only when there was some, so theirs read and write back alike).
+    #[serde(default, skip_serializing_if = "Smoothing::is_none")]
+    pub smoothing: Smoothing,
 }
 
 impl Manifest {
@@ -57,6 +62,7 @@ mod tests {
         std::fs::write(dir.path().join(MANIFEST), old).unwrap();
         let manifest = Manifest::read(dir.path()).unwrap();
         assert_eq!(manifest.formats, Format::DEFAULT);
+        assert_eq!(manifest.smoothing, Smoothing::None);
         let text = toml::to_string_pretty(&Manifest {
             formats: vec![Format::Npz, Format::Dlc3d],
             ..manifest

@@ -3,6 +3,7 @@
 use crate::metadata::Metadata;
 use crate::Format;
 use geometry::Camera;
+use smooth::Smoothing;
 use std::path::PathBuf;
 
 /// What every file of a predictions folder shares: the formats, which weights predicted which
@@ -34,4 +35,6 @@ pub struct FolderSpec {
     pub unit: Option<String>,
     /// What the NWB files record beyond the keypoints (people, subjects, session starts).
     pub metadata: Metadata,
+    /// How each keypoint's track is smoothed over time before it is written.
+    pub smoothing: Smoothing,
 }

@@ -63,6 +63,7 @@ impl PredictionsWriter {
         if spec.formats.is_empty() {
             return Err(PredictionsError::NoFormat);
         }
+        spec.smoothing.check(spec.fps)?;
         adopt_unmarked(out)?;
         let staged = files::StagedDir::new(out, crate::PREDICT)?;
         let dlc3d = match spec.formats.contains(&Format::Dlc3d) {
@@ -91,6 +92,10 @@ impl PredictionsWriter {
             cameras,
             subject,
         } = input;
+        let mut positions = positions;
+        self.spec
+            .smoothing
+            .apply(&mut positions, self.spec.keypoints, self.spec.fps)?;
         let poses = PoseSequence::new(self.names.clone(), (0..frames).collect(), positions)
             .map_err(|source| PredictionsError::Poses {
                 what: format!("session {session}"),
@@ -173,6 +178,7 @@ impl PredictionsWriter {
             sessions: self.sessions.iter().map(|p| p.session.clone()).collect(),
             keypoints: spec.keypoints,
             formats: spec.formats.clone(),
+            smoothing: spec.smoothing,
         };
         let text = toml::to_string_pretty(&manifest).map_err(PredictionsError::ManifestText)?;
         files::write_atomic(&self.staged.path().join(MANIFEST), text.as_bytes())?;
@@ -205,7 +211,7 @@ fn adopt_unmarked(out: &Path) -> Result<(), PredictionsError> {
 pub(crate) mod tests {
     use super::*;
     use crate::metadata::Metadata;
-    use crate::{read_poses, read_session};
+    use crate::{read_poses, read_session, Smoothing};
     use geometry::nalgebra::{Point3, Vector3};
 
     /// A 64x64 camera at `x` looking at the origin (the folder tests' rig).
@@ -245,6 +251,7 @@ pub(crate) mod tests {
             fps: 30.0,
             unit: Some("mm".into()),
             metadata: Metadata::default(),
+            smoothing: Default::default(),
         };
         let input = SessionInput {
             session: "s01".into(),
@@ -320,6 +327,69 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_smoothed_folder_holds_the_smoothed_tracks_and_says_how_they_were_smoothed() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("predictions");
+        let cameras = vec![camera("cam_1", -100.0), camera("cam_2", 100.0)];
+        let smoothing = Smoothing::butterworth();
+        let spec = FolderSpec {
+            formats: vec![Format::Npz],
+            run: "run".into(),
+            weights: "run/final.json".into(),
+            step: 7,
+            data: "data".into(),
+            cameras: cameras.clone(),
+            keypoints: 2,
+            edges: vec![[0, 1]],
+            edge_weights: vec![0.5],
+            fps: 30.0,
+            unit: None,
+            metadata: Metadata::default(),
+            smoothing,
+        };
+        let frames = 40;
+        let zigzag: Vec<[f64; 3]> = (0..frames * 2)
+            .map(|i| [i as f64, if i % 4 < 2 { 5.0 } else { -5.0 }, 1.0])
+            .collect();
+        let mut writer = PredictionsWriter::create(&out, spec.clone()).unwrap();
+        writer
+            .add(SessionInput {
+                session: "s01".into(),
+                frames,
+                positions: zigzag.clone(),
+                confidence: vec![1.0; frames * 2],
+                cameras: cameras.clone(),
+                subject: "s01".into(),
+            })
+            .unwrap();
+        let written = writer.finish().unwrap();
+        let mut expected = zigzag.clone();
+        smoothing.apply(&mut expected, 2, 30.0).unwrap();
+        assert_ne!(expected, zigzag);
+        assert_eq!(written[0].poses.positions, expected);
+        let read = read_session(&out, "s01").unwrap().unwrap();
+        assert_eq!(read.poses.positions, expected);
+        let manifest = Manifest::read(&out).unwrap();
+        assert_eq!(manifest.smoothing, smoothing);
+        let text = std::fs::read_to_string(out.join(MANIFEST)).unwrap();
+        assert!(text.contains("method = \"butterworth\""), "{text}");
+        // A cut-off the frame rate cannot carry is refused before anything is written.
+        let too_high = FolderSpec {
+            smoothing: Smoothing::Butterworth {
+                cutoff_hz: 15.0,
+                order: 4,
+            },
+            ..spec
+        };
+        let elsewhere = dir.path().join("other");
+        let refused = PredictionsWriter::create(&elsewhere, too_high)
+            .err()
+            .unwrap();
+        assert!(refused.to_string().contains("below 15 Hz"), "{refused}");
+        assert!(!elsewhere.exists());
+    }
+
+    #[test]
     fn deeplabcut_csvs_go_beside_the_folder_and_only_when_finished() {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("predictions");
@@ -337,6 +407,7 @@ pub(crate) mod tests {
             fps: 30.0,
             unit: None,
             metadata: Metadata::default(),
+            smoothing: Default::default(),
         };
         let input = SessionInput {
             session: "s01".into(),

@@ -132,13 +132,15 @@ pub fn run(args: Args) -> Result<()> {
                 batch_size: model::predict::dataset::BATCH,
                 stop: Some(crate::interrupt::stop_flag()),
             };
-            // The formats an earlier predict chose are written again (its NWB and
-            // DeepLabCut-3D files are not dropped).
-            let outputs = Outputs {
-                formats: Manifest::read(&RunPaths::new(run).predictions)
-                    .map(|m| m.formats)
-                    .unwrap_or_else(|_| Format::DEFAULT.to_vec()),
-                ..Outputs::default()
+            // The formats and the smoothing an earlier predict chose are used again (its NWB
+            // and DeepLabCut-3D files are not dropped, its smoothed tracks stay smoothed).
+            let outputs = match Manifest::read(&RunPaths::new(run).predictions) {
+                Ok(earlier) => Outputs {
+                    formats: earlier.formats,
+                    smoothing: earlier.smoothing,
+                    ..Outputs::default()
+                },
+                Err(_) => Outputs::default(),
             };
             let predicted = predict_run_as(
                 &request,

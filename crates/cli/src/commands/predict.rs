@@ -10,7 +10,7 @@ use crate::progress;
 use anyhow::Result;
 use model::predict::dataset::{predict_run_as, Outputs, BATCH};
 use model::PredictRun;
-use predictions::{Format, SubjectDetails};
+use predictions::{Format, Smoothing, SubjectDetails};
 use run::RunConfig;
 use std::path::PathBuf;
 
@@ -51,6 +51,18 @@ pub struct Args {
     /// dataset's metadata.toml's).
     #[arg(long)]
     experimenter: Vec<String>,
+    /// Smoothing of each keypoint's track over time: none (frame by frame, as the network
+    /// predicts) or butterworth (a zero-phase low-pass, Pose2Sim's filter: order
+    /// --smooth-order at --smooth-cutoff Hz). A run of frames no longer than the filter's
+    /// padding (15 frames at order 4) is left as predicted.
+    #[arg(long, value_enum, default_value_t)]
+    smooth: SmoothMethod,
+    /// Cut-off frequency of --smooth butterworth, Hz (below half the frame rate).
+    #[arg(long, default_value_t = predictions::smooth::DEFAULT_CUTOFF_HZ)]
+    smooth_cutoff: f64,
+    /// Order of each pass of --smooth butterworth: 2, 4, 6 or 8.
+    #[arg(long, default_value_t = predictions::smooth::DEFAULT_ORDER)]
+    smooth_order: usize,
     /// Where to run the network.
     #[arg(long, value_enum, default_value_t)]
     device: Device,
@@ -60,6 +72,29 @@ pub struct Args {
 
 fn parse_format(text: &str) -> Result<Format, String> {
     text.parse()
+}
+
+/// The smoothings `predict --smooth` offers.
+#[derive(Clone, Copy, Debug, Default, clap::ValueEnum)]
+pub enum SmoothMethod {
+    /// Frame by frame, as the network predicts.
+    #[default]
+    None,
+    /// A zero-phase Butterworth low-pass.
+    Butterworth,
+}
+
+impl Args {
+    /// The smoothing the options ask for.
+    fn smoothing(&self) -> Smoothing {
+        match self.smooth {
+            SmoothMethod::None => Smoothing::None,
+            SmoothMethod::Butterworth => Smoothing::Butterworth {
+                cutoff_hz: self.smooth_cutoff,
+                order: self.smooth_order,
+            },
+        }
+    }
 }
 
 /// Runs `bkind3d predict`.
@@ -96,6 +131,7 @@ pub fn run(args: Args) -> Result<()> {
         formats: args.format.clone(),
         subject,
         experimenter: args.experimenter.clone(),
+        smoothing: args.smoothing(),
     };
     let predicted = predict_run_as(
         &request,

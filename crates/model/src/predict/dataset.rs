@@ -7,7 +7,7 @@ use data::Dataset;
 use pose::PoseSequence;
 use predictions::{
     FolderSpec, Format, Metadata, PredictionsError, PredictionsWriter, SessionInput,
-    SessionPrediction, SubjectDetails,
+    SessionPrediction, Smoothing, SubjectDetails,
 };
 use run::{RunData, RunPaths};
 use serde::Deserialize;
@@ -66,6 +66,7 @@ pub fn write_predictions_as(
         fps: dataset.scene.fps,
         unit: dataset.scene.units.map(|unit| unit.symbol().to_string()),
         metadata,
+        smoothing: outputs.smoothing,
     };
     let frames: Vec<usize> = dataset.sessions.iter().map(|s| s.frame_count).collect();
     spec.disk_need(out, &frames)
@@ -140,6 +141,8 @@ pub struct Outputs {
     pub subject: SubjectDetails,
     /// Experimenters in place of those of the dataset's `metadata.toml` (when not empty).
     pub experimenter: Vec<String>,
+    /// How each keypoint's track is smoothed over time before it is written.
+    pub smoothing: Smoothing,
 }
 
 impl Default for Outputs {
@@ -148,6 +151,7 @@ impl Default for Outputs {
             formats: Format::DEFAULT.to_vec(),
             subject: SubjectDetails::default(),
             experimenter: Vec::new(),
+            smoothing: Smoothing::None,
         }
     }
 }

@@ -118,6 +118,7 @@ pub fn spec(metadata: Metadata) -> predictions::FolderSpec {
         fps: 30.0,
         unit: Some("mm".into()),
         metadata,
+        smoothing: Default::default(),
     }
 }
 
