@@ -525,7 +525,9 @@ mod tests {
         assert_eq!(changed.loss.silhouette_region, SilhouetteRegion::Subject);
         for share in ["0.5", "1.2", "nan"] {
             let set = [format!("loss.forward_share={share}")];
-            let error = Preset::resolve("cpu-small", None, &set).unwrap_err().to_string();
+            let error = Preset::resolve("cpu-small", None, &set)
+                .unwrap_err()
+                .to_string();
             assert!(error.contains("forward_share"), "{share}: {error}");
         }
         let region = ["loss.silhouette_region=\"hand\"".to_string()];
