@@ -35,6 +35,8 @@ enum Command {
     Predict(commands::predict::Args),
     /// Score keypoints against ground truth with the paper's regression protocol.
     Evaluate(commands::evaluate::Args),
+    /// Label-free quality of a run's predictions: keypoints on the subject, jitter, swaps.
+    Check(commands::check::Args),
     /// Write an HTML report with plots and overlays for a run.
     Report(commands::report::Args),
     /// Write videos with the predicted keypoints and skeleton drawn (and the 3D skeleton turning).
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Train(args) => commands::train::run(args),
         Command::Predict(args) => commands::predict::run(args),
         Command::Evaluate(args) => commands::evaluate::run(args),
+        Command::Check(args) => commands::check::run(args),
         Command::Report(args) => commands::report::run(args),
         Command::Label(args) => commands::label::run(args),
         Command::Experiment(args) => commands::experiment::run(args),
