@@ -263,7 +263,7 @@ impl fmt::Display for Quality {
             )?;
         }
         let mut swapping: Vec<&PairQuality> = self.pairs.iter().filter(|p| p.swaps > 0).collect();
-        swapping.sort_by(|x, y| y.swaps.cmp(&x.swaps));
+        swapping.sort_by_key(|p| std::cmp::Reverse(p.swaps));
         if !swapping.is_empty() {
             writeln!(f)?;
             writeln!(f, "pairs that swap most:")?;
