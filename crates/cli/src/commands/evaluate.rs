@@ -9,7 +9,7 @@ use eval::input::{read_prediction, read_truth};
 use eval::{evaluate_with_validation, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
 use model::predict::dataset::{predict_run_as, Outputs};
 use model::PredictRun;
-use predictions::{Format, Manifest};
+use predictions::Manifest;
 use run::{RunConfig, RunPaths};
 use std::path::PathBuf;
 

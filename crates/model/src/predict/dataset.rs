@@ -133,7 +133,7 @@ pub struct PredictRun {
 }
 
 /// What to write for a [`PredictRun`] beyond its defaults (see [`predict_run_as`]).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Outputs {
     /// The per-session files (default: [`Format::DEFAULT`]).
     pub formats: Vec<Format>,
