@@ -214,6 +214,26 @@ pub(crate) mod tests {
     use crate::{read_poses, read_session, Smoothing};
     use geometry::nalgebra::{Point3, Vector3};
 
+    /// The folder of a 7-step run predicting two keypoints joined by one edge, 30 fps, no
+    /// unit, no metadata, no smoothing, npz files, from `cameras`.
+    fn two_keypoints(cameras: &[Camera]) -> FolderSpec {
+        FolderSpec {
+            formats: vec![Format::Npz],
+            run: "run".into(),
+            weights: "run/final.json".into(),
+            step: 7,
+            data: "data".into(),
+            cameras: cameras.to_vec(),
+            keypoints: 2,
+            edges: vec![[0, 1]],
+            edge_weights: vec![0.5],
+            fps: 30.0,
+            unit: None,
+            metadata: Metadata::default(),
+            smoothing: Smoothing::None,
+        }
+    }
+
     /// A 64x64 camera at `x` looking at the origin (the folder tests' rig).
     pub(crate) fn camera(name: &str, x: f64) -> Camera {
         Camera::look_at(
@@ -240,18 +260,8 @@ pub(crate) mod tests {
         let cameras = vec![camera("cam_1", -100.0), camera("cam_2", 100.0)];
         let spec = FolderSpec {
             formats: vec![Format::Npz, Format::Anipose, Format::Npz],
-            run: "run".into(),
-            weights: "run/final.json".into(),
-            step: 7,
-            data: "data".into(),
-            cameras: cameras.clone(),
-            keypoints: 2,
-            edges: vec![[0, 1]],
-            edge_weights: vec![0.5],
-            fps: 30.0,
             unit: Some("mm".into()),
-            metadata: Metadata::default(),
-            smoothing: Default::default(),
+            ..two_keypoints(&cameras)
         };
         let input = SessionInput {
             session: "s01".into(),
@@ -334,18 +344,8 @@ pub(crate) mod tests {
         let smoothing = Smoothing::butterworth();
         let spec = FolderSpec {
             formats: vec![Format::Npz],
-            run: "run".into(),
-            weights: "run/final.json".into(),
-            step: 7,
-            data: "data".into(),
-            cameras: cameras.clone(),
-            keypoints: 2,
-            edges: vec![[0, 1]],
-            edge_weights: vec![0.5],
-            fps: 30.0,
-            unit: None,
-            metadata: Metadata::default(),
             smoothing,
+            ..two_keypoints(&cameras)
         };
         let frames = 40;
         let zigzag: Vec<[f64; 3]> = (0..frames * 2)
@@ -396,18 +396,10 @@ pub(crate) mod tests {
         let cameras = vec![camera("cam_1", -100.0), camera("cam_2", 100.0)];
         let spec = FolderSpec {
             formats: vec![Format::Dlc3d],
-            run: "run".into(),
-            weights: "run/final.json".into(),
-            step: 7,
-            data: "data".into(),
-            cameras: cameras.clone(),
             keypoints: 1,
             edges: Vec::new(),
             edge_weights: Vec::new(),
-            fps: 30.0,
-            unit: None,
-            metadata: Metadata::default(),
-            smoothing: Default::default(),
+            ..two_keypoints(&cameras)
         };
         let input = SessionInput {
             session: "s01".into(),
