@@ -110,14 +110,19 @@ mod tests {
     }
 
     #[test]
-    fn both_choices_are_embedded_presets_that_differ_only_in_the_cube() {
+    fn both_choices_are_embedded_presets_that_differ_in_the_cube_and_the_forms_of_our_losses() {
         let room = crate::Preset::resolve(ROOM, None, &[]).unwrap();
         let subject = crate::Preset::resolve(SUBJECT, None, &[]).unwrap();
         assert_eq!(room.model.cube, crate::model::CubeMode::Room);
         assert_eq!(subject.model.cube, crate::model::CubeMode::Subject);
+        // The subject cube keeps the first forms it was measured with.
+        assert_eq!(subject.loss.forward_share, 1.0);
+        assert_eq!(subject.loss.silhouette_region, crate::SilhouetteRegion::All);
         let mut same = subject.clone();
         same.model.cube = room.model.cube;
         same.name = room.name.clone();
+        same.loss.forward_share = room.loss.forward_share;
+        same.loss.silhouette_region = room.loss.silhouette_region;
         assert_eq!(same.to_toml().unwrap(), room.to_toml().unwrap());
     }
 }

@@ -541,9 +541,14 @@ mod tests {
             "loss.w_forward=10.0".into(),
             "train.steps=3000".into(),
         ];
+        let robust = [
+            "loss.forward_share=0.8".to_string(),
+            "loss.silhouette_region=\"subject\"".into(),
+        ];
+        let room_sets = [&losses[..], &robust[..]].concat();
         let subject_cube = "model.cube=\"subject\"".to_string();
         let subject_sets = [&losses[..], &[subject_cube]].concat();
-        for (name, sets) in [("cpu-room", &losses[..]), ("cpu-subject", &subject_sets)] {
+        for (name, sets) in [("cpu-room", &room_sets[..]), ("cpu-subject", &subject_sets)] {
             let variant = Preset::resolve(name, None, &[]).unwrap();
             let small = Preset::resolve("cpu-small", None, sets).unwrap();
             assert_eq!(variant.name, name);
