@@ -57,9 +57,9 @@ pub fn sample_frames(frame_count: usize, count: usize) -> Vec<usize> {
     frames
 }
 
-/// The size check every frame of the localiser passes: the frame must be as large as the
-/// session's camera says.
-pub(super) fn check_size(
+/// The size check every frame of the localiser (and of anything that measures frames against
+/// its backgrounds) passes: the frame must be as large as the session's camera says.
+pub fn check_size(
     session: &Session,
     view: usize,
     frame: usize,

@@ -197,7 +197,11 @@ pub fn view_tallies(
     }
     let backgrounds = locate::estimate_backgrounds(session, &options.locate)?;
     for (done, &row) in rows.iter().enumerate() {
-        let images = session.load_frame_set(poses.frames[row])?;
+        let frame = poses.frames[row];
+        let images = session.load_frame_set(frame)?;
+        for (view, image) in images.iter().enumerate() {
+            locate::background::check_size(session, view, frame, image)?;
+        }
         let views: Vec<Option<FrameView>> = images
             .par_iter()
             .zip(&backgrounds)
