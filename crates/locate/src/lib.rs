@@ -25,9 +25,11 @@
 //! never seek.
 //!
 //! Assumptions: static cameras and scene, one moving subject, and a subject that moves
-//! enough that every pixel shows the empty scene in more than half of the sampled frames.
-//! A subject that stays in one place for most of the session leaves a ghost in the
-//! background and is found only when it leaves that place.
+//! enough that every pixel shows the empty scene in more than half of the sampled frames,
+//! or that, when it rests in one place for longer, rests still enough that no view finds it
+//! against the plain median ([`subject_free`] then leaves it out of the background). A
+//! subject that moves a little all the time it rests leaves a ghost in the background and
+//! is found only when it leaves that place.
 //!
 //! The subject of a tiny synthetic recording, found in every frame without labels:
 //!
@@ -70,10 +72,11 @@ pub mod residual_picture;
 pub mod residuals;
 pub mod size;
 pub mod smooth;
+pub mod subject_free;
 pub mod threshold;
 pub mod triangulation;
 
-pub use background::{estimate_backgrounds, Background};
+pub use background::{backgrounds_of_views, estimate_backgrounds, Background};
 pub use foreground::{detect, ViewDetection};
 pub use options::{CentreMethod, LocateOptions, ShadowModel, ThresholdMethod};
 pub use picture::{draw_track, track_picture};

@@ -98,6 +98,15 @@ pub struct LocateOptions {
     /// 33.6 and 114.7 mm without (when 13 % of the frames found no subject and its size
     /// came out at half the body's).
     pub correct_light: bool,
+    /// When no view finds the subject in a quarter or more of the sampled frames (it is
+    /// resting inside the plain median), take each pixel's background from the frames in
+    /// which the subject is elsewhere ([`crate::subject_free`]). Measured on the synthetic
+    /// rodent walking for 100 frames and resting still for 140 (1000 mm arena,
+    /// `tests/locate.rs`): the median distance to the true joints' mean is 6.6 mm while it
+    /// walks and 6.0 mm while it rests with it, 185.0 and 170.9 mm without (the subject lost
+    /// while it rests, and its resting place found instead while it walks). Sessions in which
+    /// the subject is seen in most sampled frames get the plain median either way.
+    pub subject_free_background: bool,
     /// Cast-shadow suppression (`None`: shadows count as foreground).
     pub shadows: Option<ShadowModel>,
     /// Radius, in work pixels, of the square structuring element of the morphological
@@ -153,6 +162,7 @@ impl Default for LocateOptions {
             threshold: ThresholdMethod::Noise { k: 6.0 },
             min_threshold: 15.0,
             correct_light: true,
+            subject_free_background: true,
             shadows: Some(ShadowModel::default()),
             opening_radius: 1,
             reconstruct: true,

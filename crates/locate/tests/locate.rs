@@ -492,6 +492,142 @@ fn sensor_noise_raises_the_threshold_and_the_subject_is_still_found() {
 /// Per-frame errors of the sessions of a 1000 mm arena with the benchmark's default light and
 /// sensor (auto-exposure, white balance, drift, flicker, noise, tinted shadows; clean motion,
 /// no distractors), localised with and without light correction.
+/// Makes frames `from..` of every view of `session` copies of frame `from`: the subject
+/// stops there and rests for the rest of the session. With `noise` > 0, each copy gets its
+/// own sensor noise: every channel of every pixel moved by a triangular variate of that
+/// standard deviation (grey levels), from a fixed-seed generator.
+fn rest_from(root: &Path, session: &Session, from: usize, noise: f64) {
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for camera in session.rig.cameras() {
+        let files = frame_files(root, &session.name, &camera.name);
+        let still = image::open(&files[from]).expect("frame").to_rgb8();
+        for file in &files[from + 1..] {
+            let mut copy = still.clone();
+            if noise > 0.0 {
+                let spread = noise * 6f64.sqrt();
+                for value in copy.iter_mut() {
+                    let step = spread * (uniform() - uniform());
+                    *value = (f64::from(*value) + step).round().clamp(0.0, 255.0) as u8;
+                }
+            }
+            copy.save(file).expect("save");
+        }
+    }
+}
+
+/// Localises a session of the synthetic rodent (1000 mm arena, 128 px) in which it walks
+/// for 100 frames (from where it sat at the start to the far side of the arena, where it
+/// rears) and rests still for the other 140 (58 % of the session), with and without the
+/// subject-free background; returns per variant the median errors while it walks and while
+/// it rests and the frames measured.
+fn resting_session(
+    imaging: synth::realism::Imaging,
+    noise: f64,
+    label: &str,
+) -> [(f64, f64, usize); 2] {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let root = dir.path().join("resting");
+    let config = SynthConfig {
+        realism: synth::Realism {
+            imaging,
+            ..synth::Realism::clean()
+        },
+        sessions: 2,
+        frames: Some(240),
+        size: [128, 128],
+        arena: Some(1000.0),
+        png: true,
+        video: false,
+        ..SynthConfig::default()
+    };
+    synth::generate(&config, &root, false, &|_, _| {}).expect("generate");
+    let dataset = Dataset::open(&root).expect("open");
+    let (frames, from) = (240, 100);
+    rest_from(&root, &dataset.sessions[0], from, noise);
+    let dataset = Dataset::open(&root).expect("reopen");
+    let session = &dataset.sessions[0];
+    let resting = true_centroid(session, from).expect("truth");
+    let measure = |subject_free_background: bool| {
+        let options = LocateOptions {
+            subject_free_background,
+            ..LocateOptions::default()
+        };
+        let track = locate_session(session, &options, &mut |_, _| {}).expect("locate");
+        let e: Vec<f64> = (0..frames)
+            .map(|t| {
+                let truth = if t < from {
+                    true_centroid(session, t).expect("truth")
+                } else {
+                    resting
+                };
+                distance(track.centres[t], truth)
+            })
+            .collect();
+        (
+            percentile(&e[..from], 50.0),
+            percentile(&e[from..], 50.0),
+            track.measured,
+        )
+    };
+    let free = measure(true);
+    let plain = measure(false);
+    eprintln!(
+        "{label}: resting for {} of {frames} frames, 1000 mm arena: subject-free background \
+         median {:.1} mm walking, {:.1} mm resting, {} frames measured; plain median {:.1} mm \
+         walking, {:.1} mm resting, {} measured",
+        frames - from,
+        free.0,
+        free.1,
+        free.2,
+        plain.0,
+        plain.1,
+        plain.2
+    );
+    [free, plain]
+}
+
+/// A subject resting for most of the session: the plain median holds it, so it is lost
+/// while it rests and its resting place is found as a ghost before; the subject-free
+/// background finds it in every frame, within `tolerance` mm at the median while it walks
+/// and while it rests.
+fn check_resting(imaging: synth::realism::Imaging, noise: f64, tolerance: f64, label: &str) {
+    let [(walking, resting, measured), (_, _, plain_measured)] =
+        resting_session(imaging, noise, label);
+    assert!(
+        walking < tolerance && resting < tolerance,
+        "{label}: medians {walking:.1} and {resting:.1} mm"
+    );
+    assert!(
+        measured >= 240 * 95 / 100,
+        "{label}: {measured}/240 measured"
+    );
+    assert!(
+        plain_measured < 240 * 3 / 4,
+        "{label}: the plain median should lose the resting subject: {plain_measured}/240"
+    );
+}
+
+#[test]
+fn a_subject_resting_for_most_of_the_session_is_found_while_it_rests() {
+    check_resting(synth::Realism::clean().imaging, 0.0, 20.0, "clean");
+}
+
+/// The default benchmark's light and sensor (auto-exposure, drift, flicker, noise, tinted
+/// shadows), with fresh noise in every resting frame. The rearing pose it rests in is found
+/// 23-28 mm from the joints' mean in the frames before it stops, as it is while it rests.
+#[test]
+fn a_resting_subject_is_found_under_changing_light_and_sensor_noise() {
+    let imaging = synth::Realism::default().imaging;
+    let noise = imaging.noise;
+    check_resting(imaging, noise, 40.0, "light and noise");
+}
+
 #[test]
 fn changing_light_is_matched_before_the_background_is_subtracted() {
     let dir = tempfile::tempdir().expect("tempdir");

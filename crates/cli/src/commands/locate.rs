@@ -34,6 +34,11 @@ pub struct Args {
     /// brightness to the background's (for cameras with fixed exposure under steady light).
     #[arg(long)]
     no_light_correction: bool,
+    /// Keep each view's plain per-pixel median as its background even when no view finds the
+    /// subject in a quarter or more of the sampled frames (by default the subject is then
+    /// taken to rest inside it, and left out of the background's median).
+    #[arg(long)]
+    plain_background: bool,
     #[command(flatten)]
     data_args: DataArgs,
 }
@@ -50,6 +55,7 @@ pub fn run(args: Args) -> Result<()> {
     let locate = LocateOptions {
         frame_step: args.frame_step as usize,
         correct_light: !args.no_light_correction,
+        subject_free_background: !args.plain_background,
         ..LocateOptions::default()
     };
     locate.validate()?;

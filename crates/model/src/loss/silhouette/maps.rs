@@ -1,6 +1,7 @@
 //! The subject's silhouette in the training frames, for the silhouette loss (ours, not the
 //! paper's): per training session and view a background, the per-pixel median of frames
-//! sampled over the session; per batch, each frame's foreground (the localiser's masks, at
+//! sampled over the session (without a subject that rests in most of them, as the
+//! localiser makes it); per batch, each frame's foreground (the localiser's masks, at
 //! the network's input size) as a map of distances to it. With the room cube the
 //! backgrounds come from the stored frames; with subject-centred volumes they are made at
 //! each view's full size from the videos and, for every frame, cut to the window its view
@@ -15,7 +16,7 @@ use image::RgbImage;
 use locate::background::sample_frames;
 use locate::components::largest_component;
 use locate::foreground::foreground_masks;
-use locate::{estimate_backgrounds, Background, LocateOptions};
+use locate::{backgrounds_of_views, estimate_backgrounds, Background, LocateOptions};
 use preset::SilhouetteRegion;
 use std::borrow::Cow;
 use tch::{Device, Tensor};
@@ -94,14 +95,15 @@ impl Silhouettes {
                     .map(|i| rows[i])
                     .collect();
                 let pixels = store.read(&picked)?;
-                Ok((0..views)
+                let samples: Vec<(Vec<RgbImage>, [u32; 2])> = (0..views)
                     .map(|view| {
-                        let samples: Vec<RgbImage> = (0..picked.len())
+                        let samples = (0..picked.len())
                             .map(|set| view_image(&pixels, set, view, views, size))
                             .collect();
-                        Background::from_samples(&samples, [size, size], &options)
+                        (samples, [size, size])
                     })
-                    .collect())
+                    .collect();
+                Ok(backgrounds_of_views(&samples, &options))
             })
             .collect::<Result<_, BatchError>>()?;
         Ok(Silhouettes::at_input_size(backgrounds, views, size))
