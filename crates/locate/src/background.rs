@@ -1,16 +1,13 @@
-//! The static background of every view: the per-pixel, per-channel median of frames sampled
-//! evenly over the session at the work size (their light matched to one another's), and each
+//! The static background of one view: the per-pixel, per-channel median of frames sampled
+//! evenly over the session at the work size (their light matched to one another's), and the
 //! view's foreground threshold from the differences of those same frames to it.
 
 use super::light::matched_to;
 use super::options::LocateOptions;
-use super::subject_free::{absent, subject_free_image, unseen, worth_looking};
 use super::threshold::Histogram;
 use data::dataset::Session;
-use data::resample::{downscale, work_dimensions};
 use data::DataError;
 use image::RgbImage;
-use rayon::prelude::*;
 
 /// One view's background model.
 #[derive(Clone, Debug, PartialEq)]
@@ -88,94 +85,6 @@ pub fn check_size(
     Ok(size)
 }
 
-/// The background of every view of `session` (rig order) from
-/// `options.background_frames` frames sampled over it. Views are worked on in parallel, one
-/// per thread, each reading its frames in order, so memory holds the sampled frames (at the
-/// work size) of at most as many views as there are threads. With
-/// `options.subject_free_background`, when the frames that no view finds a subject in are
-/// enough to look for a resting one ([`crate::subject_free`]), every view's frames are read
-/// a second time and its background made without the subject.
-pub fn estimate_backgrounds(
-    session: &Session,
-    options: &LocateOptions,
-) -> Result<Vec<Background>, DataError> {
-    options.validate()?;
-    let frames = sample_frames(session.frame_count, options.background_frames);
-    if frames.len() < 3 {
-        return Err(DataError::session(
-            &session.name,
-            format!(
-                "{} frames are too few for a background (at least 3)",
-                session.frame_count
-            ),
-        ));
-    }
-    let load = |view: usize| -> Result<(Vec<RgbImage>, [u32; 2]), DataError> {
-        let mut samples = Vec::with_capacity(frames.len());
-        let mut full_size = [0u32; 2];
-        for &t in &frames {
-            let image = session.load_frame(view, t)?;
-            full_size = check_size(session, view, t, &image)?;
-            let (w, h) = work_dimensions(full_size[0], full_size[1], options.work_size);
-            samples.push(downscale(&image, w, h));
-        }
-        Ok((samples, full_size))
-    };
-    let plain = (0..session.view_count())
-        .into_par_iter()
-        .map(|view| {
-            let (samples, full_size) = load(view)?;
-            let (plain, matched) = Background::matched(&samples, full_size, options);
-            let absent = absent(&matched, &plain, options);
-            Ok((plain, absent))
-        })
-        .collect::<Result<Vec<_>, DataError>>()?;
-    let (plain, absent): (Vec<Background>, Vec<Vec<bool>>) = plain.into_iter().unzip();
-    let unseen = unseen(&absent);
-    if !(options.subject_free_background && worth_looking(&unseen)) {
-        return Ok(plain);
-    }
-    plain
-        .into_par_iter()
-        .enumerate()
-        .map(|(view, plain)| {
-            let (samples, full_size) = load(view)?;
-            let (_, matched) = Background::matched(&samples, full_size, options);
-            Ok(plain.without_resting_subject(&matched, &unseen, options))
-        })
-        .collect()
-}
-
-/// The backgrounds of several views from frames sampled over one session, already in
-/// memory (`[view]`: the samples, the same frames in the same order in every view, and the
-/// size of the view's frames before any resizing): [`estimate_backgrounds`] on frames read
-/// elsewhere.
-pub fn backgrounds_of_views(
-    views: &[(Vec<RgbImage>, [u32; 2])],
-    options: &LocateOptions,
-) -> Vec<Background> {
-    let plain: Vec<(Background, Vec<RgbImage>)> = views
-        .par_iter()
-        .map(|(samples, full_size)| Background::matched(samples, *full_size, options))
-        .collect();
-    let absent: Vec<Vec<bool>> = plain
-        .iter()
-        .map(|(background, matched)| absent(matched, background, options))
-        .collect();
-    let unseen = unseen(&absent);
-    let look = options.subject_free_background && worth_looking(&unseen);
-    plain
-        .into_par_iter()
-        .map(|(background, matched)| {
-            if look {
-                background.without_resting_subject(&matched, &unseen, options)
-            } else {
-                background
-            }
-        })
-        .collect()
-}
-
 impl Background {
     /// The background of one view from frames sampled over its session (same size each, at
     /// least one): their per-pixel median, and the threshold `options` choose from their
@@ -184,7 +93,7 @@ impl Background {
     /// frame taken while the lamp was bright then votes for the same grey levels as the
     /// others). `full_size` is the size of the view's frames before any resizing. This is
     /// the plain median: a subject resting in one place for most of the samples is in it
-    /// (see [`backgrounds_of_views`] for one without).
+    /// (see [`crate::session_backgrounds`] for one without).
     pub fn from_samples(
         samples: &[RgbImage],
         full_size: [u32; 2],
@@ -195,7 +104,7 @@ impl Background {
 
     /// [`Background::from_samples`] and the samples as they are compared with it (their
     /// light matched to it with `options.correct_light`).
-    fn matched(
+    pub(crate) fn matched(
         samples: &[RgbImage],
         full_size: [u32; 2],
         options: &LocateOptions,
@@ -214,25 +123,9 @@ impl Background {
         )
     }
 
-    /// This plain background made again without a resting subject
-    /// ([`subject_free_image`]) from its `matched` samples, given the samples no view sees
-    /// a subject in.
-    fn without_resting_subject(
-        self,
-        matched: &[RgbImage],
-        unseen: &[bool],
-        options: &LocateOptions,
-    ) -> Self {
-        let image = subject_free_image(matched, &self, unseen, options);
-        if image == self.image {
-            return self;
-        }
-        Background::measured(image, matched, self.full_size, options)
-    }
-
     /// The background `image` of `samples` with the threshold `options` choose from their
     /// differences to it.
-    fn measured(
+    pub(crate) fn measured(
         image: RgbImage,
         samples: &[RgbImage],
         full_size: [u32; 2],

@@ -70,16 +70,18 @@ pub mod options;
 pub mod picture;
 pub mod residual_picture;
 pub mod residuals;
+pub mod session_backgrounds;
 pub mod size;
 pub mod smooth;
 pub mod subject_free;
 pub mod threshold;
 pub mod triangulation;
 
-pub use background::{backgrounds_of_views, estimate_backgrounds, Background};
+pub use background::Background;
 pub use foreground::{detect, ViewDetection};
 pub use options::{CentreMethod, LocateOptions, ShadowModel, ThresholdMethod};
 pub use picture::{draw_track, track_picture};
+pub use session_backgrounds::{backgrounds_of_views, estimate_backgrounds};
 pub use triangulation::{triangulate_frame, Triangulated};
 
 use data::dataset::{Dataset, Session};

@@ -41,7 +41,7 @@ pub const MIN_VOTES: usize = 3;
 
 /// Most times the boxes are measured and the median taken again (it stops sooner when the
 /// boxes no longer change).
-const MAX_PASSES: usize = 4;
+pub const MAX_PASSES: usize = 4;
 
 /// A box's margin on each side: this fraction of its longer side, and at least
 /// [`MIN_MARGIN`] pixels (the mixed pixels at a blob's edge, a tail the opening removed).
@@ -242,97 +242,7 @@ fn median_of_votes(samples: &[RgbImage], votes: &[Vote], fallback: &RgbImage) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::background::median_image;
     use image::Rgb;
-
-    const FLOOR: Rgb<u8> = Rgb([90, 100, 120]);
-    const ANIMAL: Rgb<u8> = Rgb([230, 200, 40]);
-
-    /// A 40 x 40 floor with a 6 x 6 animal whose top-left corner is at `at`.
-    fn frame(at: Option<(u32, u32)>) -> RgbImage {
-        let mut image = RgbImage::from_pixel(40, 40, FLOOR);
-        if let Some((x0, y0)) = at {
-            for y in y0..y0 + 6 {
-                for x in x0..x0 + 6 {
-                    image.put_pixel(x, y, ANIMAL);
-                }
-            }
-        }
-        image
-    }
-
-    /// 21 frames: the animal walks diagonally for 7 frames to (20, 22), then rests at
-    /// (20, 24) for 14.
-    fn resting_session() -> Vec<RgbImage> {
-        (0..21)
-            .map(|i| {
-                frame(Some(if i < 7 {
-                    (2 + 3 * i, 4 + 3 * i)
-                } else {
-                    (20, 24)
-                }))
-            })
-            .collect()
-    }
-
-    /// Every view's background from its samples (40 x 40 each), with or without the
-    /// subject-free median.
-    fn backgrounds(views: &[Vec<RgbImage>], subject_free_background: bool) -> Vec<RgbImage> {
-        let options = LocateOptions {
-            subject_free_background,
-            ..LocateOptions::default()
-        };
-        let views: Vec<(Vec<RgbImage>, [u32; 2])> =
-            views.iter().map(|v| (v.clone(), [40, 40])).collect();
-        crate::background::backgrounds_of_views(&views, &options)
-            .into_iter()
-            .map(|b| b.image)
-            .collect()
-    }
-
-    #[test]
-    fn a_subject_resting_for_most_frames_is_in_the_plain_median_and_not_in_this_one() {
-        let samples = resting_session();
-        let plain = backgrounds(std::slice::from_ref(&samples), false);
-        assert_eq!(plain[0], median_image(&samples));
-        assert_eq!(
-            *plain[0].get_pixel(22, 26),
-            ANIMAL,
-            "the plain median's ghost"
-        );
-        let free = backgrounds(&[samples], true);
-        assert!(
-            free[0].pixels().all(|p| *p == FLOOR),
-            "every pixel is the floor again"
-        );
-    }
-
-    #[test]
-    fn a_subject_that_never_leaves_its_place_keeps_the_plain_median() {
-        let samples: Vec<RgbImage> = (0..9).map(|_| frame(Some((20, 24)))).collect();
-        assert_eq!(
-            backgrounds(std::slice::from_ref(&samples), true),
-            backgrounds(&[samples], false)
-        );
-    }
-
-    #[test]
-    fn a_view_that_rarely_sees_the_subject_while_another_does_keeps_the_plain_median() {
-        // Out of the first view in 16 of 24 frames; in 5 of the other 8 it stays in one
-        // place. The second view sees it walk in every frame.
-        let rarely: Vec<RgbImage> = (0..24)
-            .map(|i| match i {
-                0..=4 => frame(Some((20, 24))),
-                5..=7 => frame(Some((2 + 8 * (i - 5), 4))),
-                _ => frame(None),
-            })
-            .collect();
-        let always: Vec<RgbImage> = (0..24).map(|i| frame(Some((1 + i, 30)))).collect();
-        let views = [rarely, always];
-        let plain = backgrounds(&views, false);
-        assert!(plain[0].pixels().all(|p| *p == FLOOR));
-        assert_eq!(backgrounds(&views, true), plain);
-    }
 
     #[test]
     fn frames_are_unseen_when_no_view_finds_a_subject() {
