@@ -1,6 +1,7 @@
 //! `bkind3d check RUN` run as a user would on a tiny trained run: a clear error before
 //! `predict`, then, with the dataset's ground truth deleted (it never reads it), the JSON
-//! figures per view, keypoint and pair with the frames cap kept, and the readable table.
+//! figures per view, keypoint and pair with the frames cap kept, the readable table, and the
+//! report's section of them, and `evaluate --run` printing them where there is no ground truth.
 
 mod common;
 
@@ -69,4 +70,27 @@ fn check_reports_the_label_free_figures_of_a_predicted_run_without_ground_truth(
 
     let message = fail(&["check", "run", "--frames", "0"], root);
     assert!(message.contains("out of range"), "{message}");
+
+    // The report shows the same figures for the test sessions, without ground truth too.
+    succeed(&["report", "--run", "run", "--quality-frames", "5"], root);
+    let page = std::fs::read_to_string(root.join("run/report/index.html")).unwrap();
+    assert!(page.contains("Quality without labels"), "{page}");
+    for chart in ["quality-on-subject.png", "quality-jitter.png"] {
+        let png = std::fs::read(root.join("run/report").join(chart)).unwrap();
+        assert!(png.starts_with(b"\x89PNG"), "{chart}");
+    }
+    succeed(&["report", "--run", "run", "--quality-frames", "0"], root);
+    let page = std::fs::read_to_string(root.join("run/report/index.html")).unwrap();
+    assert!(!page.contains("Quality without labels"), "{page}");
+    assert!(!root.join("run/report/quality-jitter.png").exists());
+
+    // Without ground truth, evaluate --run gives these figures too, for the test sessions.
+    let json = succeed(
+        &["evaluate", "--run", "run", "--data", "synth", "--json"],
+        root,
+    );
+    let figures: Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(figures["sessions"].as_array().unwrap().len(), 1, "{json}");
+    assert_eq!(figures["views"].as_array().unwrap().len(), 2, "{json}");
+    assert!(figures["summary"]["steps"].as_u64().unwrap() > 0, "{json}");
 }

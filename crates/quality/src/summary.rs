@@ -214,12 +214,12 @@ impl Quality {
 }
 
 /// A share as a percentage, `-` when unknown.
-fn percent(value: Option<f64>) -> String {
+pub fn percent(value: Option<f64>) -> String {
     value.map_or("-".into(), |v| format!("{:.1} %", 100.0 * v))
 }
 
 /// A length, `-` when unknown.
-fn length(value: Option<f64>) -> String {
+pub fn length(value: Option<f64>) -> String {
     value.map_or("-".into(), |v| format!("{v:.2}"))
 }
 

@@ -2,7 +2,8 @@
 //! own split and ground truth ([`score_dataset`]), and the report page of a run ([`page`])
 //! assembled from its folder ([`write_run_report`]): loss curves, the discovered keypoints and
 //! skeleton over every camera next to the true joints, 3D views, the edge-weight heat map,
-//! per-joint errors and the metrics table, as PNGs, one HTML page and optionally an mp4.
+//! per-joint errors and the metrics table, the label-free quality figures, as PNGs, one HTML
+//! page and optionally an mp4.
 //!
 //! ```
 //! use report::page::{write_report, ReportInput};
@@ -23,5 +24,8 @@ pub mod score;
 
 pub use error::ReportError;
 pub use label::{label_run, write_labelled_videos, LabelError, LabelOptions, LabelRun, LabelStyle};
-pub use run_report::{write_run_report, RunReportOptions, RunReportSummary};
+pub use run_report::{
+    label_free_quality, write_run_report, RunReportOptions, RunReportSummary,
+    DEFAULT_QUALITY_FRAMES,
+};
 pub use score::score_dataset;

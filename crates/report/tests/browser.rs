@@ -1,6 +1,7 @@
 //! The report page in a real browser: headless Chromium (Debian's `chromium` package) renders
 //! a written `index.html` holding every section (metrics, loss curves, overlays of a synthetic
-//! recording, 3D views, edge weights, per-joint errors, the overlay video). Checked: no
+//! recording, 3D views, edge weights, per-joint errors, the label-free quality figures, the
+//! overlay video). Checked: no
 //! broken image and a playable video (read from the page's own DOM by a harness page that
 //! loads it in an iframe, since the page itself has no script), no console message, and a
 //! screenshot that shows pictures (not one flat colour; coloured pixels where the figures
@@ -298,9 +299,22 @@ fn demo_like_report(out: &Path) -> PathBuf {
             })
             .collect(),
         evaluation: Some(evaluation),
+        quality: Some(truth_quality(session, &poses[index].1)),
         video,
     };
     write_report(out, &input).unwrap().index
+}
+
+/// The label-free quality figures of `poses` in `session`, 20 frames sampled.
+fn truth_quality(session: &data::Session, poses: &PoseSequence) -> quality::Quality {
+    let options = quality::QualityOptions {
+        frames: 20,
+        ..quality::QualityOptions::default()
+    };
+    let figures =
+        quality::assess_session(session, poses, Path::new("truth"), &options, &mut |_, _| {})
+            .unwrap();
+    quality::Quality::new(&[figures], &options).unwrap()
 }
 
 /// Share of the pixels that are coloured (channels more than 20 apart: not the white page,

@@ -1,11 +1,15 @@
 //! The report page: a view's overlay puts each keypoint where it projects, the heat map's
 //! colours follow the weights, text renders with the embedded font, and the written page
-//! links every PNG it wrote, escapes names and replaces only a previous report.
+//! links every PNG it wrote, escapes names (the label-free quality tables' too) and replaces
+//! only a previous report.
 
 use eval::evaluation::{BodyLength, MethodResult, SplitSummary, CENTROID_ROW, MODEL_ROW};
 use eval::metrics::{ErrorTable, Metrics};
 use eval::Evaluation;
 use image::{Rgb, RgbImage};
+use quality::track::TrackTally;
+use quality::views::ViewTally;
+use quality::{Quality, QualityOptions, SessionFigures};
 use report::page::html::escape;
 use report::page::overlay::{draw_view, ViewOverlay};
 use report::page::plots::{heat_colour, heat_map, loss_curves, Curve, Pose3dView};
@@ -148,8 +152,33 @@ fn input() -> ReportInput {
             train_fit: None,
             rows: vec![row(MODEL_ROW, 1.0), row(CENTROID_ROW, 3.0)],
         }),
+        quality: Some(quality()),
         video: None,
     }
+}
+
+/// Label-free figures of one session: camera `cam<0>` sees 3 of 4 projections on the subject;
+/// keypoint `nose` moves 2 per frame at the median while still.
+fn quality() -> Quality {
+    let names = vec!["nose".to_string(), "tail<base>".to_string()];
+    let mut track = TrackTally::new(&names);
+    track.still[0] = vec![1.0, 3.0];
+    track.moving[0] = vec![10.0];
+    track.checked_steps = 3;
+    let figures = SessionFigures {
+        session: "s1".into(),
+        source: "s1.npz".into(),
+        track,
+        views: vec![ViewTally {
+            camera: "cam<0>".into(),
+            frames: 2,
+            no_foreground: 0,
+            outside_image: 0,
+            projections: 4,
+            inside: 3,
+        }],
+    };
+    Quality::new(&[figures], &QualityOptions::default()).expect("quality")
 }
 
 /// The `src="..."` targets of the page.
@@ -175,7 +204,7 @@ fn page_links_every_picture_written_and_nothing_else() {
         .collect();
     on_disk.sort();
     assert_eq!(linked, on_disk);
-    assert_eq!(written.images.len(), 5, "{:?}", written.images);
+    assert_eq!(written.images.len(), 7, "{:?}", written.images);
     for image in &written.images {
         assert!(image.is_file(), "{}", image.display());
         image::open(image).expect("a readable PNG");
@@ -194,6 +223,8 @@ fn page_escapes_names() {
     assert!(html.contains("cam&lt;0&gt;"));
     assert!(html.contains("tail&lt;base&gt;"));
     assert!(html.contains("/data/&quot;rats&quot;"));
+    assert!(html.contains("<td>cam&lt;0&gt;</td><td>2</td><td>75.0 %</td><td>0.0 %</td>"));
+    assert!(html.contains("<td>nose</td><td>3.00</td><td>2.00</td><td>10.00</td>"));
     assert!(!html.contains("<b>") && !html.contains("<s1>") && !html.contains("no <video>"));
     assert_eq!(escape("a<'&\">"), "a&lt;&#39;&amp;&quot;&gt;");
 }
@@ -211,7 +242,7 @@ fn rewriting_replaces_a_report_but_not_another_folder() {
         !out.join("overlay-00.png").exists(),
         "the old report's files are gone"
     );
-    assert_eq!(written.images.len(), 3);
+    assert_eq!(written.images.len(), 5);
     let other = dir.path().join("mine");
     std::fs::create_dir(&other).expect("mkdir");
     std::fs::write(other.join("notes.txt"), "keep").expect("write");

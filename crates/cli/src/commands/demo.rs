@@ -141,6 +141,7 @@ pub fn run(args: Args) -> Result<()> {
         out: None,
         predictions: None,
         frames: 3,
+        quality_frames: report::DEFAULT_QUALITY_FRAMES,
         video: false,
         stop: Some(crate::interrupt::stop_flag()),
     })?;

@@ -1,17 +1,20 @@
 //! `bkind3d evaluate`: scores predicted keypoints (pose-3d CSVs or `.npz`, any tool's) against
 //! ground truth with the paper's regression protocol; prints a table or `--json`.
-//! `--run RUN --data DIR` is the short form that predicts with the run first.
+//! `--run RUN --data DIR` is the short form that predicts with the run first; on a dataset
+//! without ground truth it prints the label-free quality figures of `bkind3d check` instead.
 
 use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::{bail, Context, Result};
+use data::truth::GroundTruth;
+use data::Dataset;
 use eval::input::{read_prediction, read_truth};
 use eval::{evaluate_with_validation, EvaluationOptions, MlpOptions, Regressor, SessionPoses};
-use model::predict::dataset::{predict_run_as, Outputs};
+use model::predict::dataset::{predict_run_as, Outputs, Predicted};
 use model::PredictRun;
 use predictions::Manifest;
 use run::{RunConfig, RunPaths};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Which regressor maps the predicted keypoints to the ground-truth joints.
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -40,7 +43,8 @@ pub struct Args {
     #[arg(long, required_unless_present = "run", conflicts_with = "run")]
     split: Option<PathBuf>,
     /// Short form: predict with this trained run (into RUN/predictions), then score against
-    /// the dataset's own ground truth and split.
+    /// the dataset's own ground truth and split (without ground truth: the label-free
+    /// quality figures of `bkind3d check`).
     #[arg(long, value_name = "RUN", requires = "data")]
     run: Option<PathBuf>,
     /// Dataset of the short form (`--run RUN --data DIR`).
@@ -122,37 +126,20 @@ pub fn run(args: Args) -> Result<()> {
             let data_options = args.data_args.apply(&config.data_options);
             // Everything scoring needs is checked before the predictions folder is touched.
             let dataset = config.dataset(Some(data), Some(&data_options)).open()?;
-            report::score::check_scorable(&dataset)?;
-            let request = PredictRun {
-                run: run.clone(),
-                data: Some(data.clone()),
-                data_options: Some(data_options),
-                cameras: None,
-                out: None,
-                batch_size: model::predict::dataset::BATCH,
-                stop: Some(crate::interrupt::stop_flag()),
-            };
-            // The formats and the smoothing an earlier predict chose are used again (its NWB
-            // and DeepLabCut-3D files are not dropped, its smoothed tracks stay smoothed).
-            let outputs = match Manifest::read(&RunPaths::new(run).predictions) {
-                Ok(earlier) => Outputs {
-                    formats: earlier.formats,
-                    smoothing: earlier.smoothing,
-                    ..Outputs::default()
-                },
-                Err(_) => Outputs::default(),
-            };
-            let predicted = predict_run_as(
-                &request,
-                &outputs,
-                args.device.resolve()?,
-                &mut progress::announce_prediction,
-                &mut progress::callback("predicting", "frame sets"),
-            )
-            .map_err(crate::interrupt::prediction_error)?;
+            let labelled = dataset
+                .sessions
+                .iter()
+                .any(|s| !matches!(s.truth, GroundTruth::Absent));
+            if labelled {
+                report::score::check_scorable(&dataset)?;
+            }
+            let predicted = predict_for_evaluation(run, data, data_options, args.device)?;
             let dataset = &predicted.dataset;
             if let Some(warning) = data::cube::outside_warning(dataset, &dataset.scene) {
                 eprintln!("warning: {warning}");
+            }
+            if !labelled {
+                return print_label_free(dataset, &predicted.out, args.json);
             }
             report::score_dataset(dataset, &predicted.poses(), &options)?
         }
@@ -172,6 +159,73 @@ pub fn run(args: Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&evaluation)?);
     } else {
         print!("{evaluation}");
+    }
+    Ok(())
+}
+
+/// Predicts every session of `data` with the trained `run` into RUN/predictions, with the
+/// formats and the smoothing an earlier predict chose (its NWB and DeepLabCut-3D files are
+/// not dropped, its smoothed tracks stay smoothed).
+fn predict_for_evaluation(
+    run: &Path,
+    data: &Path,
+    data_options: data::OpenOptions,
+    device: Device,
+) -> Result<Predicted> {
+    let request = PredictRun {
+        run: run.to_path_buf(),
+        data: Some(data.to_path_buf()),
+        data_options: Some(data_options),
+        cameras: None,
+        out: None,
+        batch_size: model::predict::dataset::BATCH,
+        stop: Some(crate::interrupt::stop_flag()),
+    };
+    let outputs = match Manifest::read(&RunPaths::new(run).predictions) {
+        Ok(earlier) => Outputs {
+            formats: earlier.formats,
+            smoothing: earlier.smoothing,
+            ..Outputs::default()
+        },
+        Err(_) => Outputs::default(),
+    };
+    predict_run_as(
+        &request,
+        &outputs,
+        device.resolve()?,
+        &mut progress::announce_prediction,
+        &mut progress::callback("predicting", "frame sets"),
+    )
+    .map_err(crate::interrupt::prediction_error)
+}
+
+/// For a dataset without ground truth: the label-free quality figures of the predictions in
+/// `folder` (those `bkind3d check` prints) over its test sessions, every session when it has
+/// no split.
+fn print_label_free(dataset: &Dataset, folder: &Path, json: bool) -> Result<()> {
+    eprintln!(
+        "note: {} has no ground truth, so there is nothing to score against; these are the \
+         label-free quality figures of the predictions (as `bkind3d check` measures them)",
+        dataset.root.display()
+    );
+    let predicted = dataset
+        .sessions
+        .iter()
+        .map(|s| predictions::read_session(folder, &s.name))
+        .collect::<Result<Vec<_>, _>>()?;
+    let stop = crate::interrupt::stop_flag();
+    let quality =
+        report::label_free_quality(dataset, &predicted, quality::DEFAULT_FRAMES, &|| {
+            stop.load(std::sync::atomic::Ordering::SeqCst)
+        })?
+        .with_context(|| format!("{}: no predictions to check", folder.display()))?;
+    if stop.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(crate::interrupt::Interrupted.into());
+    }
+    if json {
+        println!("{}", serde_json::to_string_pretty(&quality)?);
+    } else {
+        print!("{quality}");
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `bkind3d report`: the HTML page of a run with its PNGs (`report::write_run_report`): loss
 //! curves, keypoints and skeleton over every camera next to the true joints, 3D views, edge
-//! weights, per-joint errors and metrics; `--video` adds an mp4 of the overlays. Ctrl-C or
+//! weights, per-joint errors and metrics, the label-free quality figures of `bkind3d check`;
+//! `--video` adds an mp4 of the overlays. Ctrl-C or
 //! SIGTERM stops before the next frame with status 130, writing nothing (no ffmpeg is left).
 
 use crate::args::DataArgs;
@@ -30,6 +31,11 @@ pub struct Args {
     /// Test frames overlaid on every camera (0 to 100).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(0..=100))]
     frames: u64,
+    /// Frames per test session for the label-free quality figures (those of `bkind3d
+    /// check`; 0 leaves them out, up to 100000).
+    #[arg(long, value_name = "N", default_value_t = report::DEFAULT_QUALITY_FRAMES as u64,
+          value_parser = clap::value_parser!(u64).range(0..=100_000))]
+    quality_frames: u64,
     /// Also write overlay.mp4: every frame of the first test session (needs `ffmpeg`).
     #[arg(long)]
     video: bool,
@@ -45,6 +51,7 @@ pub fn run(args: Args) -> Result<()> {
         out: args.out,
         predictions: args.predictions,
         frames: args.frames as usize,
+        quality_frames: args.quality_frames as usize,
         video: args.video,
         stop: Some(interrupt::stop_flag()),
     }) {

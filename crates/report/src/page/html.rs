@@ -31,13 +31,24 @@ pub struct Figure {
     pub caption: String,
 }
 
-/// A section: heading, explanatory text, figures.
+/// A table of plain-text cells: a header row and the rows under it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows, each as many cells as the header.
+    pub rows: Vec<Vec<String>>,
+}
+
+/// A section: heading, explanatory text, tables, figures.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Section {
     /// Heading (plain text).
     pub title: String,
     /// Paragraph under the heading (plain text).
     pub text: String,
+    /// Tables under the text, in order.
+    pub tables: Vec<Table>,
     /// Figures, in order.
     pub figures: Vec<Figure>,
     /// Videos (mp4 next to the page) shown with the browser's own controls.
@@ -100,6 +111,9 @@ pub fn render(page: &Page) -> String {
         if !section.text.is_empty() {
             let _ = writeln!(html, "<p class=\"small\">{}</p>", escape(&section.text));
         }
+        for table in &section.tables {
+            table_html(&mut html, table);
+        }
         for figure in &section.figures {
             let _ = writeln!(
                 html,
@@ -120,6 +134,23 @@ pub fn render(page: &Page) -> String {
     }
     html.push_str("</body></html>\n");
     html
+}
+
+/// Appends `table` as an HTML table, every cell escaped.
+fn table_html(html: &mut String, table: &Table) {
+    html.push_str("<table><tr>");
+    for name in &table.header {
+        let _ = write!(html, "<th>{}</th>", escape(name));
+    }
+    html.push_str("</tr>\n");
+    for row in &table.rows {
+        html.push_str("<tr>");
+        for cell in row {
+            let _ = write!(html, "<td>{}</td>", escape(cell));
+        }
+        html.push_str("</tr>\n");
+    }
+    html.push_str("</table>\n");
 }
 
 fn values(m: &Metrics) -> [f64; 4] {

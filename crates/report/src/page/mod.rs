@@ -1,10 +1,12 @@
 //! The report page: loss curves, keypoints and skeleton over every camera next
 //! to the true joints, orthographic 3D views, the edge-weight heat map, per-joint errors and
-//! the metrics table, as PNGs and one self-contained HTML page, written atomically.
+//! the metrics table, the label-free quality figures, as PNGs and one self-contained HTML
+//! page, written atomically.
 
 pub mod html;
 pub mod overlay;
 pub mod plots;
+pub mod quality_section;
 
 use eval::evaluation::{CENTROID_ROW, MODEL_ROW};
 use eval::Evaluation;
@@ -85,6 +87,8 @@ pub struct ReportInput {
     pub poses: Vec<(String, Pose3dView)>,
     /// The evaluation.
     pub evaluation: Option<Evaluation>,
+    /// The label-free quality figures.
+    pub quality: Option<quality::Quality>,
     /// An encoded mp4 of the overlays (see `data::video::VideoWriter`), moved into the page's
     /// folder as `overlay.mp4`.
     pub video: Option<PathBuf>,
@@ -193,6 +197,7 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
             title: "Training losses".into(),
             text: "One panel per term of metrics.jsonl, per optimizer step.".into(),
             figures: vec![figure(file, "loss terms per step")],
+            tables: Vec::new(),
             videos: Vec::new(),
         });
     }
@@ -218,6 +223,7 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
                    weight); white rings: ground-truth joints."
                     .into(),
             figures,
+            tables: Vec::new(),
             videos: Vec::new(),
         });
     }
@@ -238,6 +244,7 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
                    ground-truth joints (before any regression)."
                 .into(),
             figures,
+            tables: Vec::new(),
             videos: Vec::new(),
         });
     }
@@ -249,6 +256,7 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
             text: "Keypoint x keypoint; darker is a stronger edge, inactive edges are white."
                 .into(),
             figures: vec![figure(file, "edge-weight matrix")],
+            tables: Vec::new(),
             videos: Vec::new(),
         });
     }
@@ -259,6 +267,7 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
                 title: "Per-joint error".into(),
                 text: "MPJPE-ms per ground-truth joint on the test split.".into(),
                 figures: vec![figure(file, "per-joint MPJPE-ms")],
+                tables: Vec::new(),
                 videos: Vec::new(),
             });
         }
@@ -285,9 +294,13 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
                     on_body.frames
                 ),
                 figures: vec![figure(file, "keypoints on the body, per keypoint")],
+                tables: Vec::new(),
                 videos: Vec::new(),
             });
         }
+    }
+    if let Some(quality) = &input.quality {
+        sections.push(quality_section::quality_section(dir, quality)?);
     }
     if let Some(video) = &input.video {
         let file = "overlay.mp4".to_string();
@@ -297,6 +310,7 @@ fn draw_into(dir: &Path, input: &ReportInput) -> Result<Vec<String>, ReportPageE
             title: "Video".into(),
             text: "The overlays of every frame of the first test session.".into(),
             figures: Vec::new(),
+            tables: Vec::new(),
             videos: vec![figure(file, "keypoints over every camera")],
         });
     }

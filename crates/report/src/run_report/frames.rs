@@ -14,7 +14,10 @@ use predictions::SessionKeypoints;
 use std::path::{Path, PathBuf};
 
 /// The test sessions (all sessions when there is no split) with predictions, as indices.
-fn shown_sessions(dataset: &Dataset, predicted: &[Option<SessionKeypoints>]) -> Vec<usize> {
+pub(super) fn shown_sessions(
+    dataset: &Dataset,
+    predicted: &[Option<SessionKeypoints>],
+) -> Vec<usize> {
     (0..dataset.sessions.len())
         .filter(|&i| predicted[i].is_some())
         .filter(|&i| {

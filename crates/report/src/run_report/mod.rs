@@ -1,9 +1,13 @@
 //! The report of a run folder: loss curves from `metrics.jsonl`, the predictions (`bkind3d
 //! predict`) over the dataset's frames next to the true joints, the learned skeleton, the
-//! metrics of the paper's protocol, and optionally an mp4 of the overlays; what is missing is
-//! noted on the page with the command that makes it.
+//! metrics of the paper's protocol, the label-free quality figures of `bkind3d check`, and
+//! optionally an mp4 of the overlays; what is missing is noted on the page with the command
+//! that makes it.
 
 mod frames;
+mod label_free;
+
+pub use label_free::label_free_quality;
 
 use crate::error::ReportError;
 use crate::page::plots::Curve;
@@ -15,6 +19,10 @@ use predictions::{Manifest, SessionKeypoints};
 use run::{metrics, RunConfig, RunPaths, StepMetrics};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Frames sampled per shown session for the label-free quality figures, by default: fewer
+/// than `bkind3d check`'s, so that the report stays quick.
+pub const DEFAULT_QUALITY_FRAMES: usize = 100;
 
 /// What to report and where.
 #[derive(Clone, Debug)]
@@ -31,6 +39,8 @@ pub struct RunReportOptions {
     pub predictions: Option<PathBuf>,
     /// Test frames overlaid on every camera.
     pub frames: usize,
+    /// Frames sampled per shown session for the label-free quality figures (0: none).
+    pub quality_frames: usize,
     /// Also encode every frame of the first shown session as `overlay.mp4`.
     pub video: bool,
     /// When set (a signal handler's flag), the work stops at the next frame and nothing is
@@ -142,6 +152,15 @@ fn add_predictions(
     match score_dataset(dataset, &poses, &EvaluationOptions::default()) {
         Ok(evaluation) => input.evaluation = Some(evaluation),
         Err(e) => input.notes.push(format!("no metrics: {e}")),
+    }
+    if options.quality_frames > 0 {
+        let stop = || stopped(options);
+        match label_free::label_free_quality(dataset, &predicted, options.quality_frames, &stop) {
+            Ok(quality) => input.quality = quality,
+            Err(e) => input
+                .notes
+                .push(format!("no label-free quality figures: {e}")),
+        }
     }
     frames::disk_need(dataset, &predicted, options.frames, options.video, out)
         .check()
