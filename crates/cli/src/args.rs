@@ -1,10 +1,10 @@
 //! Arguments several commands share: the device, the dataset-opening flags laid over the
-//! options a run was trained with, `WIDTHxHEIGHT` sizes, and counts and seeds with messages
+//! options a run was trained with, a run's dataset and predictions folder, `WIDTHxHEIGHT` sizes, and counts and seeds with messages
 //! that say what is wrong with them.
 
 use anyhow::{bail, Context, Result};
 use data::{Layout, OpenOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Where the network runs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -75,6 +75,43 @@ pub fn parse_size(text: &str) -> Result<[u32; 2]> {
         u32::try_from(n).with_context(|| format!("size `{text}` is too large"))
     };
     Ok([parse(w)?, parse(h)?])
+}
+
+/// The dataset and the predictions folder of a trained run, for the commands that read its
+/// predictions (`check`, `label`, `report`).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct PredictionsArgs {
+    /// Dataset (default: the one the predictions were made on, else the one the run was
+    /// trained on).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    #[command(flatten)]
+    pub data_args: DataArgs,
+    /// Predictions folder written by `bkind3d predict` (default: RUN/predictions).
+    #[arg(long)]
+    pub predictions: Option<PathBuf>,
+}
+
+impl PredictionsArgs {
+    /// The predictions folder of `run`.
+    pub fn folder(&self, run: &Path) -> PathBuf {
+        self.predictions
+            .clone()
+            .unwrap_or_else(|| run::RunPaths::new(run).predictions)
+    }
+
+    /// The dataset to read `run`'s predictions with: `--data`, else the one they were made on
+    /// (`None`: the run's own).
+    pub fn dataset(&self, run: &Path) -> Option<PathBuf> {
+        self.data
+            .clone()
+            .or_else(|| predictions::Manifest::dataset_of(&self.folder(run)))
+    }
+
+    /// How to open it: the flags given over the options `config` was trained with.
+    pub fn open_options(&self, config: &run::RunConfig) -> OpenOptions {
+        self.data_args.apply(&config.data_options)
+    }
 }
 
 /// How to open `--data` (every flag left out keeps the run's, or the default, value).

@@ -1,7 +1,8 @@
 //! `bkind3d check RUN` run as a user would on a tiny trained run: a clear error before
 //! `predict`, then, with the dataset's ground truth deleted (it never reads it), the JSON
 //! figures per view, keypoint and pair with the frames cap kept, the readable table, and the
-//! report's section of them, and `evaluate --run` printing them where there is no ground truth.
+//! report's section of them, `evaluate --run` printing them where there is no ground truth,
+//! and both reading the dataset the predictions were made on by default.
 
 mod common;
 
@@ -93,4 +94,21 @@ fn check_reports_the_label_free_figures_of_a_predicted_run_without_ground_truth(
     assert_eq!(figures["sessions"].as_array().unwrap().len(), 1, "{json}");
     assert_eq!(figures["views"].as_array().unwrap().len(), 2, "{json}");
     assert!(figures["summary"]["steps"].as_u64().unwrap() > 0, "{json}");
+
+    // Predicted again from the dataset's new place, check and report follow the predictions.
+    std::fs::rename(root.join("synth"), root.join("moved")).unwrap();
+    succeed(
+        &[
+            "predict", "--run", "run", "--data", "moved", "--device", "cpu",
+        ],
+        root,
+    );
+    let json = succeed(&["check", "run", "--frames", "5", "--json"], root);
+    assert!(json.contains("\"sessions\""), "{json}");
+    succeed(&["report", "--run", "run", "--quality-frames", "5"], root);
+    let page = std::fs::read_to_string(root.join("run/report/index.html")).unwrap();
+    assert!(
+        page.contains("moved") && page.contains("Quality without labels"),
+        "{page}"
+    );
 }

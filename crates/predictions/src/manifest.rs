@@ -39,6 +39,12 @@ pub struct Manifest {
 }
 
 impl Manifest {
+    /// The dataset the predictions in `folder` were made on, as its manifest says (`None`
+    /// without a readable one): the dataset to read them with, unless told another.
+    pub fn dataset_of(folder: &Path) -> Option<PathBuf> {
+        Manifest::read(folder).ok().map(|m| m.data)
+    }
+
     /// Reads `manifest.toml` of the predictions folder `folder`.
     pub fn read(folder: &Path) -> Result<Manifest, PredictionsError> {
         let path = folder.join(MANIFEST);

@@ -4,11 +4,11 @@
 //! moving and the share of frames where it swaps with another; a table or `--json`. It reads
 //! the predictions, the cameras and the frames, never ground truth.
 
-use crate::args::{parse_count, DataArgs};
+use crate::args::{parse_count, PredictionsArgs};
 use crate::progress;
 use anyhow::{bail, Context, Result};
 use quality::{assess_session, Quality, QualityOptions, SessionFigures};
-use run::{RunConfig, RunPaths};
+use run::RunConfig;
 use std::path::PathBuf;
 
 /// Which sessions to check.
@@ -29,14 +29,8 @@ enum SplitChoice {
 pub struct Args {
     /// Run folder written by `bkind3d train`, with predictions written by `bkind3d predict`.
     run: PathBuf,
-    /// Dataset (default: the one the run was trained on).
-    #[arg(long)]
-    data: Option<PathBuf>,
     #[command(flatten)]
-    data_args: DataArgs,
-    /// Predictions folder written by `bkind3d predict` (default: RUN/predictions).
-    #[arg(long)]
-    predictions: Option<PathBuf>,
+    inputs: PredictionsArgs,
     /// Sessions to check: all, train, validation or test (of the dataset's split.toml).
     #[arg(long, value_enum, default_value = "all")]
     split: SplitChoice,
@@ -59,10 +53,7 @@ fn parse_frames(text: &str) -> Result<usize, String> {
 /// Runs `bkind3d check`.
 pub fn run(args: Args) -> Result<()> {
     let config = RunConfig::read(&args.run)?;
-    let folder = args
-        .predictions
-        .clone()
-        .unwrap_or_else(|| RunPaths::new(&args.run).predictions);
+    let folder = args.inputs.folder(&args.run);
     if !folder.is_dir() {
         bail!(
             "{}: no predictions folder; write it first with `bkind3d predict --run {}`",
@@ -70,9 +61,9 @@ pub fn run(args: Args) -> Result<()> {
             args.run.display()
         );
     }
-    let options = args.data_args.apply(&config.data_options);
+    let options = args.inputs.open_options(&config);
     let dataset = config
-        .dataset(args.data.as_deref(), Some(&options))
+        .dataset(args.inputs.dataset(&args.run).as_deref(), Some(&options))
         .open()?;
     let chosen = |name: &str| match (args.split, &dataset.split) {
         (SplitChoice::All, _) | (SplitChoice::Train, None) => true,

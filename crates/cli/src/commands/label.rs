@@ -3,7 +3,7 @@
 //! with the keypoints and skeleton drawn, and with `--skeleton-3d` one mp4 of the 3D skeleton
 //! turning, into RUN/videos-labeled/<session>/.
 
-use crate::args::DataArgs;
+use crate::args::PredictionsArgs;
 use crate::interrupt::{self, Interrupted};
 use crate::progress;
 use anyhow::Result;
@@ -17,14 +17,8 @@ pub struct Args {
     /// Run folder written by `bkind3d train`.
     #[arg(long)]
     run: PathBuf,
-    /// Dataset whose videos to label (default: the one the predictions were made on).
-    #[arg(long)]
-    data: Option<PathBuf>,
     #[command(flatten)]
-    data_args: DataArgs,
-    /// Predictions folder written by `bkind3d predict` (default: RUN/predictions).
-    #[arg(long)]
-    predictions: Option<PathBuf>,
+    inputs: PredictionsArgs,
     /// Sessions to label, comma-separated or repeated (default: all).
     #[arg(long, value_delimiter = ',', value_name = "S")]
     session: Option<Vec<String>>,
@@ -61,9 +55,9 @@ pub fn run(args: Args) -> Result<()> {
     let config = RunConfig::read(&args.run)?;
     let request = LabelRun {
         run: args.run.clone(),
-        data: args.data.clone(),
-        data_options: Some(args.data_args.apply(&config.data_options)),
-        predictions: args.predictions.clone(),
+        data: args.inputs.data.clone(),
+        data_options: Some(args.inputs.open_options(&config)),
+        predictions: args.inputs.predictions.clone(),
         out: args.out.clone(),
         sessions: args.session.clone(),
         cameras: args.cameras.clone(),

@@ -4,7 +4,7 @@
 //! `--video` adds an mp4 of the overlays. Ctrl-C or
 //! SIGTERM stops before the next frame with status 130, writing nothing (no ffmpeg is left).
 
-use crate::args::DataArgs;
+use crate::args::PredictionsArgs;
 use crate::interrupt::{self, Interrupted};
 use anyhow::Result;
 use report::{write_run_report, ReportError, RunReportOptions};
@@ -17,17 +17,11 @@ pub struct Args {
     /// Run folder written by `bkind3d train`.
     #[arg(long)]
     run: PathBuf,
-    /// Dataset (default: the one the run was trained on).
-    #[arg(long)]
-    data: Option<PathBuf>,
     #[command(flatten)]
-    data_args: DataArgs,
+    inputs: PredictionsArgs,
     /// Output folder (default: RUN/report).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Predictions folder written by `bkind3d predict` (default: RUN/predictions).
-    #[arg(long)]
-    predictions: Option<PathBuf>,
     /// Test frames overlaid on every camera (0 to 100).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(0..=100))]
     frames: u64,
@@ -46,10 +40,10 @@ pub fn run(args: Args) -> Result<()> {
     let config = RunConfig::read(&args.run)?;
     let summary = match write_run_report(&RunReportOptions {
         run: args.run,
-        data: args.data,
-        data_options: Some(args.data_args.apply(&config.data_options)),
+        data: args.inputs.data.clone(),
+        data_options: Some(args.inputs.open_options(&config)),
         out: args.out,
-        predictions: args.predictions,
+        predictions: args.inputs.predictions.clone(),
         frames: args.frames as usize,
         quality_frames: args.quality_frames as usize,
         video: args.video,

@@ -61,7 +61,7 @@ pub fn label_run(
     let data_root = request
         .data
         .clone()
-        .or_else(|| Manifest::read(&predictions).ok().map(|m| m.data));
+        .or_else(|| Manifest::dataset_of(&predictions));
     let source = config.dataset(data_root.as_deref(), request.data_options.as_ref());
     let mut dataset = source.open()?;
     let notes = std::mem::take(&mut dataset.warnings);

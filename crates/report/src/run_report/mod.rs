@@ -29,7 +29,8 @@ pub const DEFAULT_QUALITY_FRAMES: usize = 100;
 pub struct RunReportOptions {
     /// The run folder.
     pub run: PathBuf,
-    /// The dataset (default: the one the run was trained on).
+    /// The dataset (default: the one the predictions were made on, else the one the run was
+    /// trained on).
     pub data: Option<PathBuf>,
     /// How to open it (default: as the run was trained).
     pub data_options: Option<OpenOptions>,
@@ -84,7 +85,11 @@ pub fn write_run_report(options: &RunReportOptions) -> Result<RunReportSummary, 
         .predictions
         .clone()
         .unwrap_or_else(|| paths.predictions.clone());
-    let source = config.dataset(options.data.as_deref(), options.data_options.as_ref());
+    let data = options
+        .data
+        .clone()
+        .or_else(|| Manifest::dataset_of(&predictions));
+    let source = config.dataset(data.as_deref(), options.data_options.as_ref());
     let data_root = source.path;
     let mut input = ReportInput {
         title: format!("bkind3d report: {}", run.display()),
