@@ -52,6 +52,28 @@ impl PartialEq for VideoFrames {
 }
 
 impl FrameSource {
+    /// The same frames of the views `kept` only (indices, in the order given).
+    pub fn views(&self, kept: &[usize]) -> FrameSource {
+        match self {
+            FrameSource::ImageFolders {
+                files,
+                numbers,
+                selected,
+                size,
+            } => FrameSource::ImageFolders {
+                files: kept.iter().map(|&v| files[v].clone()).collect(),
+                numbers: numbers.clone(),
+                selected: selected.clone(),
+                size: *size,
+            },
+            FrameSource::Video(video) => FrameSource::Video(VideoFrames {
+                views: kept.iter().map(|&v| video.views[v].clone()).collect(),
+                size: video.size,
+                cache: video.cache.clone(),
+            }),
+        }
+    }
+
     /// Number of views.
     pub fn view_count(&self) -> usize {
         match self {

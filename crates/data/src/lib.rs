@@ -41,6 +41,7 @@
 
 #![warn(missing_docs)]
 
+mod camera_subset;
 pub mod cube;
 pub mod dataset;
 pub mod error;

@@ -92,6 +92,9 @@ pub struct OpenOptions {
     /// [`Dataset::warnings`](crate::Dataset::warnings),
     /// instead of failing (what `data info` does to list every problem).
     pub skip_bad_sessions: bool,
+    /// Keep only these cameras (at least 2, by name; kept in rig order); `None`: every
+    /// camera.
+    pub cameras: Option<Vec<String>>,
 }
 
 impl Default for OpenOptions {
@@ -108,6 +111,7 @@ impl Default for OpenOptions {
             rat7m_frame_step: 1,
             h36m_test_frame_step: 1,
             skip_bad_sessions: false,
+            cameras: None,
         }
     }
 }

@@ -23,7 +23,8 @@ pub struct Args {
     /// Dataset to predict (default: the one the run was trained on).
     #[arg(long)]
     data: Option<PathBuf>,
-    /// Cameras to infer from, comma-separated (default: all).
+    /// Cameras to infer from, comma-separated, any of the dataset's (default: those the run
+    /// was trained on, which are all unless `train --cameras` chose some).
     #[arg(long, value_delimiter = ',')]
     cameras: Option<Vec<String>>,
     /// Output folder (default: RUN/predictions).
@@ -118,10 +119,15 @@ pub fn run(args: Args) -> Result<()> {
             );
         }
     }
+    let mut data_options = args.data_args.apply(&config.data_options);
+    if args.cameras.is_some() {
+        // Cameras chosen here may be ones the run was not trained on.
+        data_options.cameras = None;
+    }
     let request = PredictRun {
         run: args.run.clone(),
         data: args.data.clone(),
-        data_options: Some(args.data_args.apply(&config.data_options)),
+        data_options: Some(data_options),
         cameras: args.cameras.clone(),
         out: args.out.clone(),
         batch_size: BATCH,

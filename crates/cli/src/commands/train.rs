@@ -52,6 +52,16 @@ pub struct Args {
     /// the count the run recorded). The count changes results: sums run in another order.
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     threads: Option<usize>,
+    /// Train on these cameras only, comma-separated (default: all). The run records them:
+    /// predict, evaluate, report and label read the dataset with them too, and `predict
+    /// --cameras` infers from any of the dataset's.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "C,C",
+        conflicts_with = "resume"
+    )]
+    cameras: Option<Vec<String>>,
     #[command(flatten)]
     data_args: DataArgs,
     #[command(flatten)]
@@ -102,7 +112,10 @@ pub fn run(args: Args) -> Result<()> {
         }
         (None, Some(out), Some(data)) => {
             set_threads(args.threads)?;
-            let options = args.data_args.apply(&OpenOptions::default());
+            let options = OpenOptions {
+                cameras: args.cameras.clone(),
+                ..args.data_args.apply(&OpenOptions::default())
+            };
             let preset = resolve_preset(&args, data, &options, out)?;
             if preset.model.cube == preset::model::CubeMode::Subject {
                 progress::locate_missing(data, &options)?;

@@ -44,7 +44,7 @@ impl Dataset {
             Layout::Auto => detect(root)?,
             chosen => chosen,
         };
-        match layout {
+        let mut dataset = match layout {
             Layout::Synthetic => synthetic::open(root, options),
             Layout::Anipose => anipose::open(root, options, Layout::Anipose),
             Layout::Rat7m => rat7m::open(root, options),
@@ -56,7 +56,11 @@ impl Dataset {
                 "the h36m layout needs bkind3d built with the `h36m` feature (HDF5)",
             )),
             Layout::Auto => Err(DataError::layout(root, "layout detection returned auto")),
+        }?;
+        if let Some(cameras) = &options.cameras {
+            dataset.keep_cameras(cameras)?;
         }
+        Ok(dataset)
     }
 }
 
