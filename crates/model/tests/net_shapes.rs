@@ -116,18 +116,35 @@ fn forward_train_shapes_and_gradients() {
         assert_eq!(out.tk.normalized.size(), [2, 4, 3]);
         assert_eq!(out.t.keypoints_2d.size(), [2, 3, 4, 2]);
         assert_eq!(out.t.confidence.size(), [2, 4]);
-        assert_eq!(out.edge_weights.size(), [6]);
-        assert_eq!(net.edge_pairs().len(), 6);
+        let pairs = match bottleneck {
+            Bottleneck::Edge => 6,
+            Bottleneck::Point => 0,
+        };
+        assert_eq!(out.edge_weights.size(), [pairs as i64]);
+        assert_eq!(net.edge_pairs().len(), pairs);
+        assert_eq!(config.pairs(), pairs);
+        if bottleneck == Bottleneck::Point {
+            assert_eq!(net.keep_every_keypoint_drawn(1.0), 0, "no edge to raise");
+        }
         let inside = out.t.normalized.abs().le(1.0).all().int64_value(&[]);
         assert_eq!(inside, 1, "soft-argmax leaves the cube");
 
         let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
-        let mut state = LossState::new(6, 4);
+        let mut state = LossState::new(pairs, 4);
         let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut state);
         assert!(
             state.lengths.seen.iter().all(|&s| s),
             "every pair starts active"
         );
+        if bottleneck == Bottleneck::Point {
+            // A second step: with edges its length term would now measure every pair.
+            let again = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut state);
+            assert_eq!(
+                again.length.double_value(&[]),
+                0.0,
+                "points have no length term"
+            );
+        }
         for value in [
             &terms.total,
             &terms.perceptual,

@@ -37,7 +37,8 @@ pub enum EncoderConfig {
 pub enum Bottleneck {
     /// Edge maps of all keypoint pairs, weighted by learned per-pair weights (the method).
     Edge,
-    /// One Gaussian blob per keypoint (the ablation).
+    /// One Gaussian blob per keypoint, and no skeleton: no edge weights, no length
+    /// constraint between keypoints (the ablation).
     Point,
 }
 
@@ -304,9 +305,13 @@ impl ModelConfig {
         Ok(())
     }
 
-    /// Number of keypoint pairs P = J (J - 1) / 2.
+    /// Number of keypoint pairs with a learned edge: P = J (J - 1) / 2 with the edge
+    /// bottleneck, none with points (no skeleton, so no edge weights and no length term).
     pub fn pairs(&self) -> usize {
-        self.keypoints * (self.keypoints - 1) / 2
+        match self.bottleneck {
+            Bottleneck::Edge => self.keypoints * (self.keypoints - 1) / 2,
+            Bottleneck::Point => 0,
+        }
     }
 }
 

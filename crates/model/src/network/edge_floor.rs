@@ -12,6 +12,9 @@ pub fn raise_strongest_edges(
     keypoints: usize,
     floor: f64,
 ) -> usize {
+    if pairs.is_empty() {
+        return 0;
+    }
     tch::no_grad(|| {
         let p = pairs.len();
         let mut incident = vec![false; keypoints * p];

@@ -146,7 +146,10 @@ impl Bkind3d {
             Bottleneck::Edge => 2,
             Bottleneck::Point => 2 * config.keypoints,
         };
-        let pairs = keypoint_pairs(config.keypoints);
+        let pairs = match config.bottleneck {
+            Bottleneck::Edge => keypoint_pairs(config.keypoints),
+            Bottleneck::Point => Vec::new(),
+        };
         let net = Bkind3d {
             head: GeometryHead::new(
                 &(vs / "head"),
