@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{fail, s, succeed, train_args};
+use common::{fail, s, succeed, synth_of, train_args};
 use std::path::Path;
 
 /// `path`'s text without any white space (TOML arrays may be written over several lines).
@@ -30,25 +30,7 @@ fn store_header(dir: &Path) -> String {
 fn a_run_trained_on_some_cameras_uses_those_and_predicts_from_any() {
     let dir = tempfile::tempdir().unwrap();
     let root = dir.path();
-    succeed(
-        &[
-            "synth",
-            "--sessions",
-            "2",
-            "--frames",
-            "12",
-            "--cameras",
-            "3",
-            "--size",
-            "48x48",
-            "--output",
-            "png",
-            "--clean",
-            "--out",
-            "synth",
-        ],
-        root,
-    );
+    succeed(&synth_of("synth", "12", "3", "48x48"), root);
     let store = root.join("store");
     let extra = ["--cameras", "cam_3,cam_1", "--frame-store", &s(&store)];
     let train = train_args(&root.join("synth"), &root.join("run"), 2, &extra);

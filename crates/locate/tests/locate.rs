@@ -29,6 +29,24 @@ fn synth(dir: &Path, arena: f64, frames: usize, size: [u32; 2], video: bool) -> 
     Dataset::open(&out).expect("open")
 }
 
+/// A synthetic rodent of 2 sessions of `frames` PNG frames, 4 cameras at 128 px, in a
+/// 1000 mm arena, under `imaging`'s light and sensor, every other effect off.
+fn lit_rodent(imaging: synth::realism::Imaging, frames: usize) -> SynthConfig {
+    SynthConfig {
+        realism: synth::Realism {
+            imaging,
+            ..synth::Realism::clean()
+        },
+        sessions: 2,
+        frames: Some(frames),
+        size: [128, 128],
+        arena: Some(1000.0),
+        png: true,
+        video: false,
+        ..SynthConfig::default()
+    }
+}
+
 /// The mean of the finite true joints of `frame` (tests only: the localiser never sees it).
 fn true_centroid(session: &Session, frame: usize) -> Option<[f64; 3]> {
     let truth = session.ground_truth().ok()??;
@@ -533,19 +551,7 @@ fn resting_session(
 ) -> [(f64, f64, usize); 2] {
     let dir = tempfile::tempdir().expect("tempdir");
     let root = dir.path().join("resting");
-    let config = SynthConfig {
-        realism: synth::Realism {
-            imaging,
-            ..synth::Realism::clean()
-        },
-        sessions: 2,
-        frames: Some(240),
-        size: [128, 128],
-        arena: Some(1000.0),
-        png: true,
-        video: false,
-        ..SynthConfig::default()
-    };
+    let config = lit_rodent(imaging, 240);
     synth::generate(&config, &root, false, &|_, _| {}).expect("generate");
     let dataset = Dataset::open(&root).expect("open");
     let (frames, from) = (240, 100);
@@ -631,19 +637,7 @@ fn a_resting_subject_is_found_under_changing_light_and_sensor_noise() {
 #[test]
 fn changing_light_is_matched_before_the_background_is_subtracted() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let config = SynthConfig {
-        realism: synth::Realism {
-            imaging: synth::Realism::default().imaging,
-            ..synth::Realism::clean()
-        },
-        sessions: 2,
-        frames: Some(150),
-        size: [128, 128],
-        arena: Some(1000.0),
-        png: true,
-        video: false,
-        ..SynthConfig::default()
-    };
+    let config = lit_rodent(synth::Realism::default().imaging, 150);
     let root = dir.path().join("light");
     synth::generate(&config, &root, false, &|_, _| {}).expect("generate");
     let dataset = Dataset::open(&root).expect("open");

@@ -92,6 +92,16 @@ pub fn small_synth<'a>(out: &'a str, frames: &'a str) -> [&'a str; 14] {
 
 /// [`small_synth`] with frames of `size` (`WxH`).
 pub fn synth_sized<'a>(out: &'a str, frames: &'a str, size: &'a str) -> [&'a str; 14] {
+    synth_of(out, frames, "2", size)
+}
+
+/// [`synth_sized`] with `cameras` cameras.
+pub fn synth_of<'a>(
+    out: &'a str,
+    frames: &'a str,
+    cameras: &'a str,
+    size: &'a str,
+) -> [&'a str; 14] {
     [
         "synth",
         "--sessions",
@@ -99,7 +109,7 @@ pub fn synth_sized<'a>(out: &'a str, frames: &'a str, size: &'a str) -> [&'a str
         "--frames",
         frames,
         "--cameras",
-        "2",
+        cameras,
         "--size",
         size,
         "--output",
