@@ -20,7 +20,7 @@ pub mod loss;
 pub mod model;
 pub mod train;
 
-pub use loss::{LossConfig, SilhouetteRegion};
+pub use loss::{LossConfig, PerceptualScaling, SilhouetteRegion};
 pub use model::ModelConfig;
 pub use train::TrainConfig;
 

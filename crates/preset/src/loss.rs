@@ -28,6 +28,20 @@ pub enum SilhouetteRegion {
     Subject,
 }
 
+/// How each reconstruction term (the pixel MSE and each VGG layer's) is scaled.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PerceptualScaling {
+    /// The term times its weight: `l w`.
+    #[default]
+    Fixed,
+    /// As the authors' code does it: the term divided by a mix of its fixed scale `s = 1 / w`
+    /// and itself, `l / (0.99 s + 0.01 l)`, the denominator's `l` in the graph. About `l w`
+    /// while `l` is near `s`; bounded by 100 however large `l` grows, so one badly
+    /// reconstructed layer cannot dominate the others early in training.
+    Authors,
+}
+
 /// `forward_share`'s default: all travel head first, the loss as it was first written.
 fn all_travel_forward() -> f64 {
     1.0
@@ -47,6 +61,9 @@ pub struct LossConfig {
     pub perceptual_weights: Vec<f64>,
     /// Weight of the pixel MSE between target and reconstruction.
     pub pixel_weight: f64,
+    /// How those weights scale their terms (absent: `fixed`).
+    #[serde(default)]
+    pub perceptual_scaling: PerceptualScaling,
     /// Weight w_s of the separation loss.
     pub w_sep: f64,
     /// sigma_s of the separation loss, cube-normalized units ([-1, 1] over the cube).
@@ -89,6 +106,10 @@ impl LossConfig {
         let bad = |m: String| Err(ConfigError(m));
         if self.perceptual_layers.len() != self.perceptual_weights.len() {
             return bad("perceptual_layers and perceptual_weights differ in length".into());
+        }
+        let mut weights = self.perceptual_weights.iter().chain([&self.pixel_weight]);
+        if weights.any(|w| !(*w >= 0.0 && w.is_finite())) {
+            return bad("perceptual_weights and pixel_weight must be finite and >= 0".into());
         }
         if let Some(l) = self
             .perceptual_layers

@@ -15,7 +15,7 @@ use crate::network::{Bkind3d, FramePair, TrainOutput};
 use crate::vgg16::Vgg16;
 use crate::ModelError;
 use preset::loss::tap_index;
-use preset::loss::{LossConfig, VggInput};
+use preset::loss::{LossConfig, PerceptualScaling, VggInput};
 use serde::{Deserialize, Serialize};
 use tch::{Device, Kind, Tensor};
 
@@ -236,7 +236,13 @@ impl Losses {
                 .mean_dim(&[0i64, 2][..], false, Kind::Float)
                 .sum(Kind::Float)
         };
-        let pixel = per_view_mse(reconstruction, target) * self.config.pixel_weight;
+        let scaled = |term: Tensor, weight: f64| {
+            scaled_term(term, weight, v, self.config.perceptual_scaling)
+        };
+        let pixel = scaled(
+            per_view_mse(reconstruction, target),
+            self.config.pixel_weight,
+        );
         let mut perceptual = Tensor::zeros([], (Kind::Float, reconstruction.device()));
         if self.taps.is_empty() {
             return (perceptual, pixel);
@@ -253,9 +259,23 @@ impl Losses {
             else {
                 continue;
             };
-            perceptual += per_view_mse(&features[i], &target_features[i]) * *weight;
+            perceptual += scaled(per_view_mse(&features[i], &target_features[i]), *weight);
         }
         (perceptual, pixel)
+    }
+}
+
+/// A reconstruction term summed over `views` views, scaled by its `weight` as `scaling` says:
+/// `term weight`, or the authors' `V m / (0.99 s + 0.01 m)` of the mean over views `m`, with
+/// `s = 1 / weight` and `m` in the denominator's graph (0 for a weight of 0).
+pub fn scaled_term(term: Tensor, weight: f64, views: i64, scaling: PerceptualScaling) -> Tensor {
+    match scaling {
+        PerceptualScaling::Fixed => term * weight,
+        PerceptualScaling::Authors if weight == 0.0 => term * 0.0,
+        PerceptualScaling::Authors => {
+            let mean = &term / views as f64;
+            &mean / (&mean * 0.01 + 0.99 / weight) * views as f64
+        }
     }
 }
 
@@ -310,4 +330,46 @@ pub fn length_loss(
         * mask)
         .sum(points.kind());
     (loss, batch_means)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_authors_scaling_is_the_fixed_one_near_the_scale_and_bounded_far_from_it() {
+        let scaled = |m: f64, scaling| {
+            let term = Tensor::from_slice(&[3.0 * m]).sum(Kind::Double);
+            scaled_term(term, 0.5, 3, scaling).double_value(&[])
+        };
+        // The scale is 1 / 0.5 = 2: a mean of 2 per view costs 1 per view either way.
+        assert!((scaled(2.0, PerceptualScaling::Authors) - 3.0).abs() < 1e-12);
+        assert!((scaled(2.0, PerceptualScaling::Fixed) - 3.0).abs() < 1e-12);
+        // 1000 times the scale: fixed 3000, the authors' 3 * 2000 / (1.98 + 20).
+        assert!((scaled(2000.0, PerceptualScaling::Fixed) - 3000.0).abs() < 1e-9);
+        let far = scaled(2000.0, PerceptualScaling::Authors);
+        assert!(
+            (far - 3.0 * 2000.0 / (0.99 * 2.0 + 20.0)).abs() < 1e-9,
+            "{far}"
+        );
+        assert!(
+            scaled(1e12, PerceptualScaling::Authors) < 300.0 + 1e-6,
+            "bounded by 100 a view"
+        );
+        let zero = scaled_term(Tensor::from(5.0), 0.0, 1, PerceptualScaling::Authors);
+        assert_eq!(zero.double_value(&[]), 0.0);
+    }
+
+    #[test]
+    fn the_authors_scaling_keeps_the_term_in_its_denominator_graph() {
+        // d/dm [V m / (0.99 s + 0.01 m)] = V 0.99 s / (0.99 s + 0.01 m)^2, and the mean m is
+        // the term over V = 2 views, so d/dterm = 0.99 s / (0.99 s + 0.01 m)^2.
+        let term = Tensor::from(30.0f64).set_requires_grad(true);
+        let out = scaled_term(term.shallow_clone(), 0.1, 2, PerceptualScaling::Authors);
+        out.backward();
+        let (s, m): (f64, f64) = (10.0, 15.0);
+        let expected = 0.99 * s / (0.99 * s + 0.01 * m).powi(2);
+        let got = term.grad().double_value(&[]);
+        assert!((got - expected).abs() < 1e-12, "{got} against {expected}");
+    }
 }
