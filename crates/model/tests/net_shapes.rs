@@ -10,7 +10,7 @@ use model::vgg16::Vgg16;
 use model::volume::cameras::CameraTensors;
 use model::volume::edges::edge_maps;
 use preset::loss::tap_index;
-use preset::loss::{LossConfig, SilhouetteRegion, VggInput};
+use preset::loss::{LossConfig, PerceptualScaling, SilhouetteRegion, VggInput};
 use preset::model::{
     BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
     HeadKind, ModelConfig, V2vConfig,
@@ -65,6 +65,7 @@ fn loss_config() -> LossConfig {
         vgg_input: VggInput::Imagenet,
         perceptual_weights: vec![1.0, 0.5],
         pixel_weight: 1.0,
+        perceptual_scaling: PerceptualScaling::Fixed,
         w_sep: 1.0,
         sigma_sep: 0.08,
         w_len: 1.0,
