@@ -1628,7 +1628,7 @@ fn cases() -> Vec<Case> {
             args(&["report", "--run", &s(&c.run()), "--frames", "1000000"])
         }),
         case(
-            "evaluate --run: a dataset without ground truth",
+            "evaluate --run: a test session without ground truth",
             &["ds", "no ground truth"],
             |c| {
                 let (ds, run) = c.run_on_copy();
@@ -1641,7 +1641,9 @@ fn cases() -> Vec<Case> {
                     "--device",
                     "cpu",
                 ]);
-                std::fs::remove_dir_all(ds.join("ground-truth")).unwrap();
+                // Without any ground truth evaluate prints the label-free figures instead
+                // (tests/check.rs); one session without it cannot be scored.
+                std::fs::remove_file(ds.join("ground-truth/s02-d1.csv")).unwrap();
                 args(&[
                     "evaluate",
                     "--run",
