@@ -145,6 +145,15 @@ pub enum ModelError {
         /// The network's input size.
         size: i64,
     },
+    /// The triangulation lifting given fewer than two views.
+    #[error(
+        "input tensors: {views} view(s), and lifting = \"triangulation\" needs at least 2 to \
+         triangulate from (train on 2 or more cameras, or use the volume lifting)"
+    )]
+    TooFewViews {
+        /// Views of the cameras.
+        views: usize,
+    },
     /// Cameras of another number of samples than the batch (1 or one per frame set).
     #[error("input tensors: {samples} camera samples for a batch of {batch} frame sets")]
     CameraSamples {

@@ -13,7 +13,7 @@ use preset::loss::tap_index;
 use preset::loss::{LossConfig, PerceptualScaling, SilhouetteRegion, VggInput};
 use preset::model::{
     BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
-    HeadKind, ModelConfig, V2vConfig,
+    HeadKind, Lifting, ModelConfig, V2vConfig,
 };
 use std::sync::{Mutex, MutexGuard};
 use tch::{nn, Device, Kind, Tensor};
@@ -50,6 +50,7 @@ fn config(bottleneck: Bottleneck) -> ModelConfig {
         },
         softargmax_multiplier: 1.0,
         bottleneck,
+        lifting: Lifting::Volume,
         edge_variances: vec![0.1, 0.1, 0.01, 0.01, 0.001],
         decoder_widths: vec![16, 16, 8, 8, 4],
         decoder: DecoderLayout::default(),
@@ -77,6 +78,8 @@ fn loss_config() -> LossConfig {
         ssim_window: 11,
         ssim_sigma: 1.5,
         blur_sigma: 1.0,
+        w_projrecon: 1.0,
+        w_reproj: 1.0,
     }
 }
 
@@ -164,6 +167,86 @@ fn forward_train_shapes_and_gradients() {
         let edge_grad = edges.grad();
         assert_eq!(edge_grad.defined(), bottleneck == Bottleneck::Edge);
         assert!(variables.keys().filter(|k| k.starts_with("edges")).count() == 1);
+    }
+}
+
+#[test]
+fn the_triangulation_lifting_reconstructs_from_detections_and_reprojections() {
+    let _rng = serial_rng();
+    for bottleneck in [Bottleneck::Edge, Bottleneck::Point] {
+        let config = ModelConfig {
+            lifting: Lifting::Triangulation,
+            ..config(bottleneck)
+        };
+        config.validate().unwrap();
+        let too_few_maps = ModelConfig {
+            heatmap_channels: 3,
+            ..config.clone()
+        };
+        assert!(too_few_maps.validate().is_err(), "one heatmap per keypoint");
+        tch::manual_seed(0);
+        let vs = nn::VarStore::new(Device::Cpu);
+        let net = Bkind3d::new(&vs.root(), &config);
+        assert!(
+            vs.variables().keys().all(|k| !k.starts_with("v2v")),
+            "no V2V is built"
+        );
+        let cams = cams(3);
+        let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+        let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+        let one_view =
+            CameraTensors::from_rig(&ring_rig(1, 3.0).unwrap(), 64, [0.0; 3], 2.0, Device::Cpu)
+                .unwrap();
+        let refused = net.check_frames(&frames_t.narrow(1, 0, 1), &one_view);
+        assert!(refused.unwrap_err().to_string().contains("at least 2"));
+        let out = net
+            .forward_train(&pair(&frames_t, &frames_tk, &cams))
+            .unwrap();
+        assert_eq!(out.reconstruction.size(), [2, 3, 1, 64, 64]);
+        let own = out
+            .detected_reconstruction
+            .as_ref()
+            .expect("two reconstructions");
+        assert_eq!(own.size(), [2, 3, 1, 64, 64]);
+        assert_eq!(out.t.keypoints.size(), [2, 4, 3]);
+        let detected = out.t.detected.as_ref().expect("per-view detections");
+        assert_eq!(detected.size(), [2, 3, 4, 2]);
+        assert_eq!(
+            detected.abs().le(1.0).all().int64_value(&[]),
+            1,
+            "inside the image"
+        );
+        assert_eq!(out.tk.confidence.size(), [2, 4]);
+
+        let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
+        let mut state = LossState::new(config.pairs(), 4);
+        let off = losses.compute(&out, &frames_t, &frames_tk, None, false, 1.0, &mut state);
+        let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut state);
+        let value = |t: &Tensor| t.double_value(&[]);
+        assert!(value(&terms.projected_recon) > 0.0 && value(&terms.reprojection) > 0.0);
+        assert_eq!(
+            value(&off.total),
+            value(&off.recon),
+            "before the curriculum: recon only"
+        );
+        let on = value(&terms.recon)
+            + value(&terms.separation)
+            + value(&terms.length)
+            + value(&terms.projected_recon)
+            + value(&terms.reprojection);
+        assert!(
+            (value(&terms.total) - on).abs() < 1e-4 * on,
+            "{} against {on}",
+            value(&terms.total)
+        );
+        net.backward(&out, &terms.total);
+        let variables = vs.variables();
+        let head: f64 = variables
+            .iter()
+            .filter(|(k, v)| k.starts_with("head") && v.requires_grad())
+            .map(|(_, v)| v.grad().abs().sum(Kind::Float).double_value(&[]))
+            .sum();
+        assert!(head > 0.0, "the head learns through the detections");
     }
 }
 

@@ -47,6 +47,11 @@ fn all_travel_forward() -> f64 {
     1.0
 }
 
+/// The triangulation baseline's weights' default (the paper gives none).
+fn unit_weight() -> f64 {
+    1.0
+}
+
 /// Weights and shapes of the losses.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -87,6 +92,16 @@ pub struct LossConfig {
     /// cost never exceeds -ln(1 - share)).
     #[serde(default = "all_travel_forward")]
     pub forward_share: f64,
+    /// Weight w_p of the reconstruction from the reprojected keypoints, with the triangulation
+    /// lifting only (the one from the detected keypoints has weight 1), on with the
+    /// constraints (absent: 1).
+    #[serde(default = "unit_weight")]
+    pub w_projrecon: f64,
+    /// Weight w_r of the reprojection error (normalized image units, mean over keypoints,
+    /// views and frames), with the triangulation lifting only, on with the constraints
+    /// (absent: 1).
+    #[serde(default = "unit_weight")]
+    pub w_reproj: f64,
     /// What the silhouette loss measures each keypoint's distance to (absent: `all`).
     #[serde(default)]
     pub silhouette_region: SilhouetteRegion,
@@ -127,6 +142,8 @@ impl LossConfig {
         for (name, weight) in [
             ("w_silhouette", self.w_silhouette),
             ("w_forward", self.w_forward),
+            ("w_projrecon", self.w_projrecon),
+            ("w_reproj", self.w_reproj),
         ] {
             if !(weight >= 0.0 && weight.is_finite()) {
                 return bad(format!("{name} must be a finite number >= 0, got {weight}"));

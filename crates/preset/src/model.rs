@@ -42,6 +42,21 @@ pub enum Bottleneck {
     Point,
 }
 
+/// How each view's heatmaps become 3D keypoints.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lifting {
+    /// Heatmaps unprojected into the cube, aggregated over views, the V2V and a 3D
+    /// soft-argmax (the method).
+    #[default]
+    Volume,
+    /// The paper's triangulation baseline (Triang.+Reproj., its supplement): J heatmaps per
+    /// view (`heatmap_channels = keypoints`), a 2D spatial softmax to one point per keypoint
+    /// and view, and a differentiable DLT across views; the decoder reconstructs from the
+    /// detected and from the reprojected points. No V2V is built.
+    Triangulation,
+}
+
 /// The volume-to-volume network rho.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -220,6 +235,9 @@ pub struct ModelConfig {
     pub softargmax_multiplier: f64,
     /// What the projected keypoints are drawn as for the decoder.
     pub bottleneck: Bottleneck,
+    /// How the heatmaps become 3D keypoints (absent: `volume`).
+    #[serde(default)]
+    pub lifting: Lifting,
     /// Gaussian variance of the drawn edges / blobs per decoder block, coarsest first, in
     /// normalized [-1, 1] image units (5 entries: drawn at input/32 .. input/2).
     pub edge_variances: Vec<f64>,
@@ -269,6 +287,13 @@ impl ModelConfig {
         }
         if self.heatmap_channels == 0 || self.head_width == 0 || self.keypoints == 0 {
             return bad("head_width, heatmap_channels and keypoints must be > 0".into());
+        }
+        if self.lifting == Lifting::Triangulation && self.heatmap_channels != self.keypoints {
+            return bad(format!(
+                "lifting = \"triangulation\" needs one heatmap per keypoint: heatmap_channels is \
+                 {}, keypoints {}",
+                self.heatmap_channels, self.keypoints
+            ));
         }
         let levels = self.v2v.widths.len();
         if levels == 0 || !self.volume_side.is_multiple_of(1 << (levels - 1)) {

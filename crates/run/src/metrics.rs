@@ -29,6 +29,14 @@ pub struct StepMetrics {
     /// Forward-motion loss, unweighted (0 in logs written before it existed).
     #[serde(default)]
     pub forward: f64,
+    /// Reconstruction from the reprojected keypoints (the triangulation lifting; 0 otherwise,
+    /// and in logs written before it existed).
+    #[serde(default)]
+    pub projected_recon: f64,
+    /// Reprojection error of the detections (the triangulation lifting; 0 otherwise, and in
+    /// logs written before it existed).
+    #[serde(default)]
+    pub reprojection: f64,
     /// Joint gradient norm before clipping.
     pub grad_norm: f64,
     /// Seconds of the step spent reading its frames from the frame store (0 in logs written

@@ -1,6 +1,7 @@
 //! Training losses: perceptual (frozen VGG16) + pixel reconstruction of the SSIM structure
 //! target summed over views, separation and learned-length constraints in cube-normalized
-//! units, the curriculum that switches the constraints on, and (ours, optional) the
+//! units, the curriculum that switches the constraints on, the triangulation baseline's
+//! reconstruction from reprojected keypoints and reprojection error, and (ours, optional) the
 //! silhouette and forward-motion losses.
 
 pub mod forward;
@@ -11,7 +12,7 @@ use crate::loss::forward::{forward_loss, ForwardAverages};
 use crate::loss::silhouette::maps::PairSilhouettes;
 use crate::loss::silhouette::silhouette_loss;
 use crate::loss::ssim::frame_pair_target;
-use crate::network::{Bkind3d, FramePair, TrainOutput};
+use crate::network::{Bkind3d, FramePair, KeypointOutput, TrainOutput};
 use crate::vgg16::Vgg16;
 use crate::ModelError;
 use preset::loss::tap_index;
@@ -81,10 +82,19 @@ impl LossState {
 #[derive(Debug)]
 pub struct LossTerms {
     /// What is minimized: `recon` plus `w_silhouette silhouette`, plus `w_len length +
-    /// w_sep separation + w_forward forward` when the constraints are on.
+    /// w_sep separation + w_forward forward` (and, with the triangulation lifting,
+    /// `w_projrecon projected_recon + w_reproj reprojection`) when the constraints are on.
     pub total: Tensor,
-    /// perceptual + pixel.
+    /// perceptual + pixel: the reconstruction from the keypoints (with the triangulation
+    /// lifting, from each view's detections).
     pub recon: Tensor,
+    /// With the triangulation lifting, the reconstruction (perceptual + pixel) from the
+    /// triangulated keypoints reprojected into every view (0 otherwise).
+    pub projected_recon: Tensor,
+    /// With the triangulation lifting, the mean distance between each view's detection and
+    /// the reprojected keypoint (normalized image units; frames t and t + k averaged; 0
+    /// otherwise).
+    pub reprojection: Tensor,
     /// Weighted VGG16 feature MSEs between reconstruction and target, summed over views.
     pub perceptual: Tensor,
     /// Weighted pixel MSE between reconstruction and target, summed over views.
@@ -153,7 +163,20 @@ impl Losses {
             c.ssim_sigma,
             c.blur_sigma,
         );
-        let (perceptual, pixel) = self.reconstruction(&out.reconstruction, &target);
+        let zero = || Tensor::zeros([], (Kind::Float, out.reconstruction.device()));
+        let (perceptual, pixel, projected_recon, reprojection) = match &out.detected_reconstruction
+        {
+            None => {
+                let (perceptual, pixel) = self.reconstruction(&out.reconstruction, &target);
+                (perceptual, pixel, zero(), zero())
+            }
+            Some(own) => {
+                let (perceptual, pixel) = self.reconstruction(own, &target);
+                let (p, x) = self.reconstruction(&out.reconstruction, &target);
+                let reprojection = (reprojection_error(&out.t) + reprojection_error(&out.tk)) * 0.5;
+                (perceptual, pixel, p + x, reprojection)
+            }
+        };
         let recon = &perceptual + &pixel;
         let points = Tensor::cat(&[&out.t.normalized, &out.tk.normalized], 0) / cube_zoom;
         let separation = separation_loss(&points, c.sigma_sep);
@@ -178,17 +201,24 @@ impl Losses {
                     + silhouette_loss(&out.tk.keypoints_2d, &out.tk.drawn, &maps.tk))
                     * 0.5
             }
-            None => Tensor::zeros([], (Kind::Float, recon.device())),
+            None => zero(),
         };
         let data_terms = &recon + &silhouette * c.w_silhouette;
         let total = if constraints_on {
-            &data_terms + &length * c.w_len + &separation * c.w_sep + &forward * c.w_forward
+            &data_terms
+                + &length * c.w_len
+                + &separation * c.w_sep
+                + &forward * c.w_forward
+                + &projected_recon * c.w_projrecon
+                + &reprojection * c.w_reproj
         } else {
             data_terms
         };
         LossTerms {
             total,
             recon,
+            projected_recon,
+            reprojection,
             perceptual,
             pixel,
             separation,
@@ -277,6 +307,23 @@ pub fn scaled_term(term: Tensor, weight: f64, views: i64, scaling: PerceptualSca
             &mean / (&mean * 0.01 + 0.99 / weight) * views as f64
         }
     }
+}
+
+/// Mean distance, over the keypoints that draw in a view, between each view's detection and
+/// the reprojected keypoint of `keypoints` (normalized image units); 0 without detections.
+pub fn reprojection_error(keypoints: &KeypointOutput) -> Tensor {
+    let projected = &keypoints.keypoints_2d;
+    let Some(detected) = &keypoints.detected else {
+        return Tensor::zeros([], (Kind::Float, projected.device()));
+    };
+    let kind = projected.kind();
+    let distances = ((projected - detected)
+        .square()
+        .sum_dim_intlist(-1, false, kind)
+        + 1e-12)
+        .sqrt();
+    let mask = keypoints.drawn.to_kind(kind);
+    (distances * &mask).sum(kind) / mask.sum(kind).clamp_min(1.0)
 }
 
 /// sum_{i != j} exp(-|u_i - u_j|^2 / (2 sigma^2)) for points `[M, J, 3]`, mean over M.

@@ -1,6 +1,7 @@
 //! The whole BKinD-3D network: shared encoder and geometry head over views and times, the
-//! volumetric bottleneck (unprojection, view aggregation, V2V, soft-argmax), projection,
-//! keypoint drawings and the reconstruction decoder.
+//! volumetric bottleneck (unprojection, view aggregation, V2V, soft-argmax) or the
+//! triangulation baseline's (per-view soft-argmax, DLT), projection, keypoint drawings and the
+//! reconstruction decoder.
 
 pub mod decoder;
 pub mod edge_floor;
@@ -20,9 +21,10 @@ use crate::volume::cameras::CameraTensors;
 use crate::volume::edges::{edge_maps, keypoint_pairs, point_maps};
 use crate::volume::project::project_points;
 use crate::volume::softargmax::soft_argmax;
+use crate::volume::triangulate::{spatial_soft_argmax, triangulate};
 use crate::volume::unproject::{aggregate_views, unproject, VoxelGrid};
 use crate::ModelError;
-use preset::model::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, ModelConfig};
+use preset::model::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, Lifting, ModelConfig};
 use tch::{nn, Tensor};
 
 /// A training batch: frames at t and t+k, `[N, V, 3, H, W]` floats in [0, 1], and the
@@ -53,15 +55,22 @@ pub struct KeypointOutput {
     /// valid distortion radius, within `project::DRAW_EXTENT` of the image); the others draw
     /// no edge and get no gradient through that view.
     pub drawn: Tensor,
-    /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached).
+    /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached); with the
+    /// triangulation lifting, the mean over views of each 2D heatmap's peak probability.
     pub confidence: Tensor,
+    /// `[N, V, J, 2]` each view's own detections (normalized image coordinates), which the
+    /// triangulation lifting triangulates; `None` for the volume.
+    pub detected: Option<Tensor>,
 }
 
 /// Everything the losses need from one training step.
 #[derive(Debug)]
 pub struct TrainOutput {
-    /// `[N, V, 1, H, W]` predicted spatiotemporal difference S_hat.
+    /// `[N, V, 1, H, W]` predicted spatiotemporal difference S_hat, from the projected
+    /// keypoints.
     pub reconstruction: Tensor,
+    /// `[N, V, 1, H, W]` the same from each view's detections (triangulation lifting only).
+    pub detected_reconstruction: Option<Tensor>,
     /// Keypoints at t.
     pub t: KeypointOutput,
     /// Keypoints at t + k.
@@ -106,7 +115,8 @@ pub struct Bkind3d {
     config: ModelConfig,
     encoder: Encoder,
     head: GeometryHead,
-    v2v: V2v,
+    /// Absent with the triangulation lifting.
+    v2v: Option<V2v>,
     decoder: Decoder,
     raw_edges: Tensor,
     pairs: Vec<(usize, usize)>,
@@ -162,13 +172,15 @@ impl Bkind3d {
                     stride4_centre: encoder.stride4_centre(),
                 },
             ),
-            v2v: V2v::new(
-                &(vs / "v2v"),
-                &config.v2v,
-                config.heatmap_channels,
-                config.keypoints,
-                config.conv_init,
-            ),
+            v2v: (config.lifting == Lifting::Volume).then(|| {
+                V2v::new(
+                    &(vs / "v2v"),
+                    &config.v2v,
+                    config.heatmap_channels,
+                    config.keypoints,
+                    config.conv_init,
+                )
+            }),
             decoder: Decoder::new(
                 &(vs / "decoder"),
                 widths[3],
@@ -198,7 +210,9 @@ impl Bkind3d {
     fn batch_norms(&self) -> Vec<&nn::BatchNorm> {
         let mut norms = self.encoder.batch_norms();
         norms.extend(self.head.batch_norms());
-        norms.extend(self.v2v.batch_norms());
+        if let Some(v2v) = &self.v2v {
+            norms.extend(v2v.batch_norms());
+        }
         norms.extend(self.decoder.batch_norms());
         norms
     }
@@ -230,8 +244,13 @@ impl Bkind3d {
     }
 
     /// Checks `frames` is `[N, V, 3, H, W]` with V = the cameras' views, H = W = input_size,
-    /// and that the cameras hold 1 or N samples.
+    /// that the cameras hold 1 or N samples, and that the triangulation lifting has two views.
     pub fn check_frames(&self, frames: &Tensor, cams: &CameraTensors) -> Result<(), ModelError> {
+        if self.config.lifting == Lifting::Triangulation && cams.views() < 2 {
+            return Err(ModelError::TooFewViews {
+                views: cams.views(),
+            });
+        }
         let s = self.config.input_size as i64;
         let expected = [cams.views() as i64, 3, s, s];
         let size = frames.size();
@@ -290,37 +309,26 @@ impl Bkind3d {
         };
         let (h, w) = (size[3], size[4]);
         let weights = self.edge_weights();
-        let drawings: Vec<Tensor> = self
-            .config
-            .edge_variances
-            .iter()
-            .enumerate()
-            .map(|(i, &variance)| {
-                let scale = 32 >> i;
-                let grid = (h / scale, w / scale);
-                let maps = match self.config.bottleneck {
-                    Bottleneck::Edge => edge_maps(
-                        &both.keypoints_2d,
-                        &both.drawn,
-                        &self.pairs,
-                        &weights,
-                        grid,
-                        variance,
-                    ),
-                    Bottleneck::Point => {
-                        point_maps(&both.keypoints_2d, &both.drawn, grid, variance)
-                    }
-                };
-                // [2N, V, E, h, w] -> [N V, 2 E, h, w]: t and t+k side by side per view.
-                let e = maps.size()[2];
-                let halves = maps.view([2, n * v, e, grid.0, grid.1]);
-                Tensor::cat(&[halves.get(0), halves.get(1)], 1)
-            })
-            .collect();
-        let reconstruction = self
-            .decoder
-            .forward_t(&features_t, &drawings, true)
-            .view([n, v, 1, h, w]);
+        let projected = self.drawings(&both.keypoints_2d, &both.drawn, &weights, (h, w));
+        let (reconstruction, detected_reconstruction) = match &both.detected {
+            None => (self.decoder.forward_t(&features_t, &projected, true), None),
+            Some(detected) => {
+                // The detections lie in their image: each draws in its view.
+                let drawn = both.drawn.ones_like();
+                let own = self.drawings(detected, &drawn, &weights, (h, w));
+                let drawings: Vec<Tensor> = projected
+                    .iter()
+                    .zip(&own)
+                    .map(|(a, b)| Tensor::cat(&[a, b], 0))
+                    .collect();
+                let features = Tensor::cat(&[&features_t, &features_t], 0);
+                let both_ways = self.decoder.forward_t(&features, &drawings, true);
+                let halves = both_ways.split(n * v, 0);
+                let own = halves[1].view([n, v, 1, h, w]);
+                (halves[0].shallow_clone(), Some(own))
+            }
+        };
+        let reconstruction = reconstruction.view([n, v, 1, h, w]);
         let split = |t: &Tensor| {
             let parts = t.split(n, 0);
             (parts[0].shallow_clone(), parts[1].shallow_clone())
@@ -330,14 +338,23 @@ impl Bkind3d {
         let (p_t, p_tk) = split(&both.keypoints_2d);
         let (s_t, s_tk) = split(&both.drawn);
         let (c_t, c_tk) = split(&both.confidence);
+        let (d_t, d_tk) = match &both.detected {
+            Some(d) => {
+                let (a, b) = split(d);
+                (Some(a), Some(b))
+            }
+            None => (None, None),
+        };
         Ok(TrainOutput {
             reconstruction,
+            detected_reconstruction,
             t: KeypointOutput {
                 keypoints: k_t,
                 normalized: u_t,
                 keypoints_2d: p_t,
                 drawn: s_t,
                 confidence: c_t,
+                detected: d_t,
             },
             tk: KeypointOutput {
                 keypoints: k_tk,
@@ -345,6 +362,7 @@ impl Bkind3d {
                 keypoints_2d: p_tk,
                 drawn: s_tk,
                 confidence: c_tk,
+                detected: d_tk,
             },
             raw_edge_weights: self.raw_edge_weights(),
             edge_weights: weights,
@@ -352,6 +370,39 @@ impl Bkind3d {
             recompute,
             encoder_cut: encoded.encoder_cut,
         })
+    }
+
+    /// The decoder's inputs at its five scales for the 2 N frame sets of a pair (t first) of
+    /// an `image` (h, w) input: `points` `[2N, V, J, 2]` where `drawn` `[2N, V, J]`, as edge
+    /// maps with `weights` or as blobs, each `[N V, 2 E, h_i, w_i]` with t and t + k side by
+    /// side per view.
+    fn drawings(
+        &self,
+        points: &Tensor,
+        drawn: &Tensor,
+        weights: &Tensor,
+        image: (i64, i64),
+    ) -> Vec<Tensor> {
+        let size = points.size();
+        let (n, v) = (size[0] / 2, size[1]);
+        self.config
+            .edge_variances
+            .iter()
+            .enumerate()
+            .map(|(i, &variance)| {
+                let scale = 32 >> i;
+                let grid = (image.0 / scale, image.1 / scale);
+                let maps = match self.config.bottleneck {
+                    Bottleneck::Edge => {
+                        edge_maps(points, drawn, &self.pairs, weights, grid, variance)
+                    }
+                    Bottleneck::Point => point_maps(points, drawn, grid, variance),
+                };
+                let e = maps.size()[2];
+                let halves = maps.view([2, n * v, e, grid.0, grid.1]);
+                Tensor::cat(&[halves.get(0), halves.get(1)], 1)
+            })
+            .collect()
     }
 
     /// Back-propagates `loss`, a function of `out`, into every parameter (recomputing the
@@ -407,11 +458,33 @@ impl Bkind3d {
         };
         let hs = heatmaps.size();
         let heatmaps = heatmaps.view([m, v, hs[1], hs[2], hs[3]]);
+        let (keypoints, volumetric_cut) = match &self.v2v {
+            Some(v2v) => self.volumetric(v2v, heatmaps, cams, train, recompute),
+            None => (triangulated(&heatmaps, cams), None),
+        };
+        Encoded {
+            features: deepest,
+            keypoints,
+            volumetric_cut,
+            encoder_cut,
+        }
+    }
+
+    /// Heatmaps `[M, V, C, h, w]` -> keypoints through the volume: unprojection, aggregation
+    /// over views, `v2v`, the 3D soft-argmax; with `recompute` as in [`Bkind3d::encode`].
+    fn volumetric(
+        &self,
+        v2v: &V2v,
+        heatmaps: Tensor,
+        cams: &CameraTensors,
+        train: bool,
+        recompute: bool,
+    ) -> (KeypointOutput, Option<VolumetricCut>) {
         let grid = VoxelGrid::new(cams, self.config.volume_side);
         let cut = recompute && train && self.config.v2v.recompute && heatmaps.requires_grad();
         let (keypoint_volumes, volumetric_cut) = if cut {
             let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid)));
-            let (output, pieces) = self.v2v.forward_in_pieces(&volumes);
+            let (output, pieces) = v2v.forward_in_pieces(&volumes);
             let output = output.set_requires_grad(true);
             let cut = VolumetricCut {
                 heatmaps,
@@ -423,7 +496,7 @@ impl Bkind3d {
             (output, Some(cut))
         } else {
             let volumes = aggregate_views(&unproject(&heatmaps, &grid));
-            (self.v2v.forward_t(&volumes, train), None)
+            (v2v.forward_t(&volumes, train), None)
         };
         let centres = cams.voxel_centres(self.config.volume_side);
         let located = soft_argmax(
@@ -438,12 +511,25 @@ impl Bkind3d {
             keypoints_2d: projection.normalized,
             drawn: projection.drawn,
             confidence: located.peak,
+            detected: None,
         };
-        Encoded {
-            features: deepest,
-            keypoints: output,
-            volumetric_cut,
-            encoder_cut,
-        }
+        (output, volumetric_cut)
+    }
+}
+
+/// Heatmaps `[M, V, J, h, w]` -> keypoints by the triangulation baseline: each view's
+/// spatial soft-argmax, a DLT of the detections with every view weighted alike, and the
+/// projection of the result into every view.
+fn triangulated(heatmaps: &Tensor, cams: &CameraTensors) -> KeypointOutput {
+    let detections = spatial_soft_argmax(heatmaps);
+    let points = triangulate(&detections.points, &detections.peak.ones_like(), cams);
+    let projection = project_points(&points, cams);
+    KeypointOutput {
+        normalized: cams.to_cube_units(&points),
+        keypoints: points,
+        keypoints_2d: projection.normalized,
+        drawn: projection.drawn,
+        confidence: detections.peak.mean_dim(1, false, heatmaps.kind()),
+        detected: Some(detections.points),
     }
 }

@@ -96,11 +96,11 @@ impl Bkind3d {
     /// The V2V passes, then the unprojection pass of a [`Recompute`], after the loss's.
     pub(super) fn backward_volumetric(&self, cut: &Recompute) {
         let volumetric = &cut.volumetric;
+        let v2v = (self.v2v.as_ref()).expect("only a network with a V2V makes a volumetric cut");
         let volumes_gradient = collected(&volumetric.keypoint_volumes).map(|gradient| {
-            keeping_statistics(&self.v2v.batch_norms(), || {
+            keeping_statistics(&v2v.batch_norms(), || {
                 let pieces = &volumetric.pieces;
-                self.v2v
-                    .backward_in_pieces(&volumetric.volumes, pieces, &gradient)
+                v2v.backward_in_pieces(&volumetric.volumes, pieces, &gradient)
             })
         });
         let volumes = aggregate_views(&unproject(&volumetric.heatmaps, &volumetric.grid));

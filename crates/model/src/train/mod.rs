@@ -363,6 +363,8 @@ impl Trainer {
             length: value(&terms.length),
             silhouette: value(&terms.silhouette),
             forward: value(&terms.forward),
+            projected_recon: value(&terms.projected_recon),
+            reprojection: value(&terms.reprojection),
             grad_norm,
             data_seconds,
             constraints,

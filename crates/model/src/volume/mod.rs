@@ -1,9 +1,11 @@
 //! Differentiable multi-view geometry on tensors: the rig as camera tensors, projection of
 //! world points into every view, unprojection of heatmaps into the voxel cube with view
-//! aggregation, the 3D soft-argmax, and the drawing of projected keypoints as edge maps.
+//! aggregation, the 3D soft-argmax, the triangulation baseline's 2D soft-argmax and DLT, and the
+//! drawing of projected keypoints as edge maps.
 
 pub mod cameras;
 pub mod edges;
 pub mod project;
 pub mod softargmax;
+pub mod triangulate;
 pub mod unproject;
