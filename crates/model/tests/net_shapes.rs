@@ -80,6 +80,7 @@ fn loss_config() -> LossConfig {
         blur_sigma: 1.0,
         w_projrecon: 1.0,
         w_reproj: 1.0,
+        w_consistency: 1.0,
     }
 }
 
@@ -171,19 +172,27 @@ fn forward_train_shapes_and_gradients() {
 }
 
 #[test]
-fn the_triangulation_lifting_reconstructs_from_detections_and_reprojections() {
+fn the_baselines_lift_each_view_s_detections() {
     let _rng = serial_rng();
-    for bottleneck in [Bottleneck::Edge, Bottleneck::Point] {
+    let cases = [
+        (Lifting::Triangulation, Bottleneck::Edge),
+        (Lifting::Triangulation, Bottleneck::Point),
+        (Lifting::Depth, Bottleneck::Edge),
+        (Lifting::Depth, Bottleneck::Point),
+    ];
+    for (lifting, bottleneck) in cases {
+        let depth = lifting == Lifting::Depth;
         let config = ModelConfig {
-            lifting: Lifting::Triangulation,
+            lifting,
+            heatmap_channels: if depth { 5 } else { 4 },
             ..config(bottleneck)
         };
         config.validate().unwrap();
-        let too_few_maps = ModelConfig {
+        let wrong_maps = ModelConfig {
             heatmap_channels: 3,
             ..config.clone()
         };
-        assert!(too_few_maps.validate().is_err(), "one heatmap per keypoint");
+        assert!(wrong_maps.validate().is_err(), "one heatmap per keypoint");
         tch::manual_seed(0);
         let vs = nn::VarStore::new(Device::Cpu);
         let net = Bkind3d::new(&vs.root(), &config);
@@ -194,20 +203,17 @@ fn the_triangulation_lifting_reconstructs_from_detections_and_reprojections() {
         let cams = cams(3);
         let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
         let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
-        let one_view =
-            CameraTensors::from_rig(&ring_rig(1, 3.0).unwrap(), 64, [0.0; 3], 2.0, Device::Cpu)
-                .unwrap();
-        let refused = net.check_frames(&frames_t.narrow(1, 0, 1), &one_view);
-        assert!(refused.unwrap_err().to_string().contains("at least 2"));
+        if !depth {
+            let rig = ring_rig(1, 3.0).unwrap();
+            let one_view = CameraTensors::from_rig(&rig, 64, [0.0; 3], 2.0, Device::Cpu).unwrap();
+            let refused = net.check_frames(&frames_t.narrow(1, 0, 1), &one_view);
+            assert!(refused.unwrap_err().to_string().contains("at least 2"));
+        }
         let out = net
             .forward_train(&pair(&frames_t, &frames_tk, &cams))
             .unwrap();
         assert_eq!(out.reconstruction.size(), [2, 3, 1, 64, 64]);
-        let own = out
-            .detected_reconstruction
-            .as_ref()
-            .expect("two reconstructions");
-        assert_eq!(own.size(), [2, 3, 1, 64, 64]);
+        assert_eq!(out.detected_reconstruction.is_some(), !depth);
         assert_eq!(out.t.keypoints.size(), [2, 4, 3]);
         let detected = out.t.detected.as_ref().expect("per-view detections");
         assert_eq!(detected.size(), [2, 3, 4, 2]);
@@ -217,13 +223,19 @@ fn the_triangulation_lifting_reconstructs_from_detections_and_reprojections() {
             "inside the image"
         );
         assert_eq!(out.tk.confidence.size(), [2, 4]);
+        match &out.t.per_view {
+            Some(per_view) => assert_eq!(per_view.size(), [2, 3, 4, 3]),
+            None => assert!(!depth, "the depth lifting's views each give 3D keypoints"),
+        }
 
         let losses = Losses::new(&loss_config(), Device::Cpu).unwrap();
         let mut state = LossState::new(config.pairs(), 4);
         let off = losses.compute(&out, &frames_t, &frames_tk, None, false, 1.0, &mut state);
         let terms = losses.compute(&out, &frames_t, &frames_tk, None, true, 1.0, &mut state);
         let value = |t: &Tensor| t.double_value(&[]);
-        assert!(value(&terms.projected_recon) > 0.0 && value(&terms.reprojection) > 0.0);
+        assert_eq!(value(&terms.projected_recon) > 0.0, !depth);
+        assert_eq!(value(&terms.reprojection) > 0.0, !depth);
+        assert_eq!(value(&terms.consistency) > 0.0, depth);
         assert_eq!(
             value(&off.total),
             value(&off.recon),
@@ -233,12 +245,10 @@ fn the_triangulation_lifting_reconstructs_from_detections_and_reprojections() {
             + value(&terms.separation)
             + value(&terms.length)
             + value(&terms.projected_recon)
-            + value(&terms.reprojection);
-        assert!(
-            (value(&terms.total) - on).abs() < 1e-4 * on,
-            "{} against {on}",
-            value(&terms.total)
-        );
+            + value(&terms.reprojection)
+            + value(&terms.consistency);
+        let total = value(&terms.total);
+        assert!((total - on).abs() < 1e-4 * on, "{total} against {on}");
         net.backward(&out, &terms.total);
         let variables = vs.variables();
         let head: f64 = variables

@@ -2,7 +2,7 @@
 //! from all cameras and from a subset), and bad input refused with a clear error before any
 //! training step: fewer than 2 cameras, frames of different sizes across views, a cube no
 //! camera sees, a NaN in a camera matrix. The floor under each keypoint's strongest edge. The
-//! silhouette loss. The triangulation baseline end to end.
+//! silhouette loss. The paper's baselines end to end.
 
 mod common;
 
@@ -253,38 +253,45 @@ fn the_silhouette_loss_trains_and_is_logged() {
 }
 
 #[test]
-fn the_triangulation_baseline_trains_logs_its_terms_and_predicts() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = tiny_dataset(dir.path());
-    let run = dir.path().join("run");
-    let mut overrides = tiny_overrides(6, 3);
-    overrides.push("model.lifting=\"triangulation\"".into());
-    let preset = preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
-    let mut trainer = start_run(&data, &run, preset);
-    assert_eq!(
-        trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
-        RunEnd::Finished
-    );
-    let log = metrics::read(&run.join("metrics.jsonl")).unwrap();
-    assert_eq!(log.len(), 6);
-    for m in &log {
-        assert!(m.total.is_finite() && m.recon > 0.0 && m.projected_recon > 0.0);
-        assert!(m.reprojection > 0.0, "detections and reprojections differ");
-        if !m.constraints {
-            assert_eq!(
-                m.total, m.recon,
-                "before the curriculum, the detections' only"
-            );
+fn the_baselines_train_log_their_terms_and_predict() {
+    for (lifting, maps) in [("triangulation", 4), ("depth", 5)] {
+        let dir = tempfile::tempdir().unwrap();
+        let data = tiny_dataset(dir.path());
+        let run = dir.path().join("run");
+        let mut overrides = tiny_overrides(6, 3);
+        overrides.push(format!("model.lifting=\"{lifting}\""));
+        overrides.push(format!("model.heatmap_channels={maps}"));
+        let preset = preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
+        let mut trainer = start_run(&data, &run, preset);
+        assert_eq!(
+            trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap(),
+            RunEnd::Finished
+        );
+        let log = metrics::read(&run.join("metrics.jsonl")).unwrap();
+        assert_eq!(log.len(), 6);
+        for m in &log {
+            assert!(m.total.is_finite() && m.recon > 0.0);
+            if lifting == "depth" {
+                assert!(m.consistency > 0.0 && m.reprojection == 0.0);
+            } else {
+                assert!(m.projected_recon > 0.0 && m.reprojection > 0.0);
+            }
+            if !m.constraints {
+                assert_eq!(
+                    m.total, m.recon,
+                    "before the curriculum, the detections' only"
+                );
+            }
         }
+        assert!(log.iter().any(|m| m.constraints && m.total > m.recon));
+        let predictor = Predictor::load(&run, Device::Cpu).unwrap();
+        let dataset = data::Dataset::open(&data).unwrap();
+        let all = Predictor::views(&dataset, None).unwrap();
+        let predicted = predictor
+            .predict_session(&dataset, 1, &all, 5, None, &mut |_| {})
+            .unwrap();
+        assert_eq!(predicted.positions.len(), 12 * 4);
+        assert!(predicted.positions.iter().flatten().all(|v| v.is_finite()));
+        assert!(predicted.confidence.iter().all(|&c| c > 0.0 && c <= 1.0));
     }
-    assert!(log.iter().any(|m| m.constraints && m.total > m.recon));
-    let predictor = Predictor::load(&run, Device::Cpu).unwrap();
-    let dataset = data::Dataset::open(&data).unwrap();
-    let all = Predictor::views(&dataset, None).unwrap();
-    let predicted = predictor
-        .predict_session(&dataset, 1, &all, 5, None, &mut |_| {})
-        .unwrap();
-    assert_eq!(predicted.positions.len(), 12 * 4);
-    assert!(predicted.positions.iter().flatten().all(|v| v.is_finite()));
-    assert!(predicted.confidence.iter().all(|&c| c > 0.0 && c <= 1.0));
 }

@@ -47,7 +47,7 @@ fn all_travel_forward() -> f64 {
     1.0
 }
 
-/// The triangulation baseline's weights' default (the paper gives none).
+/// The baselines' weights' default (the paper gives none).
 fn unit_weight() -> f64 {
     1.0
 }
@@ -102,6 +102,11 @@ pub struct LossConfig {
     /// (absent: 1).
     #[serde(default = "unit_weight")]
     pub w_reproj: f64,
+    /// Weight of the depth lifting's multi-view consistency (the mean squared distance of each
+    /// view's 3D keypoint from their weighted mean, cube-normalized units), on with the
+    /// constraints (absent: 1).
+    #[serde(default = "unit_weight")]
+    pub w_consistency: f64,
     /// What the silhouette loss measures each keypoint's distance to (absent: `all`).
     #[serde(default)]
     pub silhouette_region: SilhouetteRegion,
@@ -144,6 +149,7 @@ impl LossConfig {
             ("w_forward", self.w_forward),
             ("w_projrecon", self.w_projrecon),
             ("w_reproj", self.w_reproj),
+            ("w_consistency", self.w_consistency),
         ] {
             if !(weight >= 0.0 && weight.is_finite()) {
                 return bad(format!("{name} must be a finite number >= 0, got {weight}"));

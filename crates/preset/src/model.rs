@@ -55,6 +55,24 @@ pub enum Lifting {
     /// and view, and a differentiable DLT across views; the decoder reconstructs from the
     /// detected and from the reprojected points. No V2V is built.
     Triangulation,
+    /// The paper's depth-map baseline (its supplement): J heatmaps and one depth map per view
+    /// (`heatmap_channels = keypoints + 1`); each keypoint's expected image position and depth
+    /// under its heatmap, unprojected in each view, and averaged over the views weighted by
+    /// each heatmap's peak probability; the decoder reconstructs from each view's detections,
+    /// and a consistency loss pulls the views' 3D points together. No V2V is built.
+    Depth,
+}
+
+impl Lifting {
+    /// Heatmap channels the head must give for `keypoints` keypoints (`None`: any number,
+    /// the volume's).
+    pub fn heatmap_channels(self, keypoints: usize) -> Option<usize> {
+        match self {
+            Lifting::Volume => None,
+            Lifting::Triangulation => Some(keypoints),
+            Lifting::Depth => Some(keypoints + 1),
+        }
+    }
 }
 
 /// The volume-to-volume network rho.
@@ -288,12 +306,14 @@ impl ModelConfig {
         if self.heatmap_channels == 0 || self.head_width == 0 || self.keypoints == 0 {
             return bad("head_width, heatmap_channels and keypoints must be > 0".into());
         }
-        if self.lifting == Lifting::Triangulation && self.heatmap_channels != self.keypoints {
-            return bad(format!(
-                "lifting = \"triangulation\" needs one heatmap per keypoint: heatmap_channels is \
-                 {}, keypoints {}",
-                self.heatmap_channels, self.keypoints
-            ));
+        if let Some(needed) = self.lifting.heatmap_channels(self.keypoints) {
+            if self.heatmap_channels != needed {
+                return bad(format!(
+                    "lifting = {:?} needs heatmap_channels = {needed} for {} keypoints (one \
+                     heatmap per keypoint, and the depth lifting one depth map), got {}",
+                    self.lifting, self.keypoints, self.heatmap_channels
+                ));
+            }
         }
         let levels = self.v2v.widths.len();
         if levels == 0 || !self.volume_side.is_multiple_of(1 << (levels - 1)) {

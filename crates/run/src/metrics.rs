@@ -37,6 +37,10 @@ pub struct StepMetrics {
     /// logs written before it existed).
     #[serde(default)]
     pub reprojection: f64,
+    /// Multi-view consistency of the views' 3D keypoints (the depth lifting; 0 otherwise, and
+    /// in logs written before it existed).
+    #[serde(default)]
+    pub consistency: f64,
     /// Joint gradient norm before clipping.
     pub grad_norm: f64,
     /// Seconds of the step spent reading its frames from the frame store (0 in logs written

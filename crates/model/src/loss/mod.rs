@@ -1,8 +1,8 @@
 //! Training losses: perceptual (frozen VGG16) + pixel reconstruction of the SSIM structure
 //! target summed over views, separation and learned-length constraints in cube-normalized
 //! units, the curriculum that switches the constraints on, the triangulation baseline's
-//! reconstruction from reprojected keypoints and reprojection error, and (ours, optional) the
-//! silhouette and forward-motion losses.
+//! reconstruction from reprojected keypoints and reprojection error, the depth-map baseline's
+//! multi-view consistency, and (ours, optional) the silhouette and forward-motion losses.
 
 pub mod forward;
 pub mod silhouette;
@@ -83,7 +83,8 @@ impl LossState {
 pub struct LossTerms {
     /// What is minimized: `recon` plus `w_silhouette silhouette`, plus `w_len length +
     /// w_sep separation + w_forward forward` (and, with the triangulation lifting,
-    /// `w_projrecon projected_recon + w_reproj reprojection`) when the constraints are on.
+    /// `w_projrecon projected_recon + w_reproj reprojection`; with the depth lifting,
+    /// `w_consistency consistency`) when the constraints are on.
     pub total: Tensor,
     /// perceptual + pixel: the reconstruction from the keypoints (with the triangulation
     /// lifting, from each view's detections).
@@ -95,6 +96,9 @@ pub struct LossTerms {
     /// the reprojected keypoint (normalized image units; frames t and t + k averaged; 0
     /// otherwise).
     pub reprojection: Tensor,
+    /// With the depth lifting, the mean squared distance of each view's 3D keypoint from
+    /// their weighted mean (cube-normalized units; frames t and t + k averaged; 0 otherwise).
+    pub consistency: Tensor,
     /// Weighted VGG16 feature MSEs between reconstruction and target, summed over views.
     pub perceptual: Tensor,
     /// Weighted pixel MSE between reconstruction and target, summed over views.
@@ -179,6 +183,8 @@ impl Losses {
         };
         let recon = &perceptual + &pixel;
         let points = Tensor::cat(&[&out.t.normalized, &out.tk.normalized], 0) / cube_zoom;
+        let consistency = (consistency_loss(&out.t) + consistency_loss(&out.tk))
+            * (0.5 / (cube_zoom * cube_zoom));
         let separation = separation_loss(&points, c.sigma_sep);
         let active: Vec<bool> =
             Vec::<f64>::try_from(out.raw_edge_weights.detach().to_kind(Kind::Double))
@@ -211,6 +217,7 @@ impl Losses {
                 + &forward * c.w_forward
                 + &projected_recon * c.w_projrecon
                 + &reprojection * c.w_reproj
+                + &consistency * c.w_consistency
         } else {
             data_terms
         };
@@ -219,6 +226,7 @@ impl Losses {
             recon,
             projected_recon,
             reprojection,
+            consistency,
             perceptual,
             pixel,
             separation,
@@ -324,6 +332,19 @@ pub fn reprojection_error(keypoints: &KeypointOutput) -> Tensor {
         .sqrt();
     let mask = keypoints.drawn.to_kind(kind);
     (distances * &mask).sum(kind) / mask.sum(kind).clamp_min(1.0)
+}
+
+/// Mean over frames, views and keypoints of the squared distance between each view's 3D
+/// keypoint and their weighted mean (cube-normalized units); 0 without per-view keypoints.
+pub fn consistency_loss(keypoints: &KeypointOutput) -> Tensor {
+    let Some(per_view) = &keypoints.per_view else {
+        return Tensor::zeros([], (Kind::Float, keypoints.normalized.device()));
+    };
+    let kind = per_view.kind();
+    (per_view - keypoints.normalized.unsqueeze(1))
+        .square()
+        .sum_dim_intlist(-1, false, kind)
+        .mean(kind)
 }
 
 /// sum_{i != j} exp(-|u_i - u_j|^2 / (2 sigma^2)) for points `[M, J, 3]`, mean over M.

@@ -9,9 +9,9 @@ use preset::model::{Lifting, ModelConfig};
 /// Bytes of the volumetric activations of one pass over `frame_sets` frame sets of `views`
 /// views: the unprojected `[M, V, C, B^3]` volumes, their aggregate, and the V2V's finest
 /// level (`v2v.widths[0]` channels, a few tensors deep), float32. A lower bound of the real peak
-/// (0 for the triangulation lifting, which builds no volume).
+/// (0 for a baseline's lifting, which builds no volume).
 pub fn volume_bytes(config: &ModelConfig, frame_sets: usize, views: usize) -> f64 {
-    if config.lifting == Lifting::Triangulation {
+    if config.lifting != Lifting::Volume {
         return 0.0;
     }
     let voxels = (config.volume_side as f64).powi(3);

@@ -1,6 +1,6 @@
 //! The whole BKinD-3D network: shared encoder and geometry head over views and times, the
-//! volumetric bottleneck (unprojection, view aggregation, V2V, soft-argmax) or the
-//! triangulation baseline's (per-view soft-argmax, DLT), projection, keypoint drawings and the
+//! volumetric bottleneck (unprojection, view aggregation, V2V, soft-argmax) or a baseline's
+//! (per-view soft-argmax, then a DLT or depth maps), projection, keypoint drawings and the
 //! reconstruction decoder.
 
 pub mod decoder;
@@ -18,6 +18,7 @@ use crate::network::head::{GeometryHead, HeadOptions};
 use crate::network::recompute::{EncoderCut, Recompute, VolumetricCut};
 use crate::network::v2v::V2v;
 use crate::volume::cameras::CameraTensors;
+use crate::volume::depth::{depth_maps, unproject_points};
 use crate::volume::edges::{edge_maps, keypoint_pairs, point_maps};
 use crate::volume::project::project_points;
 use crate::volume::softargmax::soft_argmax;
@@ -55,21 +56,25 @@ pub struct KeypointOutput {
     /// valid distortion radius, within `project::DRAW_EXTENT` of the image); the others draw
     /// no edge and get no gradient through that view.
     pub drawn: Tensor,
-    /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached); with the
-    /// triangulation lifting, the mean over views of each 2D heatmap's peak probability.
+    /// `[N, J]` peak voxel probability of each keypoint's 3D heatmap (detached); with a
+    /// baseline's lifting, the mean over views of each 2D heatmap's peak probability.
     pub confidence: Tensor,
     /// `[N, V, J, 2]` each view's own detections (normalized image coordinates), which the
-    /// triangulation lifting triangulates; `None` for the volume.
+    /// baselines lift; `None` for the volume.
     pub detected: Option<Tensor>,
+    /// `[N, V, J, 3]` each view's own 3D keypoints (cube-normalized units), which the depth
+    /// lifting averages; `None` for the others.
+    pub per_view: Option<Tensor>,
 }
 
 /// Everything the losses need from one training step.
 #[derive(Debug)]
 pub struct TrainOutput {
     /// `[N, V, 1, H, W]` predicted spatiotemporal difference S_hat, from the projected
-    /// keypoints.
+    /// keypoints (with the depth lifting, from each view's detections).
     pub reconstruction: Tensor,
-    /// `[N, V, 1, H, W]` the same from each view's detections (triangulation lifting only).
+    /// `[N, V, 1, H, W]` the same from each view's detections, beside the one from the
+    /// projected keypoints (triangulation lifting only).
     pub detected_reconstruction: Option<Tensor>,
     /// Keypoints at t.
     pub t: KeypointOutput,
@@ -115,7 +120,7 @@ pub struct Bkind3d {
     config: ModelConfig,
     encoder: Encoder,
     head: GeometryHead,
-    /// Absent with the triangulation lifting.
+    /// Absent with a baseline's lifting.
     v2v: Option<V2v>,
     decoder: Decoder,
     raw_edges: Tensor,
@@ -310,9 +315,17 @@ impl Bkind3d {
         let (h, w) = (size[3], size[4]);
         let weights = self.edge_weights();
         let projected = self.drawings(&both.keypoints_2d, &both.drawn, &weights, (h, w));
-        let (reconstruction, detected_reconstruction) = match &both.detected {
-            None => (self.decoder.forward_t(&features_t, &projected, true), None),
-            Some(detected) => {
+        let (reconstruction, detected_reconstruction) = match (&both.detected, self.config.lifting)
+        {
+            (Some(detected), Lifting::Depth) => {
+                let drawn = both.drawn.ones_like();
+                let own = self.drawings(detected, &drawn, &weights, (h, w));
+                (self.decoder.forward_t(&features_t, &own, true), None)
+            }
+            (None, _) | (Some(_), Lifting::Volume) => {
+                (self.decoder.forward_t(&features_t, &projected, true), None)
+            }
+            (Some(detected), Lifting::Triangulation) => {
                 // The detections lie in their image: each draws in its view.
                 let drawn = both.drawn.ones_like();
                 let own = self.drawings(detected, &drawn, &weights, (h, w));
@@ -338,13 +351,15 @@ impl Bkind3d {
         let (p_t, p_tk) = split(&both.keypoints_2d);
         let (s_t, s_tk) = split(&both.drawn);
         let (c_t, c_tk) = split(&both.confidence);
-        let (d_t, d_tk) = match &both.detected {
-            Some(d) => {
-                let (a, b) = split(d);
+        let split_some = |t: &Option<Tensor>| match t {
+            Some(t) => {
+                let (a, b) = split(t);
                 (Some(a), Some(b))
             }
             None => (None, None),
         };
+        let (d_t, d_tk) = split_some(&both.detected);
+        let (w_t, w_tk) = split_some(&both.per_view);
         Ok(TrainOutput {
             reconstruction,
             detected_reconstruction,
@@ -355,6 +370,7 @@ impl Bkind3d {
                 drawn: s_t,
                 confidence: c_t,
                 detected: d_t,
+                per_view: w_t,
             },
             tk: KeypointOutput {
                 keypoints: k_tk,
@@ -363,6 +379,7 @@ impl Bkind3d {
                 drawn: s_tk,
                 confidence: c_tk,
                 detected: d_tk,
+                per_view: w_tk,
             },
             raw_edge_weights: self.raw_edge_weights(),
             edge_weights: weights,
@@ -458,9 +475,10 @@ impl Bkind3d {
         };
         let hs = heatmaps.size();
         let heatmaps = heatmaps.view([m, v, hs[1], hs[2], hs[3]]);
-        let (keypoints, volumetric_cut) = match &self.v2v {
-            Some(v2v) => self.volumetric(v2v, heatmaps, cams, train, recompute),
-            None => (triangulated(&heatmaps, cams), None),
+        let (keypoints, volumetric_cut) = match (&self.v2v, self.config.lifting) {
+            (Some(v2v), _) => self.volumetric(v2v, heatmaps, cams, train, recompute),
+            (None, Lifting::Depth) => (depth_lifted(&heatmaps, cams), None),
+            (None, _) => (triangulated(&heatmaps, cams), None),
         };
         Encoded {
             features: deepest,
@@ -512,6 +530,7 @@ impl Bkind3d {
             drawn: projection.drawn,
             confidence: located.peak,
             detected: None,
+            per_view: None,
         };
         (output, volumetric_cut)
     }
@@ -531,5 +550,35 @@ fn triangulated(heatmaps: &Tensor, cams: &CameraTensors) -> KeypointOutput {
         drawn: projection.drawn,
         confidence: detections.peak.mean_dim(1, false, heatmaps.kind()),
         detected: Some(detections.points),
+        per_view: None,
+    }
+}
+
+/// Heatmaps `[M, V, J + 1, h, w]` (J keypoint maps, then a depth map) -> keypoints by the
+/// depth-map baseline: each view's spatial soft-argmax and expected depth under each
+/// keypoint's heatmap, unprojected per view, then averaged over the views weighted by each
+/// heatmap's peak probability; and the projection of the average into every view.
+fn depth_lifted(heatmaps: &Tensor, cams: &CameraTensors) -> KeypointOutput {
+    let kind = heatmaps.kind();
+    let j = heatmaps.size()[2] - 1;
+    let detections = spatial_soft_argmax(&heatmaps.narrow(2, 0, j));
+    let depths = (&detections.probabilities * depth_maps(&heatmaps.narrow(2, j, 1), cams))
+        .sum_dim_intlist(&[3i64, 4][..], false, kind);
+    let per_view = unproject_points(&detections.points, &depths, cams);
+    let weights = &detections.peak / detections.peak.sum_dim_intlist(1, true, kind);
+    let points = (&per_view * weights.unsqueeze(-1)).sum_dim_intlist(1, false, kind);
+    let projection = project_points(&points, cams);
+    let size = per_view.size();
+    let per_view = cams
+        .to_cube_units(&per_view.view([size[0], -1, 3]))
+        .view(size.as_slice());
+    KeypointOutput {
+        normalized: cams.to_cube_units(&points),
+        keypoints: points,
+        keypoints_2d: projection.normalized,
+        drawn: projection.drawn,
+        confidence: detections.peak.mean_dim(1, false, kind),
+        detected: Some(detections.points),
+        per_view: Some(per_view),
     }
 }

@@ -365,6 +365,7 @@ impl Trainer {
             forward: value(&terms.forward),
             projected_recon: value(&terms.projected_recon),
             reprojection: value(&terms.reprojection),
+            consistency: value(&terms.consistency),
             grad_norm,
             data_seconds,
             constraints,

@@ -1,9 +1,10 @@
 //! Differentiable multi-view geometry on tensors: the rig as camera tensors, projection of
 //! world points into every view, unprojection of heatmaps into the voxel cube with view
-//! aggregation, the 3D soft-argmax, the triangulation baseline's 2D soft-argmax and DLT, and the
+//! aggregation, the 3D soft-argmax, the baselines' 2D soft-argmax, DLT and depth maps, and the
 //! drawing of projected keypoints as edge maps.
 
 pub mod cameras;
+pub mod depth;
 pub mod edges;
 pub mod project;
 pub mod softargmax;

@@ -10,7 +10,7 @@
 //! numbers of order one, and a solution that does not depend on where the world's origin is
 //! (the SVD's unit-norm constraint on the homogeneous point does). With half a pixel of
 //! noise the two land 0.1 to 4 mm apart, 3 to 7 mm from the true point, this one the closer
-//! each time (`tests/triangulation.rs`).
+//! each time (`tests/baseline_geometry.rs`).
 
 use crate::volume::cameras::CameraTensors;
 use tch::Tensor;
@@ -29,6 +29,8 @@ pub struct Detections {
     pub points: Tensor,
     /// `[M, V, J]` largest cell probability of each spatial softmax (detached).
     pub peak: Tensor,
+    /// `[M, V, J, h, w]` the spatial softmax of each map.
+    pub probabilities: Tensor,
 }
 
 /// Spatial softmax of heatmaps `[M, V, J, h, w]` over each map's cells and the expected cell
@@ -51,6 +53,7 @@ pub fn spatial_soft_argmax(heatmaps: &Tensor) -> Detections {
     Detections {
         points: Tensor::stack(&[x, y], -1),
         peak: probabilities.detach().flatten(3, 4).amax(-1, false),
+        probabilities,
     }
 }
 

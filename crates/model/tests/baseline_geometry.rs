@@ -1,14 +1,17 @@
-//! The triangulation baseline's tensor geometry against `geometry`: the spatial soft-argmax
-//! lands on the cell centres of `geometry::pixel`, the differentiable DLT finds the points
-//! `geometry::triangulate` finds (exactly for exact detections, within a small share of the
-//! noise's effect for noisy ones, through distorted, non-square cameras resized to the model
-//! input), and its gradient matches central finite differences.
+//! The baselines' tensor geometry against `geometry`, through distorted, non-square cameras
+//! resized to the model input: the spatial soft-argmax lands on the cell centres of
+//! `geometry::pixel`; the differentiable DLT finds the points `geometry::triangulate` finds
+//! (exactly for exact detections, and for noisy ones no further from the truth), and its
+//! gradient matches central finite differences; the depth lifting's unprojection inverts the
+//! projection, and its depth maps start at the cube centre's depth.
 
 use geometry::nalgebra::{Point2, Point3, Vector3};
 use geometry::pixel::{normalized_to_pixel, pixel_to_normalized};
 use geometry::triangulate::triangulate as geometry_triangulate;
 use geometry::{intrinsics, Camera, Distortion, Rig};
 use model::volume::cameras::CameraTensors;
+use model::volume::depth::{depth_maps, unproject_points, DEPTH_RANGE};
+use model::volume::project::project_points;
 use model::volume::triangulate::{spatial_soft_argmax, triangulate, undistort};
 use tch::{Device, Kind, Tensor};
 
@@ -304,4 +307,43 @@ fn the_spatial_soft_argmax_lands_on_cell_centres() {
     // The cell centre is the pixel centre's normalized coordinate: column 6 of 8 at stride 8
     // covers input pixels 48..56, centre 51.5.
     assert!((pixel_to_normalized(51.5, 64) - 0.625).abs() < 1e-12);
+}
+
+#[test]
+fn the_depth_unprojection_inverts_the_projection() {
+    let rig = rig();
+    let cams = cams(&rig);
+    let world: Vec<f64> = points().iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+    let world = Tensor::from_slice(&world).view([1, 3, 3]);
+    let projection = project_points(&world, &cams);
+    let back = unproject_points(&projection.normalized, &projection.depth, &cams);
+    assert_eq!(back.size(), [1, 3, 3, 3]);
+    for v in 0..3 {
+        let error = (back.get(0).get(v) - world.get(0))
+            .abs()
+            .max()
+            .double_value(&[]);
+        assert!(error < 1e-8, "view {v}: {error} mm");
+    }
+}
+
+#[test]
+fn depth_maps_start_at_the_cube_centre_and_stay_in_range() {
+    let rig = rig();
+    let cams = cams(&rig);
+    let raw = Tensor::from_slice(&[0.0, 40.0, -40.0]).view([1, 1, 1, 1, 3]);
+    let raw = raw.expand([1, 3, 1, 1, 3], false);
+    let maps = depth_maps(&raw, &cams);
+    let resized = rig.resized(INPUT, INPUT);
+    for (v, camera) in resized.cameras().iter().enumerate() {
+        let centre = camera.to_camera(&Point3::new(10.0, 0.0, 20.0)).z;
+        let at = |i: i64| maps.double_value(&[0, v as i64, 0, 0, i]);
+        assert!(
+            (at(0) - centre).abs() < 1e-9,
+            "view {v}: {} against {centre}",
+            at(0)
+        );
+        assert!((at(1) - centre * DEPTH_RANGE).abs() < 1e-6 * centre);
+        assert!((at(2) - centre / DEPTH_RANGE).abs() < 1e-6 * centre);
+    }
 }
