@@ -33,6 +33,8 @@ enum Command {
     Train(commands::train::Args),
     /// Predict 3D keypoints for every frame with a trained run.
     Predict(commands::predict::Args),
+    /// Write the predictions of a sharded `predict --shard I/N` from its shards' chunks.
+    Merge(commands::merge::Args),
     /// Score keypoints against ground truth with the paper's regression protocol.
     Evaluate(commands::evaluate::Args),
     /// Label-free quality of a run's predictions: keypoints on the subject, jitter, swaps.
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::Locate(args) => commands::locate::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Predict(args) => commands::predict::run(args),
+        Command::Merge(args) => commands::merge::run(args),
         Command::Evaluate(args) => commands::evaluate::run(args),
         Command::Check(args) => commands::check::run(args),
         Command::Report(args) => commands::report::run(args),

@@ -11,6 +11,7 @@ pub mod evaluate;
 pub mod experiment;
 pub mod label;
 pub mod locate;
+pub mod merge;
 pub mod predict;
 pub mod report;
 pub mod synth;

@@ -3,12 +3,14 @@
 //! session the `--format`s asked for (by default an anipose pose-3d CSV and an `.npz`; also an
 //! NWB file with ndx-pose, a DeepLabCut-3D CSV beside the folder), the discovered
 //! `skeleton.toml` and a `manifest.toml`; the NWB files' subject details and experimenter
-//! from the options, over the dataset's `metadata.toml`.
+//! from the options, over the dataset's `metadata.toml`. With `--shard I/N` (or in a Slurm
+//! array job) it predicts one shard's chunks only, for `bkind3d merge` to assemble.
 
 use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::Result;
 use model::predict::dataset::{predict_run_as, Outputs, BATCH};
+use model::predict::shard::{check_chunk_frames, predict_shard, shards_dir, Shard, CHUNK_FRAMES};
 use model::PredictRun;
 use predictions::{Format, Smoothing, SubjectDetails};
 use run::RunConfig;
@@ -17,6 +19,30 @@ use std::path::PathBuf;
 /// Arguments of `bkind3d predict`.
 #[derive(clap::Args)]
 pub struct Args {
+    #[command(flatten)]
+    options: Options,
+    /// Predict only shard I of N (0 <= I < N) of the work, chunks of at most --chunk-frames
+    /// frames of a session, into OUT.shards, skipping chunks already there; `bkind3d merge` with the
+    /// same options then writes OUT. Default in a Slurm array job: the task's
+    /// SLURM_ARRAY_TASK_ID (from SLURM_ARRAY_TASK_MIN) of SLURM_ARRAY_TASK_COUNT.
+    #[arg(long)]
+    shard: Option<Shard>,
+    /// Frames per chunk of a sharded prediction: a multiple of 16 (the batch); every shard of
+    /// one prediction uses the first shard's.
+    #[arg(long, default_value_t = CHUNK_FRAMES, value_parser = parse_chunk_frames)]
+    chunk_frames: usize,
+}
+
+fn parse_chunk_frames(text: &str) -> Result<usize, String> {
+    let frames: usize = text
+        .parse()
+        .map_err(|_| format!("'{text}' is not a number"))?;
+    check_chunk_frames(frames).map(|()| frames)
+}
+
+/// What `predict` and `merge` share: the run, the data, the cameras and the files to write.
+#[derive(clap::Args)]
+pub struct Options {
     /// Run folder written by `bkind3d train`.
     #[arg(long)]
     run: PathBuf,
@@ -66,7 +92,7 @@ pub struct Args {
     smooth_order: usize,
     /// Where to run the network.
     #[arg(long, value_enum, default_value_t)]
-    device: Device,
+    pub(crate) device: Device,
     #[command(flatten)]
     data_args: DataArgs,
 }
@@ -85,7 +111,7 @@ pub enum SmoothMethod {
     Butterworth,
 }
 
-impl Args {
+impl Options {
     /// The smoothing the options ask for.
     fn smoothing(&self) -> Smoothing {
         match self.smooth {
@@ -96,49 +122,109 @@ impl Args {
             },
         }
     }
+
+    /// The prediction these options ask for and the files to write, after checking the
+    /// subject details and warning when the subject tracks changed since training.
+    pub fn request(&self) -> Result<(PredictRun, Outputs)> {
+        let subject = SubjectDetails {
+            species: self.species.clone(),
+            sex: self.sex.clone(),
+            age: self.age.clone(),
+            description: None,
+        };
+        subject.check("predict --sex / --age")?;
+        let config = RunConfig::read(&self.run)?;
+        if self.data.as_ref().is_none_or(|d| *d == config.data) && self.data_args.tracks.is_none() {
+            let changed = crate::commands::train::tracks_changed(&config);
+            if !changed.is_empty() {
+                eprintln!(
+                    "warning: the subject tracks changed since {} was trained ({}): its cubes \
+                     are placed on the new tracks",
+                    self.run.display(),
+                    changed.join("; ")
+                );
+            }
+        }
+        let mut data_options = self.data_args.apply(&config.data_options);
+        if self.cameras.is_some() {
+            // Cameras chosen here may be ones the run was not trained on.
+            data_options.cameras = None;
+        }
+        let request = PredictRun {
+            run: self.run.clone(),
+            data: self.data.clone(),
+            data_options: Some(data_options),
+            cameras: self.cameras.clone(),
+            out: self.out.clone(),
+            batch_size: BATCH,
+            stop: Some(crate::interrupt::stop_flag()),
+        };
+        let outputs = Outputs {
+            formats: self.format.clone(),
+            subject,
+            experimenter: self.experimenter.clone(),
+            smoothing: self.smoothing(),
+        };
+        Ok((request, outputs))
+    }
+
+    /// The formats asked for, by name, in the order `Format::ALL` lists them.
+    pub fn format_names(&self) -> Vec<&'static str> {
+        Format::ALL
+            .iter()
+            .filter(|f| self.format.contains(f))
+            .map(|f| f.name())
+            .collect()
+    }
+}
+
+/// The shard `--shard` names, else the Slurm array task's.
+fn shard_of(args: &Args) -> Result<Option<Shard>> {
+    if let Some(shard) = args.shard {
+        return Ok(Some(shard));
+    }
+    match Shard::from_slurm(|name| std::env::var(name).ok()) {
+        None => Ok(None),
+        Some(Ok(shard)) => {
+            eprintln!(
+                "a Slurm array task: predicting shard {}/{} (--shard 0/1 predicts all of it as \
+                 one shard)",
+                shard.index, shard.count
+            );
+            Ok(Some(shard))
+        }
+        Some(Err(problem)) => anyhow::bail!("cannot shard by the Slurm array: {problem}"),
+    }
 }
 
 /// Runs `bkind3d predict`.
 pub fn run(args: Args) -> Result<()> {
-    let subject = SubjectDetails {
-        species: args.species.clone(),
-        sex: args.sex.clone(),
-        age: args.age.clone(),
-        description: None,
-    };
-    subject.check("predict --sex / --age")?;
-    let config = RunConfig::read(&args.run)?;
-    if args.data.as_ref().is_none_or(|d| *d == config.data) && args.data_args.tracks.is_none() {
-        let changed = crate::commands::train::tracks_changed(&config);
-        if !changed.is_empty() {
-            eprintln!(
-                "warning: the subject tracks changed since {} was trained ({}): its cubes are \
-                 placed on the new tracks",
-                args.run.display(),
-                changed.join("; ")
-            );
-        }
+    let (request, outputs) = args.options.request()?;
+    if let Some(shard) = shard_of(&args)? {
+        let done = predict_shard(
+            &request,
+            shard,
+            args.chunk_frames,
+            args.options.device.resolve()?,
+            &mut progress::announce_prediction,
+            &mut progress::callback("predicting", "frame sets"),
+        )
+        .map_err(crate::interrupt::prediction_error)?;
+        eprintln!(
+            "shard {}/{}: {} chunk(s) predicted, {} already there, of this shard's {} ({} in \
+             all) in {}; once every shard is done, `bkind3d merge` with the same options writes \
+             the predictions",
+            shard.index,
+            shard.count,
+            done.predicted,
+            done.skipped,
+            done.mine,
+            done.total,
+            done.dir.display()
+        );
+        return Ok(());
     }
-    let mut data_options = args.data_args.apply(&config.data_options);
-    if args.cameras.is_some() {
-        // Cameras chosen here may be ones the run was not trained on.
-        data_options.cameras = None;
-    }
-    let request = PredictRun {
-        run: args.run.clone(),
-        data: args.data.clone(),
-        data_options: Some(data_options),
-        cameras: args.cameras.clone(),
-        out: args.out.clone(),
-        batch_size: BATCH,
-        stop: Some(crate::interrupt::stop_flag()),
-    };
-    let outputs = Outputs {
-        formats: args.format.clone(),
-        subject,
-        experimenter: args.experimenter.clone(),
-        smoothing: args.smoothing(),
-    };
+    let args = &args.options;
     let predicted = predict_run_as(
         &request,
         &outputs,
@@ -147,16 +233,19 @@ pub fn run(args: Args) -> Result<()> {
         &mut progress::callback("predicting", "frame sets"),
     )
     .map_err(crate::interrupt::prediction_error)?;
-    let formats: Vec<&str> = Format::ALL
-        .iter()
-        .filter(|f| args.format.contains(f))
-        .map(|f| f.name())
-        .collect();
     eprintln!(
         "wrote keypoints of {} session(s) to {} ({})",
         predicted.sessions.len(),
         predicted.out.display(),
-        formats.join(", ")
+        args.format_names().join(", ")
     );
+    let leftover = shards_dir(&predicted.out);
+    if leftover.exists() {
+        eprintln!(
+            "note: {} holds the chunks of an earlier sharded prediction; `bkind3d merge` reads \
+             them, this command did not",
+            leftover.display()
+        );
+    }
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! was trained, every session's frames through the network, and the keypoints handed to the
 //! predictions folder's writer (`predictions::PredictionsWriter`) in the formats asked for.
 
-use super::{PredictError, Predictor};
+use super::{PredictError, Predictor, SessionKeypoints};
 use data::Dataset;
 use pose::PoseSequence;
 use predictions::{
@@ -40,6 +40,48 @@ pub fn write_predictions_as(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<SessionPrediction>, PredictError> {
     crate::network::memory::check_fits(&predictor.preset.model, batch_size, views.len())?;
+    let mut network = |session: usize, progress: &mut dyn FnMut(usize)| {
+        predictor.predict_session(dataset, session, views, batch_size, stop, progress)
+    };
+    let folder = Folder {
+        predictor,
+        run,
+        dataset,
+        views,
+        out,
+    };
+    write_folder(&folder, outputs, &mut network, progress)
+}
+
+/// Where a predictions folder's keypoints come from, session by session: `(session index,
+/// progress(frames done))` to the session's keypoints.
+pub(crate) type KeypointSource<'a> =
+    dyn FnMut(usize, &mut dyn FnMut(usize)) -> Result<SessionKeypoints, PredictError> + 'a;
+
+/// What a predictions folder records and where it goes.
+pub(crate) struct Folder<'a> {
+    pub predictor: &'a Predictor,
+    pub run: &'a Path,
+    pub dataset: &'a Dataset,
+    pub views: &'a [usize],
+    pub out: &'a Path,
+}
+
+/// Writes the predictions folder of `folder` with every session's keypoints from `source`
+/// (see [`write_predictions_as`]).
+pub(crate) fn write_folder(
+    folder: &Folder,
+    outputs: &Outputs,
+    source: &mut KeypointSource,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<SessionPrediction>, PredictError> {
+    let Folder {
+        predictor,
+        run,
+        dataset,
+        views,
+        out,
+    } = *folder;
     let skeleton = predictor.skeleton();
     // Only the NWB files record the metadata: without them, metadata.toml is not opened.
     let metadata = match outputs.formats.contains(&Format::Nwb) {
@@ -77,10 +119,7 @@ pub fn write_predictions_as(
     let subjects = subjects_of(dataset);
     let mut done = 0;
     for (index, session) in dataset.sessions.iter().enumerate() {
-        let keypoints =
-            predictor.predict_session(dataset, index, views, batch_size, stop, &mut |n| {
-                progress(done + n, total)
-            })?;
+        let keypoints = source(index, &mut |n| progress(done + n, total))?;
         done += session.frame_count;
         writer.add(SessionInput {
             session: session.name.clone(),
@@ -206,6 +245,55 @@ pub fn predict_run_as(
     announce: &mut Announce<'_>,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Predicted, PredictError> {
+    let opened = open_request(request, device, announce)?;
+    let sessions = write_predictions_as(
+        &opened.predictor,
+        &request.run,
+        &opened.dataset,
+        &opened.views,
+        &opened.out,
+        request.batch_size,
+        outputs,
+        request.stop,
+        progress,
+    )?;
+    Ok(opened.predicted(sessions))
+}
+
+/// A [`PredictRun`]'s weights, dataset and cameras, opened.
+pub(crate) struct Opened {
+    pub predictor: Predictor,
+    pub dataset: Dataset,
+    pub warnings: Vec<String>,
+    /// Rig indices of the cameras used.
+    pub views: Vec<usize>,
+    /// Their names.
+    pub cameras: Vec<String>,
+    /// The predictions folder.
+    pub out: PathBuf,
+}
+
+impl Opened {
+    /// What was predicted, with the sessions written.
+    pub fn predicted(self, sessions: Vec<SessionPrediction>) -> Predicted {
+        Predicted {
+            dataset: self.dataset,
+            predictor: self.predictor,
+            cameras: self.cameras,
+            out: self.out,
+            sessions,
+            warnings: self.warnings,
+        }
+    }
+}
+
+/// Loads the weights of `request`'s run and opens its dataset and cameras, then tells
+/// `announce` (see [`predict_run`]).
+pub(crate) fn open_request(
+    request: &PredictRun,
+    device: tch::Device,
+    announce: &mut Announce<'_>,
+) -> Result<Opened, PredictError> {
     let predictor = Predictor::load(&request.run, device)?;
     let source = RunData {
         path: request.data.as_deref().unwrap_or(&predictor.trained_on),
@@ -227,23 +315,12 @@ pub fn predict_run_as(
         .out
         .clone()
         .unwrap_or_else(|| RunPaths::new(&request.run).predictions);
-    let sessions = write_predictions_as(
-        &predictor,
-        &request.run,
-        &dataset,
-        &views,
-        &out,
-        request.batch_size,
-        outputs,
-        request.stop,
-        progress,
-    )?;
-    Ok(Predicted {
-        dataset,
+    Ok(Opened {
         predictor,
+        dataset,
+        warnings,
+        views,
         cameras,
         out,
-        sessions,
-        warnings,
     })
 }

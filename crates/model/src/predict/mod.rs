@@ -4,6 +4,7 @@
 //! it over every session of a dataset into a predictions folder.
 
 pub mod dataset;
+pub mod shard;
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::frames::{frame_set_tensor, BatchError};
@@ -15,6 +16,7 @@ use data::{Dataset, OpenOptions};
 use preset::model::CubeMode;
 use preset::Preset;
 use run::{RunConfig, RunConfigError, RunPaths};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use tch::{nn, Device, Kind, Tensor};
@@ -66,6 +68,38 @@ pub enum PredictError {
     /// The dataset could not be opened.
     #[error(transparent)]
     Data(#[from] data::DataError),
+    /// A merge found chunks that no shard has predicted yet.
+    #[error(
+        "{}: {missing} of {total} chunks are not predicted yet (the first: session {session}, \
+         frames {start}-{end}); run every shard (`predict --shard I/N`) before `merge`",
+        dir.display()
+    )]
+    ShardsMissing {
+        /// The shards folder.
+        dir: PathBuf,
+        /// Chunks missing.
+        missing: usize,
+        /// Chunks in all.
+        total: usize,
+        /// The first missing chunk's session.
+        session: String,
+        /// Its first frame.
+        start: usize,
+        /// One past its last frame.
+        end: usize,
+    },
+    /// A shard's chunk file that cannot be read, or was predicted with other weights,
+    /// cameras or frames than the merge's.
+    #[error("{}: {problem}", path.display())]
+    ShardFile {
+        /// The chunk file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The shards folder could not be made or written.
+    #[error(transparent)]
+    ShardOutput(#[from] files::OutputError),
 }
 
 /// One learned edge of the skeleton.
@@ -178,6 +212,32 @@ impl Predictor {
         stop: Option<&AtomicBool>,
         progress: &mut dyn FnMut(usize),
     ) -> Result<SessionKeypoints, PredictError> {
+        let count = dataset.sessions[session].frame_count;
+        self.predict_frames(
+            dataset,
+            session,
+            0..count,
+            views,
+            batch_size,
+            stop,
+            progress,
+        )
+    }
+
+    /// [`Predictor::predict_session`] for the frames `frames` of the session only (batches
+    /// start at `frames.start`, so that a range starting at a multiple of `batch_size` sees
+    /// the same batches as the whole session).
+    #[allow(clippy::too_many_arguments)]
+    pub fn predict_frames(
+        &self,
+        dataset: &Dataset,
+        session: usize,
+        frames: Range<usize>,
+        views: &[usize],
+        batch_size: usize,
+        stop: Option<&AtomicBool>,
+        progress: &mut dyn FnMut(usize),
+    ) -> Result<SessionKeypoints, PredictError> {
         let size = self.preset.model.input_size;
         // Each session's own calibration (recording days of one dataset may differ).
         let session_rig = &dataset.sessions[session].rig;
@@ -208,10 +268,11 @@ impl Predictor {
             CubeMode::Subject => Some(TrackedCubes::new(dataset, &[session], scene)?),
             CubeMode::Room => None,
         };
-        let count = dataset.sessions[session].frame_count;
-        let mut positions = Vec::with_capacity(count * self.keypoint_count());
-        let mut confidence = Vec::with_capacity(count * self.keypoint_count());
-        for start in (0..count).step_by(batch_size.max(1)) {
+        let count = frames.end.min(dataset.sessions[session].frame_count);
+        let first = frames.start.min(count);
+        let mut positions = Vec::with_capacity((count - first) * self.keypoint_count());
+        let mut confidence = Vec::with_capacity((count - first) * self.keypoint_count());
+        for start in (first..count).step_by(batch_size.max(1)) {
             if stop.is_some_and(|flag| flag.load(Ordering::SeqCst)) {
                 return Err(PredictError::Interrupted);
             }
@@ -248,7 +309,7 @@ impl Predictor {
             let flat = to_vec(&output.keypoints)?;
             positions.extend(flat.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
             confidence.extend(to_vec(&output.confidence)?);
-            progress(end);
+            progress(end - first);
         }
         Ok(SessionKeypoints {
             positions,

@@ -180,6 +180,19 @@ impl CameraTensors {
         self.k.device()
     }
 
+    /// The distortion coefficients `[k1, k2, p1, p2, k3]`, each `[S, V, 1]` (to broadcast over
+    /// `[N, V, P]` points).
+    pub fn distortion_terms(&self) -> [Tensor; 5] {
+        let (s, v) = (self.sample_count() as i64, self.views() as i64);
+        [0, 1, 2, 3, 4].map(|i| self.distortion.select(2, i).view([s, v, 1]))
+    }
+
+    /// Entry (i, j) of `k_normalized`, `[S, V, 1]` (to broadcast over `[N, V, P]` points).
+    pub fn k_normalized_entry(&self, i: i64, j: i64) -> Tensor {
+        let (s, v) = (self.sample_count() as i64, self.views() as i64);
+        self.k_normalized.select(2, i).select(2, j).view([s, v, 1])
+    }
+
     /// `[S, B^3, 3]` world coordinates of the voxel centres of each sample's `side`^3 cube.
     /// Voxel (ix, iy, iz) is flat index `(ix * B + iy) * B + iz` and sits at dims (2, 3, 4) of
     /// a `[N, C, B, B, B]` volume; its centre is `centre + cube_side * ((i + 0.5) / B - 0.5)`

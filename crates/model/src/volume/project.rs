@@ -51,14 +51,7 @@ pub fn project_points(points: &Tensor, cams: &CameraTensors) -> Projection {
     let z = depth.where_self(&in_front, &depth.ones_like());
     let x = camera.select(-1, 0) / &z;
     let y = camera.select(-1, 1) / &z;
-    let coefficient = |i: i64| cams.distortion.select(2, i).view([s, v, 1]);
-    let (k1, k2, p1, p2, k3) = (
-        coefficient(0),
-        coefficient(1),
-        coefficient(2),
-        coefficient(3),
-        coefficient(4),
-    );
+    let [k1, k2, p1, p2, k3] = cams.distortion_terms();
     let valid = tch::no_grad(|| {
         let r2 = &x * &x + &y * &y;
         let monotonic = ((&k3 * &r2 * 7.0 + &k2 * 5.0) * &r2 + &k1 * 3.0) * &r2 + 1.0;
@@ -73,7 +66,7 @@ pub fn project_points(points: &Tensor, cams: &CameraTensors) -> Projection {
     let xy = &x * &y;
     let xd = &x * &radial + &p1 * &xy * 2.0 + &p2 * (&r2 + &x * &x * 2.0);
     let yd = &y * &radial + &p1 * (&r2 + &y * &y * 2.0) + &p2 * &xy * 2.0;
-    let entry = |i: i64, j: i64| cams.k_normalized.select(2, i).select(2, j).view([s, v, 1]);
+    let entry = |i, j| cams.k_normalized_entry(i, j);
     let u = &xd * entry(0, 0) + &yd * entry(0, 1) + entry(0, 2);
     let w = &yd * entry(1, 1) + entry(1, 2);
     let outside = Tensor::full_like(&u, OUTSIDE);

@@ -60,19 +60,10 @@ pub fn spatial_soft_argmax(heatmaps: &Tensor) -> Detections {
 /// Normalized image coordinates `[M, V, P, 2]` -> ideal normalized camera coordinates (the
 /// inverse of `project::project_points` after the division by depth).
 pub fn undistort(points: &Tensor, cams: &CameraTensors) -> Tensor {
-    let v = cams.views() as i64;
-    let s = cams.sample_count() as i64;
-    let entry = |i: i64, j: i64| cams.k_normalized.select(2, i).select(2, j).view([s, v, 1]);
+    let entry = |i, j| cams.k_normalized_entry(i, j);
     let yd = (points.select(-1, 1) - entry(1, 2)) / entry(1, 1);
     let xd = (points.select(-1, 0) - entry(0, 2) - &yd * entry(0, 1)) / entry(0, 0);
-    let coefficient = |i: i64| cams.distortion.select(2, i).view([s, v, 1]);
-    let (k1, k2, p1, p2, k3) = (
-        coefficient(0),
-        coefficient(1),
-        coefficient(2),
-        coefficient(3),
-        coefficient(4),
-    );
+    let [k1, k2, p1, p2, k3] = cams.distortion_terms();
     let (mut x, mut y) = (xd.shallow_clone(), yd.shallow_clone());
     for _ in 0..UNDISTORT_ITERATIONS {
         let r2 = &x * &x + &y * &y;

@@ -1,0 +1,120 @@
+//! `predict --shard I/N` and `merge`: shards run as concurrent processes, each predicting
+//! its chunks into `OUT.shards`, and the merge writes a predictions folder byte-identical to
+//! one `predict`'s; a merge with chunks missing is refused and names them, a shard that was
+//! already done is skipped, and a shard cutting the work otherwise is refused.
+
+mod common;
+
+use common::{bkind3d, fail, succeed, synth_of, train_args};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Every file under `dir` by its path relative to `dir`, with its bytes.
+fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut found = BTreeMap::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(folder) = pending.pop() {
+        for entry in std::fs::read_dir(&folder).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                pending.push(path);
+            } else {
+                let name = path.strip_prefix(dir).unwrap().display().to_string();
+                found.insert(name, std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    found
+}
+
+fn shard_args<'a>(shard: &'a str, chunk: &'a str) -> Vec<&'a str> {
+    vec![
+        "predict",
+        "--run",
+        "run",
+        "--out",
+        "parts",
+        "--device",
+        "cpu",
+        "--shard",
+        shard,
+        "--chunk-frames",
+        chunk,
+    ]
+}
+
+#[test]
+fn shards_merge_into_the_folder_one_predict_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    succeed(&synth_of("synth", "40", "2", "32x32"), root);
+    let train = train_args(&root.join("synth"), &root.join("run"), 2, &[]);
+    succeed(&train.iter().map(String::as_str).collect::<Vec<_>>(), root);
+    let whole = [
+        "predict", "--run", "run", "--out", "whole", "--device", "cpu",
+    ];
+    succeed(&whole, root);
+
+    let merge = ["merge", "--run", "run", "--out", "parts", "--device", "cpu"];
+    let message = fail(&merge, root);
+    assert!(message.contains("no shard has run"), "{message}");
+    // Two sessions of 40 frames in chunks of 16: 3 chunks each, 6 in all; shard 0 of 3 takes
+    // chunks 0 and 3.
+    let first = succeed(&shard_args("0/3", "16"), root);
+    assert!(!root.join("parts").exists(), "{first}");
+    let message = fail(&merge, root);
+    assert!(
+        message.contains("4 of 6 chunks are not predicted yet") && message.contains("frames 16-32"),
+        "{message}"
+    );
+
+    let children: Vec<_> = ["0/3", "1/3", "2/3"]
+        .iter()
+        .map(|shard| {
+            common::command(
+                &shard_args(shard, "16"),
+                &root.join("frame-store"),
+                Some(root),
+            )
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+        })
+        .collect();
+    for child in children {
+        let output = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(output.status.success(), "{stderr}");
+        assert!(stderr.contains("chunk(s) predicted"), "{stderr}");
+    }
+    let again = bkind3d(&shard_args("0/3", "16"), root);
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        stderr.contains("0 chunk(s) predicted, 2 already there"),
+        "{stderr}"
+    );
+
+    succeed(&merge, root);
+    let (one, merged) = (files_of(&root.join("whole")), files_of(&root.join("parts")));
+    assert_eq!(
+        one.keys().collect::<Vec<_>>(),
+        merged.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &one {
+        assert!(merged[name] == *bytes, "{name} differs");
+    }
+    assert!(one.keys().any(|name| name.ends_with(".npz")));
+
+    let message = fail(&shard_args("1/3", "32"), root);
+    assert!(message.contains("chunks of 16 frames, not 32"), "{message}");
+    let message = fail(&shard_args("3/3", "16"), root);
+    assert!(message.contains("0 <= I < N"), "{message}");
+    let message = fail(&shard_args("0/3", "24"), root);
+    assert!(message.contains("multiple of the batch"), "{message}");
+    let chunks = files_of(&root.join("parts.shards"));
+    let count = chunks
+        .keys()
+        .filter(|name| name.starts_with("chunk-"))
+        .count();
+    assert_eq!(count, 6, "{:?}", chunks.keys().collect::<Vec<_>>());
+}

@@ -1,0 +1,515 @@
+//! Prediction split over the tasks of a cluster array job (`predict --shard I/N`) and put
+//! back together (`merge`).
+//!
+//! The work is cut into chunks of at most [`CHUNK_FRAMES`] frames (or another multiple of the
+//! batch size, which the first shard records in the folder's `plan.json` and the others and
+//! the merge follow) of one session, numbered session by session; shard I of N takes the
+//! chunks whose number is I modulo N. Each chunk's
+//! keypoints go to their own file in the shards folder (`OUT.shards`, beside the predictions
+//! folder OUT), written atomically, and a chunk whose file is already there is skipped, so a
+//! shard that was stopped or failed is simply run again. The merge reads every chunk and
+//! writes the predictions folder as one `predict` would. Chunks start at multiples of the
+//! batch size, so every batch through the network is the one an unsharded run sees, and the
+//! merged folder is byte-identical to it (at the same thread count). The chunk files are
+//! JSON: the keypoints' f64 values are written in their shortest form that reads back
+//! exactly.
+
+use super::dataset::{
+    open_request, write_folder, Announce, Folder, Outputs, PredictRun, Predicted, BATCH,
+};
+use super::{PredictError, Predictor, SessionKeypoints};
+use files::lock::{Contended, OutputLock};
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+/// Frames per chunk by default: a multiple of the batch size (about a minute of 60 fps
+/// video).
+pub const CHUNK_FRAMES: usize = 256 * BATCH;
+
+/// The shards folder's record of how the work was cut.
+const PLAN: &str = "plan.json";
+
+/// How the work of a sharded prediction is cut.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+struct Plan {
+    chunk_frames: usize,
+}
+
+/// The command whose marker the shards folder carries.
+const COMMAND: &str = "predict";
+
+/// Task `index` of `count` (0-based, as Slurm numbers an array `--array=0-(N-1)`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This task, in `0..count`.
+    pub index: usize,
+    /// Tasks in all.
+    pub count: usize,
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    /// `I/N` with 0 <= I < N.
+    fn from_str(text: &str) -> Result<Shard, String> {
+        let bad = || format!("'{text}' is not a shard I/N with 0 <= I < N (for example 0/4)");
+        let (index, count) = text.split_once('/').ok_or_else(bad)?;
+        let index: usize = index.trim().parse().map_err(|_| bad())?;
+        let count: usize = count.trim().parse().map_err(|_| bad())?;
+        (index < count)
+            .then_some(Shard { index, count })
+            .ok_or_else(bad)
+    }
+}
+
+impl Shard {
+    /// The shard of a Slurm array task, from `SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT`
+    /// and `SLURM_ARRAY_TASK_MIN` as `variable` reads them (an array `--array=1-4` is shards
+    /// 0/4 .. 3/4); `None` outside an array job, an error for values that do not make a shard.
+    pub fn from_slurm(variable: impl Fn(&str) -> Option<String>) -> Option<Result<Shard, String>> {
+        let id = variable("SLURM_ARRAY_TASK_ID")?;
+        let number = |name: &str, text: Option<String>| -> Result<usize, String> {
+            let text =
+                text.ok_or_else(|| format!("{name} is not set beside SLURM_ARRAY_TASK_ID"))?;
+            text.trim()
+                .parse()
+                .map_err(|_| format!("{name} is '{text}', not a number"))
+        };
+        let shard = (|| {
+            let id = number("SLURM_ARRAY_TASK_ID", Some(id))?;
+            let count = number("SLURM_ARRAY_TASK_COUNT", variable("SLURM_ARRAY_TASK_COUNT"))?;
+            let min = match variable("SLURM_ARRAY_TASK_MIN") {
+                Some(text) => number("SLURM_ARRAY_TASK_MIN", Some(text))?,
+                None => 0,
+            };
+            let index = id.checked_sub(min).filter(|&i| i < count).ok_or_else(|| {
+                format!(
+                    "SLURM_ARRAY_TASK_ID {id} is not one of {count} tasks from \
+                     SLURM_ARRAY_TASK_MIN {min} (an array with a step is not supported)"
+                )
+            })?;
+            Ok(Shard { index, count })
+        })();
+        Some(shard)
+    }
+}
+
+/// Frames `frames` of session `session`: one chunk of the work.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    /// The session's index in the dataset.
+    pub session: usize,
+    /// The frames.
+    pub frames: Range<usize>,
+}
+
+/// Every chunk of at most `chunk_frames` (> 0) frames of sessions of `frame_counts` frames,
+/// in order.
+pub fn chunks(frame_counts: &[usize], chunk_frames: usize) -> Vec<Chunk> {
+    frame_counts
+        .iter()
+        .enumerate()
+        .flat_map(|(session, &count)| {
+            (0..count).step_by(chunk_frames).map(move |start| Chunk {
+                session,
+                frames: start..(start + chunk_frames).min(count),
+            })
+        })
+        .collect()
+}
+
+/// Checks `chunk_frames` is a positive multiple of the batch size.
+pub fn check_chunk_frames(chunk_frames: usize) -> Result<(), String> {
+    if chunk_frames == 0 || !chunk_frames.is_multiple_of(BATCH) {
+        return Err(format!(
+            "chunks of {chunk_frames} frames: a chunk must be a positive multiple of the batch \
+             size, {BATCH} frames, so that every batch is the one an unsharded run sees"
+        ));
+    }
+    Ok(())
+}
+
+/// The plan recorded in the shards folder `dir` (`None` before the first shard).
+fn read_plan(dir: &Path) -> Result<Option<Plan>, PredictError> {
+    let path = dir.join(PLAN);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| PredictError::ShardFile {
+                path,
+                problem: format!("not a shard plan ({e})"),
+            }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(PredictError::ShardFile {
+            path,
+            problem: e.to_string(),
+        }),
+    }
+}
+
+/// The shards folder of the predictions folder `out`: `OUT.shards` beside it.
+pub fn shards_dir(out: &Path) -> PathBuf {
+    let mut name = out.file_name().unwrap_or_default().to_os_string();
+    name.push(".shards");
+    files::parent_of(out).join(name)
+}
+
+/// One chunk's file: what it was predicted with, and its keypoints.
+#[derive(Debug, Serialize, Deserialize)]
+struct ChunkFile {
+    session: String,
+    start: usize,
+    end: usize,
+    weights: PathBuf,
+    step: u64,
+    cameras: Vec<String>,
+    keypoints: usize,
+    positions: Vec<[f64; 3]>,
+    confidence: Vec<f64>,
+}
+
+/// What a shard did.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShardDone {
+    /// The shards folder.
+    pub dir: PathBuf,
+    /// Chunks this shard predicted now.
+    pub predicted: usize,
+    /// Chunks of this shard already there (from an earlier try).
+    pub skipped: usize,
+    /// This shard's chunks, and all of them.
+    pub mine: usize,
+    /// Chunks in all.
+    pub total: usize,
+}
+
+/// The file of chunk number `number` of `chunk` in `dir`.
+fn chunk_path(dir: &Path, number: usize, chunk: &Chunk) -> PathBuf {
+    dir.join(format!(
+        "chunk-{number:06}-session-{:04}-frames-{}-{}.json",
+        chunk.session, chunk.frames.start, chunk.frames.end
+    ))
+}
+
+/// Reads a chunk file and checks it holds `chunk` predicted as `expected` says (`None` when
+/// there is no file).
+fn read_chunk(
+    path: &Path,
+    chunk: &Chunk,
+    expected: &Expected,
+) -> Result<Option<SessionKeypoints>, PredictError> {
+    let problem = |problem: String| PredictError::ShardFile {
+        path: path.to_path_buf(),
+        problem,
+    };
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(problem(e.to_string())),
+    };
+    let file: ChunkFile = serde_json::from_str(&text)
+        .map_err(|e| problem(format!("not a chunk of predicted keypoints ({e})")))?;
+    let frames = chunk.frames.len();
+    let mismatch = if file.session != expected.sessions[chunk.session] {
+        Some(format!("session '{}'", file.session))
+    } else if (file.start, file.end) != (chunk.frames.start, chunk.frames.end) {
+        Some(format!("frames {}-{}", file.start, file.end))
+    } else if (&file.weights, file.step) != (&expected.weights, expected.step) {
+        Some(format!(
+            "the weights {} at step {}",
+            file.weights.display(),
+            file.step
+        ))
+    } else if file.cameras != expected.cameras {
+        Some(format!("cameras {}", file.cameras.join(", ")))
+    } else if file.keypoints != expected.keypoints
+        || file.positions.len() != frames * file.keypoints
+        || file.confidence.len() != file.positions.len()
+    {
+        Some(format!("{} keypoints", file.keypoints))
+    } else {
+        None
+    };
+    if let Some(found) = mismatch {
+        return Err(problem(format!(
+            "predicted with {found}, not as this prediction asks; remove the shards folder and \
+             predict the shards again"
+        )));
+    }
+    Ok(Some(SessionKeypoints {
+        positions: file.positions,
+        confidence: file.confidence,
+    }))
+}
+
+/// What every chunk file of a prediction must say.
+struct Expected {
+    sessions: Vec<String>,
+    weights: PathBuf,
+    step: u64,
+    cameras: Vec<String>,
+    keypoints: usize,
+}
+
+impl Expected {
+    fn of(predictor: &Predictor, dataset: &data::Dataset, cameras: &[String]) -> Expected {
+        Expected {
+            sessions: dataset.sessions.iter().map(|s| s.name.clone()).collect(),
+            weights: predictor.weights.clone(),
+            step: predictor.step,
+            cameras: cameras.to_vec(),
+            keypoints: predictor.keypoint_count(),
+        }
+    }
+}
+
+/// Predicts shard `shard`'s chunks of `chunk_frames` frames of `request` into the shards
+/// folder beside its predictions folder, skipping chunks already there (refused when an
+/// earlier shard cut the work into chunks of another size); `progress(done, total)` counts this
+/// shard's frame sets. A set stop flag ends it before the next batch with
+/// [`PredictError::Interrupted`], the chunks written so far kept.
+pub fn predict_shard(
+    request: &PredictRun,
+    shard: Shard,
+    chunk_frames: usize,
+    device: tch::Device,
+    announce: &mut Announce<'_>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<ShardDone, PredictError> {
+    check_chunk_frames(chunk_frames).map_err(|problem| PredictError::ShardFile {
+        path: PathBuf::from("--chunk-frames"),
+        problem,
+    })?;
+    let opened = open_request(request, device, announce)?;
+    let (predictor, dataset) = (&opened.predictor, &opened.dataset);
+    crate::network::memory::check_fits(
+        &predictor.preset.model,
+        request.batch_size,
+        opened.views.len(),
+    )?;
+    let dir = shards_dir(&opened.out);
+    {
+        // Concurrent shards: one at a time makes and marks the folder.
+        let _lock = OutputLock::acquire(&dir, COMMAND, Contended::Wait(&mut |_| {}))
+            .map_err(files::OutputError::from)?;
+        files::output::claim_folder(&dir, COMMAND)?;
+        let plan = Plan { chunk_frames };
+        match read_plan(&dir)? {
+            Some(found) if found != plan => {
+                return Err(PredictError::ShardFile {
+                    path: dir.join(PLAN),
+                    problem: format!(
+                        "the shards so far cut the work into chunks of {} frames, not {}; \
+                         predict with --chunk-frames {} or remove the folder",
+                        found.chunk_frames, chunk_frames, found.chunk_frames
+                    ),
+                })
+            }
+            Some(_) => {}
+            None => {
+                let text = serde_json::to_vec(&plan).expect("a plan serializes");
+                files::write_atomic(&dir.join(PLAN), &text).map_err(files::OutputError::from)?;
+            }
+        }
+    }
+    let expected = Expected::of(predictor, dataset, &opened.cameras);
+    let counts: Vec<usize> = dataset.sessions.iter().map(|s| s.frame_count).collect();
+    let all = chunks(&counts, chunk_frames);
+    let mine: Vec<(usize, &Chunk)> = all
+        .iter()
+        .enumerate()
+        .filter(|(number, _)| number % shard.count == shard.index)
+        .collect();
+    let total: usize = mine.iter().map(|(_, c)| c.frames.len()).sum();
+    let (mut done, mut predicted, mut skipped) = (0, 0, 0);
+    for (number, chunk) in &mine {
+        let path = chunk_path(&dir, *number, chunk);
+        if read_chunk(&path, chunk, &expected)?.is_some() {
+            skipped += 1;
+            done += chunk.frames.len();
+            progress(done, total);
+            continue;
+        }
+        let keypoints = predictor.predict_frames(
+            dataset,
+            chunk.session,
+            chunk.frames.clone(),
+            &opened.views,
+            request.batch_size,
+            request.stop,
+            &mut |n| progress(done + n, total),
+        )?;
+        let file = ChunkFile {
+            session: expected.sessions[chunk.session].clone(),
+            start: chunk.frames.start,
+            end: chunk.frames.end,
+            weights: expected.weights.clone(),
+            step: expected.step,
+            cameras: expected.cameras.clone(),
+            keypoints: expected.keypoints,
+            positions: keypoints.positions,
+            confidence: keypoints.confidence,
+        };
+        let text = serde_json::to_vec(&file).map_err(|e| PredictError::ShardFile {
+            path: path.clone(),
+            problem: e.to_string(),
+        })?;
+        files::write_atomic(&path, &text).map_err(files::OutputError::from)?;
+        predicted += 1;
+        done += chunk.frames.len();
+    }
+    Ok(ShardDone {
+        dir,
+        predicted,
+        skipped,
+        mine: mine.len(),
+        total: all.len(),
+    })
+}
+
+/// Writes `request`'s predictions folder from the chunks its shards predicted, as one
+/// `predict` run would have written it (the network is loaded for its skeleton, not run);
+/// refused, naming the first, while any chunk is missing.
+pub fn merge_shards(
+    request: &PredictRun,
+    outputs: &Outputs,
+    device: tch::Device,
+    announce: &mut Announce<'_>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Predicted, PredictError> {
+    let opened = open_request(request, device, announce)?;
+    let dir = shards_dir(&opened.out);
+    let expected = Expected::of(&opened.predictor, &opened.dataset, &opened.cameras);
+    let counts: Vec<usize> = opened
+        .dataset
+        .sessions
+        .iter()
+        .map(|s| s.frame_count)
+        .collect();
+    let Some(plan) = read_plan(&dir)? else {
+        return Err(PredictError::ShardFile {
+            path: dir,
+            problem: "no shard has run (`predict --shard I/N` writes this folder)".into(),
+        });
+    };
+    let all = chunks(&counts, plan.chunk_frames);
+    let missing: Vec<&Chunk> = all
+        .iter()
+        .enumerate()
+        .filter(|(number, chunk)| !chunk_path(&dir, *number, chunk).is_file())
+        .map(|(_, chunk)| chunk)
+        .collect();
+    if let Some(first) = missing.first() {
+        return Err(PredictError::ShardsMissing {
+            dir,
+            missing: missing.len(),
+            total: all.len(),
+            session: expected.sessions[first.session].clone(),
+            start: first.frames.start,
+            end: first.frames.end,
+        });
+    }
+    let mut from_chunks = |session: usize, progress: &mut dyn FnMut(usize)| {
+        let mut keypoints = SessionKeypoints {
+            positions: Vec::new(),
+            confidence: Vec::new(),
+        };
+        for (number, chunk) in all.iter().enumerate().filter(|(_, c)| c.session == session) {
+            let path = chunk_path(&dir, number, chunk);
+            let read =
+                read_chunk(&path, chunk, &expected)?.ok_or_else(|| PredictError::ShardFile {
+                    path: path.clone(),
+                    problem: "removed while merging".into(),
+                })?;
+            keypoints.positions.extend(read.positions);
+            keypoints.confidence.extend(read.confidence);
+            progress(chunk.frames.end);
+        }
+        Ok(keypoints)
+    };
+    let folder = Folder {
+        predictor: &opened.predictor,
+        run: &request.run,
+        dataset: &opened.dataset,
+        views: &opened.views,
+        out: &opened.out,
+    };
+    let sessions = write_folder(&folder, outputs, &mut from_chunks, progress)?;
+    Ok(opened.predicted(sessions))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_as_i_of_n() {
+        assert_eq!("2/4".parse(), Ok(Shard { index: 2, count: 4 }));
+        for bad in ["4/4", "1", "a/2", "0/0", "-1/3"] {
+            assert!(bad.parse::<Shard>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn slurm_arrays_number_shards_from_their_first_task() {
+        let env = |vars: &'static [(&'static str, &'static str)]| {
+            move |name: &str| {
+                vars.iter()
+                    .find(|(k, _)| *k == name)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        assert_eq!(Shard::from_slurm(env(&[])), None);
+        let zero_based: &[(&str, &str)] = &[
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ];
+        assert_eq!(
+            Shard::from_slurm(env(zero_based)),
+            Some(Ok(Shard { index: 3, count: 4 }))
+        );
+        let one_based: &[(&str, &str)] = &[
+            ("SLURM_ARRAY_TASK_ID", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+        ];
+        assert_eq!(
+            Shard::from_slurm(env(one_based)),
+            Some(Ok(Shard { index: 0, count: 4 }))
+        );
+        let stepped: &[(&str, &str)] = &[
+            ("SLURM_ARRAY_TASK_ID", "8"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+        ];
+        assert!(Shard::from_slurm(env(stepped)).unwrap().is_err());
+        let no_count: &[(&str, &str)] = &[("SLURM_ARRAY_TASK_ID", "0")];
+        assert!(Shard::from_slurm(env(no_count)).unwrap().is_err());
+    }
+
+    #[test]
+    fn chunks_cover_every_frame_once_from_batch_multiples() {
+        let counts = [CHUNK_FRAMES * 2 + 5, 3, 0, CHUNK_FRAMES];
+        let all = chunks(&counts, CHUNK_FRAMES);
+        assert_eq!(all.len(), 3 + 1 + 1);
+        for (session, &count) in counts.iter().enumerate() {
+            let mut next = 0;
+            for chunk in all.iter().filter(|c| c.session == session) {
+                assert_eq!(chunk.frames.start, next);
+                assert_eq!(chunk.frames.start % BATCH, 0);
+                assert!(chunk.frames.len() <= CHUNK_FRAMES && !chunk.frames.is_empty());
+                next = chunk.frames.end;
+            }
+            assert_eq!(next, count);
+        }
+        assert_eq!(chunks(&[40], 16).len(), 3);
+        assert!(check_chunk_frames(16).is_ok());
+        assert!(check_chunk_frames(0).is_err() && check_chunk_frames(24).is_err());
+        assert_eq!(
+            shards_dir(Path::new("run/predictions")),
+            Path::new("run/predictions.shards")
+        );
+    }
+}
