@@ -8,8 +8,14 @@
 //! A missing value (NaN) stays missing: each run of finite values between missing ones is
 //! filtered on its own, and a run too short for the filter's padding (at most
 //! [`Smoothing::shortest_run`] frames) is left as it is.
+//!
+//! [`Smoothing::Kalman`] is the other choice ([`kalman`]): a constant-velocity Kalman filter
+//! and Rauch-Tung-Striebel smoother with the same -6 dB cut-off, which fills gaps of up to
+//! [`kalman::MAX_FILLED_GAP`] missing frames inside a track.
 
 #![warn(missing_docs)]
+
+pub mod kalman;
 
 use sci_rs::signal::filter::design::{
     butter_dyn, DigitalFilter, FilterBandType, FilterOutputType, Sos,
@@ -37,6 +43,12 @@ pub enum Smoothing {
         /// The order of each pass.
         order: usize,
     },
+    /// A constant-velocity Kalman smoother (forward filter, Rauch-Tung-Striebel backward
+    /// pass) whose gain is 0.5 at `cutoff_hz`; fills short gaps.
+    Kalman {
+        /// The frequency where the gain is 0.5 (-6 dB), Hz.
+        cutoff_hz: f64,
+    },
 }
 
 /// Why a smoothing cannot be applied.
@@ -44,7 +56,7 @@ pub enum Smoothing {
 pub enum SmoothError {
     /// The cut-off is not between 0 and the Nyquist frequency of the recording.
     #[error(
-        "a Butterworth cut-off of {cutoff_hz} Hz needs to lie between 0 and half the frame \
+        "a smoothing cut-off of {cutoff_hz} Hz needs to lie between 0 and half the frame \
          rate ({fps} fps: below {} Hz)",
         fps / 2.0
     )]
@@ -85,6 +97,12 @@ impl Smoothing {
     pub fn check(&self, fps: f64) -> Result<(), SmoothError> {
         match *self {
             Smoothing::None => Ok(()),
+            Smoothing::Kalman { cutoff_hz } => {
+                if !(cutoff_hz > 0.0 && cutoff_hz < fps / 2.0) {
+                    return Err(SmoothError::Cutoff { cutoff_hz, fps });
+                }
+                Ok(())
+            }
             Smoothing::Butterworth { cutoff_hz, order } => {
                 if !matches!(order, 2 | 4 | 6 | 8) {
                     return Err(SmoothError::Order(order));
@@ -97,11 +115,13 @@ impl Smoothing {
         }
     }
 
-    /// The longest run of frames left unfiltered (the filter's padding, SciPy's default
-    /// `padlen` of three times its taps); 0 without smoothing.
+    /// The longest run of frames left unfiltered (the Butterworth filter's padding, SciPy's
+    /// default `padlen` of three times its taps; a lone frame for the Kalman smoother); 0
+    /// without smoothing.
     pub fn shortest_run(&self) -> usize {
         match *self {
             Smoothing::None => 0,
+            Smoothing::Kalman { .. } => 1,
             Smoothing::Butterworth { order, .. } => 3 * (order + 1),
         }
     }
@@ -121,10 +141,11 @@ impl Smoothing {
                 joints,
             });
         }
-        let Smoothing::Butterworth { cutoff_hz, order } = *self else {
-            return Ok(());
+        let sections = match *self {
+            Smoothing::None => return Ok(()),
+            Smoothing::Butterworth { cutoff_hz, order } => sections(order, cutoff_hz, fps),
+            Smoothing::Kalman { .. } => Vec::new(),
         };
-        let sections = sections(order, cutoff_hz, fps);
         let frames = positions.len() / joints;
         let mut series = vec![0.0; frames];
         for coordinate in 0..joints * 3 {
@@ -132,7 +153,12 @@ impl Smoothing {
             for (t, value) in series.iter_mut().enumerate() {
                 *value = positions[t * joints + joint][axis];
             }
-            self.filter_runs(&mut series, &sections);
+            match *self {
+                Smoothing::Kalman { cutoff_hz } => {
+                    kalman::smooth_series(&mut series, fps, cutoff_hz)
+                }
+                _ => self.filter_runs(&mut series, &sections),
+            }
             for (t, &value) in series.iter().enumerate() {
                 positions[t * joints + joint][axis] = value;
             }
@@ -232,6 +258,9 @@ mod tests {
             })
         );
         assert!(at(14.9, 8).check(30.0).is_ok());
+        let kalman = |cutoff_hz: f64| Smoothing::Kalman { cutoff_hz };
+        assert!(kalman(14.9).check(30.0).is_ok());
+        assert!(kalman(15.0).check(30.0).is_err() && kalman(0.0).check(30.0).is_err());
         let message = at(15.0, 4).check(30.0).unwrap_err().to_string();
         assert!(message.contains("below 15 Hz"), "{message}");
     }

@@ -79,12 +79,14 @@ pub struct Options {
     #[arg(long)]
     experimenter: Vec<String>,
     /// Smoothing of each keypoint's track over time: none (frame by frame, as the network
-    /// predicts) or butterworth (a zero-phase low-pass, Pose2Sim's filter: order
-    /// --smooth-order at --smooth-cutoff Hz). A run of frames no longer than the filter's
-    /// padding (15 frames at order 4) is left as predicted.
+    /// predicts), butterworth (a zero-phase low-pass, Pose2Sim's filter: order
+    /// --smooth-order at --smooth-cutoff Hz; a run of frames no longer than the filter's
+    /// padding, 15 frames at order 4, is left as predicted) or kalman (a constant-velocity
+    /// Kalman and Rauch-Tung-Striebel smoother with its gain 0.5 at --smooth-cutoff Hz, as
+    /// the Butterworth pair's; it fills gaps of up to 10 missing frames).
     #[arg(long, value_enum, default_value_t)]
     smooth: SmoothMethod,
-    /// Cut-off frequency of --smooth butterworth, Hz (below half the frame rate).
+    /// Cut-off frequency of --smooth butterworth or kalman, Hz (below half the frame rate).
     #[arg(long, default_value_t = predictions::smooth::DEFAULT_CUTOFF_HZ)]
     smooth_cutoff: f64,
     /// Order of each pass of --smooth butterworth: 2, 4, 6 or 8.
@@ -109,6 +111,8 @@ pub enum SmoothMethod {
     None,
     /// A zero-phase Butterworth low-pass.
     Butterworth,
+    /// A constant-velocity Kalman (RTS) smoother.
+    Kalman,
 }
 
 impl Options {
@@ -119,6 +123,9 @@ impl Options {
             SmoothMethod::Butterworth => Smoothing::Butterworth {
                 cutoff_hz: self.smooth_cutoff,
                 order: self.smooth_order,
+            },
+            SmoothMethod::Kalman => Smoothing::Kalman {
+                cutoff_hz: self.smooth_cutoff,
             },
         }
     }
