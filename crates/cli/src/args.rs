@@ -249,6 +249,26 @@ pub fn parse_seed(text: &str) -> Result<u64, String> {
         .map_err(|_| format!("`{text}` is not a seed (a whole number from 0 to 2^64 - 1)"))
 }
 
+/// The shard `--shard` names, else the Slurm array task's (said on standard error, with how
+/// `command` does all of its work in one task instead), else none.
+pub fn shard_or_slurm(shard: Option<run::Shard>, command: &str) -> Result<Option<run::Shard>> {
+    if shard.is_some() {
+        return Ok(shard);
+    }
+    match run::Shard::from_slurm(|name| std::env::var(name).ok()) {
+        None => Ok(None),
+        Some(Ok(shard)) => {
+            eprintln!(
+                "a Slurm array task: {command} does shard {}/{} of the work (--shard 0/1 does \
+                 all of it)",
+                shard.index, shard.count
+            );
+            Ok(Some(shard))
+        }
+        Some(Err(problem)) => bail!("cannot shard by the Slurm array: {problem}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,7 +2,8 @@
 //! one), keypoints written by hand at known 3D points (the true joints of a few frames), the
 //! videos decoded back: the keypoint's colour at the pixel its camera projects it to, faded
 //! where its confidence is low, the frame untouched where it is missing; the 3D video; and
-//! each bad input refused with an error naming it, before anything is written.
+//! each bad input refused with an error naming it, before anything is written; two shards
+//! labelling the sessions between them side by side.
 
 use data::video::{decode_range, probe};
 use data::Dataset;
@@ -13,7 +14,9 @@ use image::RgbImage;
 use pose::{KeypointArchive, PoseSequence};
 use report::label::marks::keypoint_colour;
 use report::label::turn::BACKGROUND;
-use report::label::{disk_need, write_labelled_videos, LabelError, LabelOptions, LabelStyle};
+use report::label::{
+    disk_need, write_labelled_videos, LabelError, LabelOptions, LabelStyle, LabelledVideo,
+};
 use std::path::{Path, PathBuf};
 use synth::SynthConfig;
 
@@ -113,6 +116,7 @@ fn options(fixture: &Fixture) -> LabelOptions {
         cameras: None,
         skeleton_3d: true,
         style: LabelStyle::default(),
+        shard: None,
     }
 }
 
@@ -390,4 +394,44 @@ fn predictions_from_the_pose_csv_and_skeleton_label_too() {
     assert_eq!(videos.len(), 1);
     assert_eq!(videos[0].camera.as_deref(), Some("cam_2"));
     assert_eq!(decode(&videos[0].path).len(), FRAMES);
+}
+
+#[test]
+fn shards_label_the_sessions_between_them_side_by_side() {
+    let fixture = fixture();
+    let (archive, confidence) = by_hand(&fixture.dataset, 1, 0);
+    let second = &fixture.dataset.sessions[1].name;
+    pose::npz::write_scored_keypoint_archive(
+        &fixture.predictions.join(format!("{second}.npz")),
+        &archive,
+        &confidence,
+    )
+    .unwrap();
+    let shard = |index| LabelOptions {
+        sessions: None,
+        skeleton_3d: false,
+        shard: Some(run::Shard { index, count: 2 }),
+        ..options(&fixture)
+    };
+    let (first, other) = std::thread::scope(|scope| {
+        let label = |index| {
+            let options = shard(index);
+            let dataset = &fixture.dataset;
+            scope.spawn(move || write_labelled_videos(dataset, &options, None, &mut |_, _| {}))
+        };
+        let (a, b) = (label(0), label(1));
+        (a.join().unwrap().unwrap(), b.join().unwrap().unwrap())
+    });
+    let sessions = |videos: &[LabelledVideo]| {
+        let mut names: Vec<String> = videos.iter().map(|v| v.session.clone()).collect();
+        names.dedup();
+        names
+    };
+    assert_eq!(
+        sessions(&first),
+        vec![fixture.dataset.sessions[0].name.clone()]
+    );
+    assert_eq!(sessions(&other), vec![second.clone()]);
+    assert_eq!(first.len() + other.len(), 4, "two cameras of two sessions");
+    assert_eq!(mp4s(&fixture.out).len(), 4);
 }

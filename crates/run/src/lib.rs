@@ -30,6 +30,7 @@ pub mod dataset;
 pub mod folder;
 pub mod metrics;
 pub mod paths;
+pub mod shard;
 pub mod tracks;
 
 pub use config::{RunConfig, RunConfigError};
@@ -37,3 +38,4 @@ pub use dataset::{keep_run_scene, RunData};
 pub use folder::{check_new_run, NewRun, RunFolderError};
 pub use metrics::{MetricsLog, StepMetrics};
 pub use paths::RunPaths;
+pub use shard::Shard;

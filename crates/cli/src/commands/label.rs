@@ -1,7 +1,8 @@
 //! `bkind3d label`: labelled videos of a run's predictions (`report::label_run`), as
 //! anipose's `label-2d` / `label-3d` make them: per session and camera an mp4 of the recording
 //! with the keypoints and skeleton drawn, and with `--skeleton-3d` one mp4 of the 3D skeleton
-//! turning, into RUN/videos-labeled/<session>/.
+//! turning, into RUN/videos-labeled/<session>/. With `--shard I/N` (or in a Slurm array job)
+//! it labels one shard's sessions, beside the other shards in the same folder.
 
 use crate::args::PredictionsArgs;
 use crate::interrupt::{self, Interrupted};
@@ -40,6 +41,11 @@ pub struct Args {
     #[arg(long, default_value_t = LabelStyle::default().min_width, value_name = "PX",
           value_parser = clap::value_parser!(u32).range(0..=i64::from(report::label::MAX_VIDEO_SIDE)))]
     min_width: u32,
+    /// Label only shard I of N (0 <= I < N) of the sessions, the I-th of every N, into the
+    /// same folder as the other shards; no merge is needed. Default in a Slurm array job: the
+    /// task's SLURM_ARRAY_TASK_ID (from SLURM_ARRAY_TASK_MIN) of SLURM_ARRAY_TASK_COUNT.
+    #[arg(long)]
+    shard: Option<run::Shard>,
 }
 
 /// A confidence: a number in (0, 1].
@@ -67,6 +73,7 @@ pub fn run(args: Args) -> Result<()> {
             min_width: args.min_width,
             ..LabelStyle::default()
         },
+        shard: crate::args::shard_or_slurm(args.shard, "label")?,
     };
     let started = std::time::Instant::now();
     let summary = match label_run(

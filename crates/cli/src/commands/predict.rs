@@ -10,10 +10,11 @@ use crate::args::{DataArgs, Device};
 use crate::progress;
 use anyhow::Result;
 use model::predict::dataset::{predict_run_as, Outputs, BATCH};
-use model::predict::shard::{check_chunk_frames, predict_shard, shards_dir, Shard, CHUNK_FRAMES};
+use model::predict::shard::{check_chunk_frames, predict_shard, shards_dir, CHUNK_FRAMES};
 use model::PredictRun;
 use predictions::{Format, Smoothing, SubjectDetails};
 use run::RunConfig;
+use run::Shard;
 use std::path::PathBuf;
 
 /// Arguments of `bkind3d predict`.
@@ -185,29 +186,10 @@ impl Options {
     }
 }
 
-/// The shard `--shard` names, else the Slurm array task's.
-fn shard_of(args: &Args) -> Result<Option<Shard>> {
-    if let Some(shard) = args.shard {
-        return Ok(Some(shard));
-    }
-    match Shard::from_slurm(|name| std::env::var(name).ok()) {
-        None => Ok(None),
-        Some(Ok(shard)) => {
-            eprintln!(
-                "a Slurm array task: predicting shard {}/{} (--shard 0/1 predicts all of it as \
-                 one shard)",
-                shard.index, shard.count
-            );
-            Ok(Some(shard))
-        }
-        Some(Err(problem)) => anyhow::bail!("cannot shard by the Slurm array: {problem}"),
-    }
-}
-
 /// Runs `bkind3d predict`.
 pub fn run(args: Args) -> Result<()> {
     let (request, outputs) = args.options.request()?;
-    if let Some(shard) = shard_of(&args)? {
+    if let Some(shard) = crate::args::shard_or_slurm(args.shard, "predict")? {
         let done = predict_shard(
             &request,
             shard,

@@ -93,6 +93,9 @@ pub struct LabelOptions {
     pub skeleton_3d: bool,
     /// How the labels look.
     pub style: LabelStyle,
+    /// Label only this shard's sessions (the I-th of every N, in the order they are asked
+    /// for), as one task of an array job; the others label the rest into the same folder.
+    pub shard: Option<run::Shard>,
 }
 
 /// One video written.

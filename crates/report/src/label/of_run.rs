@@ -30,6 +30,8 @@ pub struct LabelRun {
     pub skeleton_3d: bool,
     /// How the labels look.
     pub style: LabelStyle,
+    /// Only this shard's sessions (see [`super::LabelOptions::shard`]).
+    pub shard: Option<run::Shard>,
 }
 
 /// What [`label_run`] wrote.
@@ -77,6 +79,7 @@ pub fn label_run(
         cameras: request.cameras.clone(),
         skeleton_3d: request.skeleton_3d,
         style: request.style.clone(),
+        shard: request.shard,
     };
     let videos = write_labelled_videos(&dataset, &options, stop, progress)?;
     Ok(LabelSummary { out, videos, notes })

@@ -29,8 +29,8 @@ fn check_sizes(plan: &Plan, options: &LabelOptions) -> Result<(), LabelError> {
     Ok(())
 }
 
-/// The sessions of `options` (all of `dataset`'s by default), each checked ([`plan`]) with its
-/// videos' sizes.
+/// The sessions of `options` (all of `dataset`'s by default; of those, its shard's), each
+/// checked ([`plan`]) with its videos' sizes.
 fn plans<'a>(dataset: &'a Dataset, options: &LabelOptions) -> Result<Vec<Plan<'a>>, LabelError> {
     let names: Vec<String> = match &options.sessions {
         Some(names) => {
@@ -47,6 +47,15 @@ fn plans<'a>(dataset: &'a Dataset, options: &LabelOptions) -> Result<Vec<Plan<'a
     if names.is_empty() {
         return Err(LabelError::NoSession);
     }
+    let names: Vec<String> = match options.shard {
+        Some(shard) => names
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % shard.count == shard.index)
+            .map(|(_, name)| name)
+            .collect(),
+        None => names,
+    };
     let plans = names
         .iter()
         .map(|name| plan(dataset, name, options))
@@ -103,13 +112,17 @@ pub fn write_labelled_videos(
     need_of(&plans, options)
         .check()
         .map_err(files::OutputError::from)?;
-    let _lock = files::OutputLock::acquire(
-        &options.out,
-        LABEL,
-        files::Contended::Wait(&mut |busy| eprintln!("waiting: {busy}")),
-    )
-    .map_err(files::OutputError::from)?;
-    files::output::claim_folder(&options.out, LABEL)?;
+    {
+        // Held while the folder is made and marked; each session's videos then hold their
+        // own folder's lock, so that shards of one labelling run side by side.
+        let _lock = files::OutputLock::acquire(
+            &options.out,
+            LABEL,
+            files::Contended::Wait(&mut |busy| eprintln!("waiting: {busy}")),
+        )
+        .map_err(files::OutputError::from)?;
+        files::output::claim_folder(&options.out, LABEL)?;
+    }
     let total: usize = plans
         .iter()
         .map(|p| p.session.frame_count * jobs(p, options).len())
@@ -169,6 +182,12 @@ fn label_session(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<Vec<LabelledVideo>, LabelError> {
     let folder = options.out.join(&plan.session.name);
+    let _lock = files::OutputLock::acquire(
+        &folder,
+        LABEL,
+        files::Contended::Wait(&mut |busy| eprintln!("waiting: {busy}")),
+    )
+    .map_err(files::OutputError::from)?;
     std::fs::create_dir_all(&folder).map_err(|e| files::WriteError::new(&folder, e))?;
     files::remove_stale(&folder)?;
     let jobs = jobs(plan, options);
