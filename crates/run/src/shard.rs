@@ -28,6 +28,12 @@ impl FromStr for Shard {
 }
 
 impl Shard {
+    /// Whether item `number` of the work (chunks, sessions, ..., numbered from 0) is this
+    /// shard's: one in every `count`, from `index` (round robin).
+    pub fn owns(&self, number: usize) -> bool {
+        number % self.count == self.index
+    }
+
     /// The shard of a Slurm array task, from `SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT`
     /// and `SLURM_ARRAY_TASK_MIN` as `variable` reads them (an array `--array=1-4` is shards
     /// 0/4 .. 3/4); `None` outside an array job, an error for values that do not make a shard.
@@ -66,6 +72,9 @@ mod tests {
     #[test]
     fn shards_parse_as_i_of_n() {
         assert_eq!("2/4".parse(), Ok(Shard { index: 2, count: 4 }));
+        let shard = Shard { index: 2, count: 4 };
+        let owned: Vec<usize> = (0..11).filter(|&n| shard.owns(n)).collect();
+        assert_eq!(owned, vec![2, 6, 10]);
         for bad in ["4/4", "1", "a/2", "0/0", "-1/3"] {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }

@@ -86,8 +86,8 @@ pub struct LossTerms {
     /// `w_projrecon projected_recon + w_reproj reprojection`; with the depth lifting,
     /// `w_consistency consistency`) when the constraints are on.
     pub total: Tensor,
-    /// perceptual + pixel: the reconstruction from the keypoints (with the triangulation
-    /// lifting, from each view's detections).
+    /// perceptual + pixel: the reconstruction from the keypoints (with a baseline's lifting,
+    /// from each view's detections).
     pub recon: Tensor,
     /// With the triangulation lifting, the reconstruction (perceptual + pixel) from the
     /// triangulated keypoints reprojected into every view (0 otherwise).
@@ -168,15 +168,18 @@ impl Losses {
             c.blur_sigma,
         );
         let zero = || Tensor::zeros([], (Kind::Float, out.reconstruction.device()));
+        let target_features = self.target_features(&target);
+        let against =
+            |reconstruction| self.reconstruction_against(reconstruction, &target, &target_features);
         let (perceptual, pixel, projected_recon, reprojection) = match &out.detected_reconstruction
         {
             None => {
-                let (perceptual, pixel) = self.reconstruction(&out.reconstruction, &target);
+                let (perceptual, pixel) = against(&out.reconstruction);
                 (perceptual, pixel, zero(), zero())
             }
             Some(own) => {
-                let (perceptual, pixel) = self.reconstruction(own, &target);
-                let (p, x) = self.reconstruction(&out.reconstruction, &target);
+                let (perceptual, pixel) = against(own);
+                let (p, x) = against(&out.reconstruction);
                 let reprojection = (reprojection_error(&out.t) + reprojection_error(&out.tk)) * 0.5;
                 (perceptual, pixel, p + x, reprojection)
             }
@@ -264,6 +267,28 @@ impl Losses {
     /// (perceptual, pixel) between `reconstruction` and `target`, both `[N, V, 1, H, W]`:
     /// per view the weighted MSEs (mean over batch, channels, pixels), summed over views.
     pub fn reconstruction(&self, reconstruction: &Tensor, target: &Tensor) -> (Tensor, Tensor) {
+        self.reconstruction_against(reconstruction, target, &self.target_features(target))
+    }
+
+    /// The frozen VGG16's features of `target` `[N, V, 1, H, W]` at the loss's taps, without
+    /// autograd (none when the loss has no perceptual layer).
+    fn target_features(&self, target: &Tensor) -> Vec<Tensor> {
+        if self.taps.is_empty() {
+            return Vec::new();
+        }
+        let s = target.size();
+        let flat = target.reshape([s[0] * s[1], s[2], s[3], s[4]]);
+        tch::no_grad(|| self.vgg.features(&flat, &self.taps))
+    }
+
+    /// [`Self::reconstruction`] with the target's VGG16 features already computed
+    /// ([`Self::target_features`]), so that several reconstructions of one target share them.
+    fn reconstruction_against(
+        &self,
+        reconstruction: &Tensor,
+        target: &Tensor,
+        target_features: &[Tensor],
+    ) -> (Tensor, Tensor) {
         let s = reconstruction.size();
         let (n, v) = (s[0], s[1]);
         let flat = |x: &Tensor| x.reshape([n * v, s[2], s[3], s[4]]);
@@ -285,7 +310,6 @@ impl Losses {
         if self.taps.is_empty() {
             return (perceptual, pixel);
         }
-        let target_features = tch::no_grad(|| self.vgg.features(&flat(target), &self.taps));
         let features = self.vgg.features(&flat(reconstruction), &self.taps);
         for (layer, weight) in self
             .config

@@ -314,24 +314,19 @@ impl Bkind3d {
         };
         let (h, w) = (size[3], size[4]);
         let weights = self.edge_weights();
-        let projected = self.drawings(&both.keypoints_2d, &both.drawn, &weights, (h, w));
+        let projected = || self.drawings(&both.keypoints_2d, &both.drawn, &weights, (h, w));
+        // The detections lie in their image: each draws in its view.
+        let own = |detected| self.drawings(detected, &both.drawn.ones_like(), &weights, (h, w));
         let (reconstruction, detected_reconstruction) = match (&both.detected, self.config.lifting)
         {
-            (Some(detected), Lifting::Depth) => {
-                let drawn = both.drawn.ones_like();
-                let own = self.drawings(detected, &drawn, &weights, (h, w));
-                (self.decoder.forward_t(&features_t, &own, true), None)
-            }
-            (None, _) | (Some(_), Lifting::Volume) => {
-                (self.decoder.forward_t(&features_t, &projected, true), None)
-            }
+            (Some(detected), Lifting::Depth) => (
+                self.decoder.forward_t(&features_t, &own(detected), true),
+                None,
+            ),
             (Some(detected), Lifting::Triangulation) => {
-                // The detections lie in their image: each draws in its view.
-                let drawn = both.drawn.ones_like();
-                let own = self.drawings(detected, &drawn, &weights, (h, w));
-                let drawings: Vec<Tensor> = projected
+                let drawings: Vec<Tensor> = projected()
                     .iter()
-                    .zip(&own)
+                    .zip(&own(detected))
                     .map(|(a, b)| Tensor::cat(&[a, b], 0))
                     .collect();
                 let features = Tensor::cat(&[&features_t, &features_t], 0);
@@ -340,6 +335,10 @@ impl Bkind3d {
                 let own = halves[1].view([n, v, 1, h, w]);
                 (halves[0].shallow_clone(), Some(own))
             }
+            _ => (
+                self.decoder.forward_t(&features_t, &projected(), true),
+                None,
+            ),
         };
         let reconstruction = reconstruction.view([n, v, 1, h, w]);
         let split = |t: &Tensor| {

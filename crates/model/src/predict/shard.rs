@@ -264,7 +264,7 @@ pub fn predict_shard(
     let mine: Vec<(usize, &Chunk)> = all
         .iter()
         .enumerate()
-        .filter(|(number, _)| number % shard.count == shard.index)
+        .filter(|(number, _)| shard.owns(*number))
         .collect();
     let total: usize = mine.iter().map(|(_, c)| c.frames.len()).sum();
     let (mut done, mut predicted, mut skipped) = (0, 0, 0);

@@ -187,6 +187,13 @@ impl CameraTensors {
         [0, 1, 2, 3, 4].map(|i| self.distortion.select(2, i).view([s, v, 1]))
     }
 
+    /// `[S, V, 3]` each sample's cube centre in each view's camera coordinates (`R c + t`).
+    pub fn cube_centres_in_cameras(&self) -> Tensor {
+        let s = self.sample_count() as i64;
+        let centre = self.cube_centres.view([s, 1, 3, 1]);
+        self.r.matmul(&centre).squeeze_dim(-1) + &self.t
+    }
+
     /// Entry (i, j) of `k_normalized`, `[S, V, 1]` (to broadcast over `[N, V, P]` points).
     pub fn k_normalized_entry(&self, i: i64, j: i64) -> Tensor {
         let (s, v) = (self.sample_count() as i64, self.views() as i64);

@@ -16,8 +16,7 @@ pub const DEPTH_RANGE: f64 = 2.0;
 pub fn depth_maps(raw: &Tensor, cams: &CameraTensors) -> Tensor {
     let v = cams.views() as i64;
     let s = cams.sample_count() as i64;
-    let centre = cams.cube_centres.view([s, 1, 3, 1]);
-    let depth = (cams.r.matmul(&centre).squeeze_dim(-1) + &cams.t).select(-1, 2);
+    let depth = cams.cube_centres_in_cameras().select(-1, 2);
     (raw.tanh() * DEPTH_RANGE.ln()).exp() * depth.view([s, v, 1, 1, 1])
 }
 

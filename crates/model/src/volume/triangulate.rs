@@ -86,31 +86,25 @@ pub fn triangulate(points: &Tensor, weights: &Tensor, cams: &CameraTensors) -> T
     let kind = points.kind();
     let ideal = undistort(points, cams);
     // Camera coordinates of each sample's cube centre: the unknown is the offset from it.
-    let centre = cams
-        .cube_centres
-        .view([s, 1, 3, 1])
-        .expand([s, v, 3, 1], false);
-    let t = (cams.r.matmul(&centre).squeeze_dim(-1) + &cams.t).view([s, v, 1, 3]);
+    let t = cams.cube_centres_in_cameras().view([s, v, 1, 3]);
     let r = cams.r.view([s, v, 1, 3, 3]);
-    let mut normal = None::<Tensor>;
-    let mut right = None::<Tensor>;
-    for axis in 0..2 {
-        // The pixel DLT's row is the focal length (in input pixels) times this one: scaling
-        // by it weighs a pixel of disagreement alike in every view, as `geometry` does.
-        let focal = cams.k.select(2, axis).select(2, axis).view([s, v, 1, 1]);
-        let weights = weights.unsqueeze(-1) * focal;
-        let coordinate = ideal.select(-1, axis).unsqueeze(-1);
-        let row = (&coordinate * r.select(-2, 2) - r.select(-2, axis)) * &weights;
-        let value = (t.select(-1, axis).unsqueeze(-1)
-            - &coordinate * t.select(-1, 2).unsqueeze(-1))
-            * &weights;
-        let outer = row.unsqueeze(-1) * row.unsqueeze(-2);
-        let product = &row * &value;
-        normal = Some(normal.map_or(outer.shallow_clone(), |sum| sum + &outer));
-        right = Some(right.map_or(product.shallow_clone(), |sum| sum + &product));
-    }
-    let normal = normal.expect("two axes").sum_dim_intlist(1, false, kind);
-    let right = right.expect("two axes").sum_dim_intlist(1, false, kind);
+    // Each image axis's equation: its normal-equation terms (row row^T, row value).
+    let (outers, products): (Vec<Tensor>, Vec<Tensor>) = (0..2)
+        .map(|axis| {
+            // The pixel DLT's row is the focal length (in input pixels) times this one: scaling
+            // by it weighs a pixel of disagreement alike in every view, as `geometry` does.
+            let focal = cams.k.select(2, axis).select(2, axis).view([s, v, 1, 1]);
+            let weights = weights.unsqueeze(-1) * focal;
+            let coordinate = ideal.select(-1, axis).unsqueeze(-1);
+            let row = (&coordinate * r.select(-2, 2) - r.select(-2, axis)) * &weights;
+            let value = (t.select(-1, axis).unsqueeze(-1)
+                - &coordinate * t.select(-1, 2).unsqueeze(-1))
+                * &weights;
+            (row.unsqueeze(-1) * row.unsqueeze(-2), &row * &value)
+        })
+        .unzip();
+    let normal = (&outers[0] + &outers[1]).sum_dim_intlist(1, false, kind);
+    let right = (&products[0] + &products[1]).sum_dim_intlist(1, false, kind);
     let ridge = Tensor::eye(3, (kind, points.device())) * RIDGE;
     let offset =
         Tensor::linalg_solve(&(normal + ridge), &right.unsqueeze(-1), true).squeeze_dim(-1);

@@ -51,7 +51,7 @@ fn plans<'a>(dataset: &'a Dataset, options: &LabelOptions) -> Result<Vec<Plan<'a
         Some(shard) => names
             .into_iter()
             .enumerate()
-            .filter(|(i, _)| i % shard.count == shard.index)
+            .filter(|(i, _)| shard.owns(*i))
             .map(|(_, name)| name)
             .collect(),
         None => names,
