@@ -1,7 +1,8 @@
 //! `predict --shard I/N` and `merge`: shards run as concurrent processes, each predicting
 //! its chunks into `OUT.shards`, and the merge writes a predictions folder byte-identical to
 //! one `predict`'s; a merge with chunks missing is refused and names them, a shard that was
-//! already done is skipped, and a shard cutting the work otherwise is refused.
+//! already done is skipped, and a shard cutting the work otherwise is refused. The same for
+//! `locate --shard I/N` and `locate --merge`.
 
 mod common;
 
@@ -117,4 +118,90 @@ fn shards_merge_into_the_folder_one_predict_writes() {
         .filter(|name| name.starts_with("chunk-"))
         .count();
     assert_eq!(count, 6, "{:?}", chunks.keys().collect::<Vec<_>>());
+}
+
+fn locate_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["locate", "--data", "synth", "--out", out];
+    args.extend_from_slice(extra);
+    args
+}
+
+#[test]
+fn located_shards_merge_into_the_tracks_one_locate_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    succeed(&synth_of("synth", "40", "3", "48x48"), root);
+    succeed(&locate_args("whole", &[]), root);
+
+    let merge = locate_args("parts", &["--merge"]);
+    let message = fail(&merge, root);
+    assert!(message.contains("no shard has run"), "{message}");
+    // Two sessions of 40 measured frames in chunks of 16: 6 chunks; shard 0 of 3 takes 0 and 3.
+    let shard = |i: &'static str| locate_args("parts", &["--shard", i, "--chunk-frames", "16"]);
+    succeed(&shard("0/3"), root);
+    assert!(!root.join("parts").exists());
+    let message = fail(&merge, root);
+    assert!(
+        message.contains("4 of 6 chunks are not located yet")
+            && message.contains("measured frames 16-32"),
+        "{message}"
+    );
+    let children: Vec<_> = ["0/3", "1/3", "2/3"]
+        .iter()
+        .map(|i| {
+            common::command(&shard(i), &root.join("frame-store"), Some(root))
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for child in children {
+        let output = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(output.status.success(), "{stderr}");
+        assert!(stderr.contains("chunk(s) located"), "{stderr}");
+    }
+    let again = bkind3d(&shard("1/3"), root);
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        stderr.contains("0 chunk(s) located, 2 already there"),
+        "{stderr}"
+    );
+
+    let message = fail(
+        &locate_args("parts", &["--merge", "--frame-step", "2"]),
+        root,
+    );
+    assert!(message.contains("other options"), "{message}");
+    let message = fail(
+        &locate_args("parts", &["--shard", "0/3", "--chunk-frames", "8"]),
+        root,
+    );
+    assert!(
+        message.contains("chunks of 16 measured frames, not 8"),
+        "{message}"
+    );
+    succeed(&merge, root);
+    let (one, merged) = (files_of(&root.join("whole")), files_of(&root.join("parts")));
+    assert_eq!(
+        one.keys().collect::<Vec<_>>(),
+        merged.keys().collect::<Vec<_>>()
+    );
+    for (name, bytes) in &one {
+        assert!(merged[name] == *bytes, "{name} differs");
+    }
+    assert_eq!(one.keys().filter(|n| n.ends_with(".csv")).count(), 2);
+
+    let chunks = files_of(&root.join("parts.shards"));
+    let first = chunks.keys().find(|n| n.starts_with("chunk-")).unwrap();
+    std::fs::write(root.join("parts.shards").join(first), "{\"session\": 3").unwrap();
+    let message = fail(&merge, root);
+    assert!(
+        message.contains(first.as_str()) && message.contains("not a chunk of subject measurements"),
+        "{message}"
+    );
+    assert!(
+        files_of(&root.join("parts")) == merged,
+        "a failed merge leaves the tracks"
+    );
 }

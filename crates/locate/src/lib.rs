@@ -22,7 +22,8 @@
 //! Frames are streamed: besides the sampled background frames (at the work size), only
 //! one small result per processed frame is kept. Image folders are read several frames at a
 //! time in parallel; videos frame by frame in order (views in parallel), so their decoders
-//! never seek.
+//! never seek. The work can be split over the tasks of a cluster array job and merged into
+//! the same tracks ([`shard`]).
 //!
 //! Assumptions: static cameras and scene, one moving subject, and a subject that moves
 //! enough that every pixel shows the empty scene in more than half of the sampled frames,
@@ -71,6 +72,7 @@ pub mod picture;
 pub mod residual_picture;
 pub mod residuals;
 pub mod session_backgrounds;
+pub mod shard;
 pub mod size;
 pub mod smooth;
 pub mod subject_free;
@@ -126,7 +128,7 @@ pub fn processed_frames(frame_count: usize, frame_step: usize) -> Vec<usize> {
 }
 
 /// One processed frame's result: centre, confidence, size.
-type Measurement = Option<([f64; 3], f64, f64)>;
+pub(crate) type Measurement = Option<([f64; 3], f64, f64)>;
 
 /// Localises the subject in every frame of `session` (see the module documentation).
 ///
@@ -153,6 +155,21 @@ pub fn locate_session_until(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<SubjectTrack, DataError> {
     options.validate()?;
+    check_views(session)?;
+    let frames = processed_frames(session.frame_count, options.frame_step);
+    let samples = background::sample_frames(session.frame_count, options.background_frames).len();
+    let total = samples + frames.len();
+    let backgrounds = estimate_backgrounds(session, options)?;
+    progress(samples, total);
+    let measurements = measure_frames(session, &backgrounds, options, &frames, stop, &mut |n| {
+        progress(samples + n, total)
+    })?;
+    let thresholds: Vec<f64> = backgrounds.iter().map(|b| b.threshold).collect();
+    track_from_measurements(session, &frames, &measurements, &thresholds, options)
+}
+
+/// Checks `session` has a camera per view and at least 2 views.
+fn check_views(session: &Session) -> Result<(), DataError> {
     let views = session.view_count();
     if views != session.rig.len() {
         return Err(DataError::session(
@@ -166,11 +183,20 @@ pub fn locate_session_until(
             format!("localisation needs at least 2 views, it has {views}"),
         ));
     }
-    let frames = processed_frames(session.frame_count, options.frame_step);
-    let samples = background::sample_frames(session.frame_count, options.background_frames).len();
-    let total = samples + frames.len();
-    let backgrounds = estimate_backgrounds(session, options)?;
-    progress(samples, total);
+    Ok(())
+}
+
+/// The measurements of frames `frames` of `session` against `backgrounds`, in order;
+/// `progress(done)` counts them. A set `stop` ends it between batches with an I/O error of
+/// kind `Interrupted` naming the session.
+fn measure_frames(
+    session: &Session,
+    backgrounds: &[Background],
+    options: &LocateOptions,
+    frames: &[usize],
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Vec<Measurement>, DataError> {
     let batch = if session.is_video() { 1 } else { IMAGE_BATCH };
     let mut measurements: Vec<Measurement> = Vec::with_capacity(frames.len());
     for chunk in frames.chunks(batch) {
@@ -183,22 +209,23 @@ pub fn locate_session_until(
         let results = chunk
             .par_iter()
             .map(|&t| {
-                let (_, triangulated) = measure_frame(session, &backgrounds, options, t)?;
+                let (_, triangulated) = measure_frame(session, backgrounds, options, t)?;
                 Ok(triangulated.map(|m| (m.point, m.confidence, m.size)))
             })
             .collect::<Result<Vec<Measurement>, DataError>>()?;
         measurements.extend(results);
-        progress(samples + measurements.len(), total);
+        progress(measurements.len());
     }
-    track_from_measurements(session, &frames, &measurements, &backgrounds, options)
+    Ok(measurements)
 }
 
-/// Smooths, fills and sizes the per-frame measurements into a track.
+/// Smooths, fills and sizes the measurements of `frames` into a track (`thresholds`: each
+/// view's foreground threshold, named when nothing was found).
 fn track_from_measurements(
     session: &Session,
     frames: &[usize],
     measurements: &[Measurement],
-    backgrounds: &[Background],
+    thresholds: &[f64],
     options: &LocateOptions,
 ) -> Result<SubjectTrack, DataError> {
     let mut known = Vec::new();
@@ -214,10 +241,7 @@ fn track_from_measurements(
         }
     }
     if known.is_empty() {
-        let thresholds: Vec<String> = backgrounds
-            .iter()
-            .map(|b| format!("{:.0}", b.threshold))
-            .collect();
+        let thresholds: Vec<String> = thresholds.iter().map(|t| format!("{t:.0}")).collect();
         return Err(DataError::layout(
             &session.name,
             format!(

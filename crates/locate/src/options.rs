@@ -2,6 +2,7 @@
 //! validation.
 
 use data::DataError;
+use serde::{Deserialize, Serialize};
 
 /// How the foreground threshold of a view is chosen from the statistics of its differences
 /// to the background (pooled over the frames sampled for the background).
@@ -19,7 +20,7 @@ use data::DataError;
 /// for comparison; on the noise-free synthetic rodent the two give the same accuracy
 /// (medians 8.2 / 7.4 / 16.5 mm against 6.9 / 6.6 / 18.5 mm with Otsu in arenas of
 /// 500 / 1000 / 2000 mm). Both are floored by [`LocateOptions::min_threshold`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ThresholdMethod {
     /// `median + k * 1.4826 * MAD` of the pooled differences (1.4826 * MAD estimates the
     /// standard deviation of Gaussian noise).
@@ -38,7 +39,7 @@ pub enum ThresholdMethod {
 /// 8.2 / 7.4 / 16.5 mm, mask centroid 10.1 / 6.4 / 15.3 mm: no clear winner. The largest
 /// component is the default because it ignores a second moving thing (a cable, a hand, a
 /// reflection) instead of averaging it in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum CentreMethod {
     /// The centroid (unweighted) of the largest 8-connected component after the opening.
     LargestComponent,
@@ -59,7 +60,7 @@ pub enum CentreMethod {
 /// for such footage. A subject darker than `darkest` times the background is never taken
 /// for a shadow (`darkest` 0.6 instead of 0.4 keeps the darkest synthetic shadows and
 /// doubles the error in the 500 mm arena).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ShadowModel {
     /// Darkest shadow, as a fraction of the background's brightness in each channel.
     pub darkest: f64,
@@ -77,7 +78,7 @@ impl Default for ShadowModel {
 }
 
 /// Settings of [`crate::locate_session`].
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LocateOptions {
     /// Frames sampled evenly over the session for the per-pixel median background.
     pub background_frames: usize,

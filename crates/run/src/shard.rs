@@ -1,6 +1,16 @@
 //! A task of a cluster array job: shard I of N of a command's work, named by `--shard I/N`
-//! or read from the Slurm array task's variables.
+//! or read from the Slurm array task's variables, and the shards folder the tasks of a
+//! sharded command share (`OUT.shards` beside the output OUT: its `plan.json` says how the
+//! work was cut, so that every task and the merge cut it alike).
+//!
+//! The work is cut into [`Chunk`]s of at most a given number of frames of one session,
+//! numbered session by session; shard I of N takes the chunks whose number is I modulo N.
 
+use files::lock::{Contended, OutputLock};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 /// Task `index` of `count` (0-based, as Slurm numbers an array `--array=0-(N-1)`).
@@ -65,9 +75,143 @@ impl Shard {
     }
 }
 
+/// Frames `frames` of session `session`: one chunk of a sharded command's work.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    /// The session's index in the dataset.
+    pub session: usize,
+    /// The frames (or, for a command that works on some frames only, positions in the list
+    /// of those frames).
+    pub frames: Range<usize>,
+}
+
+/// Every chunk of at most `chunk_frames` (> 0) frames of sessions of `frame_counts` frames,
+/// in order.
+pub fn chunks(frame_counts: &[usize], chunk_frames: usize) -> Vec<Chunk> {
+    frame_counts
+        .iter()
+        .enumerate()
+        .flat_map(|(session, &count)| {
+            (0..count).step_by(chunk_frames).map(move |start| Chunk {
+                session,
+                frames: start..(start + chunk_frames).min(count),
+            })
+        })
+        .collect()
+}
+
+/// The shards folder of the output `out`: `OUT.shards` beside it.
+pub fn shards_dir(out: &Path) -> PathBuf {
+    let mut name = out.file_name().unwrap_or_default().to_os_string();
+    name.push(".shards");
+    files::parent_of(out).join(name)
+}
+
+/// The shards folder's record of how the work was cut.
+pub const PLAN: &str = "plan.json";
+
+/// A shards folder that could not be made, read or agreed with.
+#[derive(Debug, thiserror::Error)]
+pub enum ShardsFolderError {
+    /// The folder or its plan could not be made or written.
+    #[error(transparent)]
+    Output(#[from] files::OutputError),
+    /// The plan is unreadable, or says the work was cut otherwise than this task cuts it.
+    #[error("{}: {problem}", path.display())]
+    Plan {
+        /// The plan file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
+}
+
+/// The plan recorded in the shards folder `dir` (`None` before the first shard).
+pub fn read_plan<P: DeserializeOwned>(dir: &Path) -> Result<Option<P>, ShardsFolderError> {
+    let path = dir.join(PLAN);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| ShardsFolderError::Plan {
+                path,
+                problem: format!("not a shard plan ({e})"),
+            }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(ShardsFolderError::Plan {
+            path,
+            problem: e.to_string(),
+        }),
+    }
+}
+
+/// Makes the shards folder `dir` of `command` (one concurrent task at a time) and records
+/// `plan` in it, or checks that the plan recorded by an earlier task is `plan`; when it is
+/// not, the error's problem is `differs(found)`.
+pub fn open_shards_folder<P: Serialize + DeserializeOwned + PartialEq>(
+    dir: &Path,
+    command: &str,
+    plan: &P,
+    differs: impl FnOnce(&P) -> String,
+) -> Result<(), ShardsFolderError> {
+    let _lock = OutputLock::acquire(dir, command, Contended::Wait(&mut |_| {}))
+        .map_err(files::OutputError::from)?;
+    files::output::claim_folder(dir, command)?;
+    match read_plan::<P>(dir)? {
+        Some(found) if found != *plan => Err(ShardsFolderError::Plan {
+            path: dir.join(PLAN),
+            problem: differs(&found),
+        }),
+        Some(_) => Ok(()),
+        None => {
+            let text = serde_json::to_vec_pretty(plan).expect("a plan serializes");
+            files::write_atomic(&dir.join(PLAN), &text).map_err(files::OutputError::from)?;
+            Ok(())
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn chunks_cover_every_frame_once() {
+        let counts = [2 * 16 + 5, 3, 0, 16];
+        let all = chunks(&counts, 16);
+        assert_eq!(all.len(), 3 + 1 + 1);
+        for (session, &count) in counts.iter().enumerate() {
+            let mut next = 0;
+            for chunk in all.iter().filter(|c| c.session == session) {
+                assert_eq!(chunk.frames.start, next);
+                assert!(chunk.frames.len() <= 16 && !chunk.frames.is_empty());
+                next = chunk.frames.end;
+            }
+            assert_eq!(next, count);
+        }
+        assert_eq!(
+            shards_dir(Path::new("run/predictions")),
+            Path::new("run/predictions.shards")
+        );
+    }
+
+    #[test]
+    fn the_first_task_s_plan_binds_the_others() {
+        let dir = tempfile::tempdir().unwrap();
+        let shards = dir.path().join("out.shards");
+        assert_eq!(read_plan::<Vec<u32>>(&shards).unwrap(), None);
+        open_shards_folder(&shards, "locate", &vec![16u32], |_| unreachable!()).unwrap();
+        open_shards_folder(&shards, "locate", &vec![16u32], |_| unreachable!()).unwrap();
+        let error = open_shards_folder(&shards, "locate", &vec![32u32], |found| {
+            format!("cut into {found:?}")
+        })
+        .unwrap_err();
+        assert!(error.to_string().contains("cut into [16]"), "{error}");
+        assert_eq!(read_plan::<Vec<u32>>(&shards).unwrap(), Some(vec![16]));
+        let error = open_shards_folder(&shards, "predict", &vec![16u32], |_| unreachable!());
+        assert!(error.is_err(), "another command's folder");
+        std::fs::write(shards.join(PLAN), "{").unwrap();
+        assert!(read_plan::<Vec<u32>>(&shards).is_err());
+    }
 
     #[test]
     fn shards_parse_as_i_of_n() {

@@ -4,15 +4,19 @@
 //! and a picture of each track over the views. Datasets then place their reconstruction cube
 //! on the subject's motion. The tracks folder is written whole or not at all (staged, locked,
 //! marked as `locate`'s), and Ctrl-C or SIGTERM stops with status 130 leaving it as it was.
+//! With `--shard I/N` (or in a Slurm array job) it measures one shard's chunks of frames into
+//! `OUT.shards`, and `--merge` then writes the tracks from them.
 
 use crate::args::DataArgs;
 use crate::interrupt::{self, Interrupted};
 use crate::progress;
 use anyhow::{Context, Result};
 use data::track::track_path;
+use data::track::SubjectTrack;
 use data::{Dataset, OpenOptions};
+use locate::shard::{locate_shard, merge_shards, CHUNK_FRAMES};
 use locate::{draw_track, locate_session_until, LocateOptions};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
 /// Arguments of `bkind3d locate`.
@@ -39,6 +43,20 @@ pub struct Args {
     /// taken to rest inside it, and left out of the background's median).
     #[arg(long)]
     plain_background: bool,
+    /// Locate only shard I of N (0 <= I < N) of the work, chunks of at most --chunk-frames
+    /// measured frames of a session, into OUT.shards, skipping chunks already there;
+    /// `--merge` with the same options then writes the tracks. Default in a Slurm array job:
+    /// the task's SLURM_ARRAY_TASK_ID (from SLURM_ARRAY_TASK_MIN) of SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, conflicts_with = "merge")]
+    shard: Option<run::Shard>,
+    /// Measured frames per chunk of a sharded localisation (at least 1); every shard of one
+    /// localisation uses the first shard's.
+    #[arg(long, default_value_t = CHUNK_FRAMES as u64, value_parser = clap::value_parser!(u64).range(1..))]
+    chunk_frames: u64,
+    /// Write the tracks (and pictures) from the chunks that `--shard` runs with the same
+    /// options measured, as one `locate` would have written them.
+    #[arg(long)]
+    merge: bool,
     #[command(flatten)]
     data_args: DataArgs,
 }
@@ -60,6 +78,62 @@ pub fn run(args: Args) -> Result<()> {
     };
     locate.validate()?;
     let stop = interrupt::stop_flag();
+    if args.merge {
+        let tracks = merge_shards(&dataset, &locate, &out)?;
+        locate::adopt_unmarked(&out)?;
+        let staged = files::StagedDir::new(&out, locate::LOCATE)?;
+        let mut notes = Vec::new();
+        for (session, track) in dataset.sessions.iter().zip(&tracks) {
+            notes.push(write_track(
+                session,
+                track,
+                staged.path(),
+                &out,
+                args.pictures,
+            )?);
+        }
+        staged.commit()?;
+        for note in notes {
+            eprintln!("{note}");
+        }
+        eprintln!(
+            "merged the shards' measurements of {} session(s) into {}",
+            tracks.len(),
+            out.display()
+        );
+        return Ok(());
+    }
+    if let Some(shard) = crate::args::shard_or_slurm(args.shard, "locate")? {
+        let done = locate_shard(
+            &dataset,
+            &locate,
+            &out,
+            shard,
+            args.chunk_frames as usize,
+            stop,
+            &mut progress::callback("locating", "frame sets"),
+        );
+        let done = match done {
+            Err(_) if stop.load(Ordering::SeqCst) => {
+                eprintln!("interrupted: the chunks written so far are kept");
+                return Err(Interrupted.into());
+            }
+            done => done?,
+        };
+        eprintln!(
+            "shard {}/{}: {} chunk(s) located, {} already there, of this shard's {} ({} in all) \
+             in {}; once every shard is done, `bkind3d locate --merge` with the same options \
+             writes the tracks",
+            shard.index,
+            shard.count,
+            done.located,
+            done.skipped,
+            done.mine,
+            done.total,
+            done.dir.display()
+        );
+        return Ok(());
+    }
     locate::adopt_unmarked(&out)?;
     let staged = files::StagedDir::new(&out, locate::LOCATE)?;
     let mut notes = Vec::new();
@@ -81,20 +155,13 @@ pub fn run(args: Args) -> Result<()> {
                 )
             })?,
         };
-        let path = track_path(staged.path(), &session.name);
-        track.write_csv(&path)?;
-        notes.push(format!(
-            "{}: {} of {} frames measured, subject about {:.0} units, suggested cube side {:.0}; {}",
-            session.name,
-            track.measured,
-            track.len(),
-            track.size,
-            track.suggested_side,
-            track_path(&out, &session.name).display()
-        ));
-        if args.pictures {
-            draw_track(session, &track, &path.with_extension("png"))?;
-        }
+        notes.push(write_track(
+            session,
+            &track,
+            staged.path(),
+            &out,
+            args.pictures,
+        )?);
     }
     if stop.load(Ordering::SeqCst) {
         eprintln!(
@@ -108,4 +175,29 @@ pub fn run(args: Args) -> Result<()> {
         eprintln!("{note}");
     }
     Ok(())
+}
+
+/// Writes `session`'s track (and its picture) into the staged tracks folder `staged` of
+/// `out`; returns the line that says what was found.
+fn write_track(
+    session: &data::Session,
+    track: &SubjectTrack,
+    staged: &Path,
+    out: &Path,
+    picture: bool,
+) -> Result<String> {
+    let path = track_path(staged, &session.name);
+    track.write_csv(&path)?;
+    if picture {
+        draw_track(session, track, &path.with_extension("png"))?;
+    }
+    Ok(format!(
+        "{}: {} of {} frames measured, subject about {:.0} units, suggested cube side {:.0}; {}",
+        session.name,
+        track.measured,
+        track.len(),
+        track.size,
+        track.suggested_side,
+        track_path(out, &session.name).display()
+    ))
 }

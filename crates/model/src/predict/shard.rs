@@ -18,18 +18,15 @@ use super::dataset::{
     open_request, write_folder, Announce, Folder, Outputs, PredictRun, Predicted, BATCH,
 };
 use super::{PredictError, Predictor, SessionKeypoints};
-use files::lock::{Contended, OutputLock};
+pub use run::shard::{chunks, shards_dir, Chunk};
+use run::shard::{open_shards_folder, read_plan, ShardsFolderError};
 use run::Shard;
 use serde::{Deserialize, Serialize};
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// Frames per chunk by default: a multiple of the batch size (about a minute of 60 fps
 /// video).
 pub const CHUNK_FRAMES: usize = 256 * BATCH;
-
-/// The shards folder's record of how the work was cut.
-const PLAN: &str = "plan.json";
 
 /// How the work of a sharded prediction is cut.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -39,30 +36,6 @@ struct Plan {
 
 /// The command whose marker the shards folder carries.
 const COMMAND: &str = "predict";
-
-/// Frames `frames` of session `session`: one chunk of the work.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Chunk {
-    /// The session's index in the dataset.
-    pub session: usize,
-    /// The frames.
-    pub frames: Range<usize>,
-}
-
-/// Every chunk of at most `chunk_frames` (> 0) frames of sessions of `frame_counts` frames,
-/// in order.
-pub fn chunks(frame_counts: &[usize], chunk_frames: usize) -> Vec<Chunk> {
-    frame_counts
-        .iter()
-        .enumerate()
-        .flat_map(|(session, &count)| {
-            (0..count).step_by(chunk_frames).map(move |start| Chunk {
-                session,
-                frames: start..(start + chunk_frames).min(count),
-            })
-        })
-        .collect()
-}
 
 /// Checks `chunk_frames` is a positive multiple of the batch size.
 pub fn check_chunk_frames(chunk_frames: usize) -> Result<(), String> {
@@ -75,29 +48,13 @@ pub fn check_chunk_frames(chunk_frames: usize) -> Result<(), String> {
     Ok(())
 }
 
-/// The plan recorded in the shards folder `dir` (`None` before the first shard).
-fn read_plan(dir: &Path) -> Result<Option<Plan>, PredictError> {
-    let path = dir.join(PLAN);
-    match std::fs::read_to_string(&path) {
-        Ok(text) => serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|e| PredictError::ShardFile {
-                path,
-                problem: format!("not a shard plan ({e})"),
-            }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(PredictError::ShardFile {
-            path,
-            problem: e.to_string(),
-        }),
+impl From<ShardsFolderError> for PredictError {
+    fn from(error: ShardsFolderError) -> PredictError {
+        match error {
+            ShardsFolderError::Output(e) => PredictError::ShardOutput(e),
+            ShardsFolderError::Plan { path, problem } => PredictError::ShardFile { path, problem },
+        }
     }
-}
-
-/// The shards folder of the predictions folder `out`: `OUT.shards` beside it.
-pub fn shards_dir(out: &Path) -> PathBuf {
-    let mut name = out.file_name().unwrap_or_default().to_os_string();
-    name.push(".shards");
-    files::parent_of(out).join(name)
 }
 
 /// One chunk's file: what it was predicted with, and its keypoints.
@@ -234,30 +191,13 @@ pub fn predict_shard(
         opened.views.len(),
     )?;
     let dir = shards_dir(&opened.out);
-    {
-        // Concurrent shards: one at a time makes and marks the folder.
-        let _lock = OutputLock::acquire(&dir, COMMAND, Contended::Wait(&mut |_| {}))
-            .map_err(files::OutputError::from)?;
-        files::output::claim_folder(&dir, COMMAND)?;
-        let plan = Plan { chunk_frames };
-        match read_plan(&dir)? {
-            Some(found) if found != plan => {
-                return Err(PredictError::ShardFile {
-                    path: dir.join(PLAN),
-                    problem: format!(
-                        "the shards so far cut the work into chunks of {} frames, not {}; \
-                         predict with --chunk-frames {} or remove the folder",
-                        found.chunk_frames, chunk_frames, found.chunk_frames
-                    ),
-                })
-            }
-            Some(_) => {}
-            None => {
-                let text = serde_json::to_vec(&plan).expect("a plan serializes");
-                files::write_atomic(&dir.join(PLAN), &text).map_err(files::OutputError::from)?;
-            }
-        }
-    }
+    open_shards_folder(&dir, COMMAND, &Plan { chunk_frames }, |found| {
+        format!(
+            "the shards so far cut the work into chunks of {} frames, not {}; predict with \
+             --chunk-frames {} or remove the folder",
+            found.chunk_frames, chunk_frames, found.chunk_frames
+        )
+    })?;
     let expected = Expected::of(predictor, dataset, &opened.cameras);
     let counts: Vec<usize> = dataset.sessions.iter().map(|s| s.frame_count).collect();
     let all = chunks(&counts, chunk_frames);
@@ -332,7 +272,7 @@ pub fn merge_shards(
         .iter()
         .map(|s| s.frame_count)
         .collect();
-    let Some(plan) = read_plan(&dir)? else {
+    let Some(plan) = read_plan::<Plan>(&dir)? else {
         return Err(PredictError::ShardFile {
             path: dir,
             problem: "no shard has run (`predict --shard I/N` writes this folder)".into(),
@@ -389,26 +329,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn chunks_cover_every_frame_once_from_batch_multiples() {
-        let counts = [CHUNK_FRAMES * 2 + 5, 3, 0, CHUNK_FRAMES];
-        let all = chunks(&counts, CHUNK_FRAMES);
-        assert_eq!(all.len(), 3 + 1 + 1);
-        for (session, &count) in counts.iter().enumerate() {
-            let mut next = 0;
-            for chunk in all.iter().filter(|c| c.session == session) {
-                assert_eq!(chunk.frames.start, next);
-                assert_eq!(chunk.frames.start % BATCH, 0);
-                assert!(chunk.frames.len() <= CHUNK_FRAMES && !chunk.frames.is_empty());
-                next = chunk.frames.end;
-            }
-            assert_eq!(next, count);
-        }
+    fn default_chunks_start_at_batch_multiples() {
+        let all = chunks(&[CHUNK_FRAMES * 2 + 5, 3], CHUNK_FRAMES);
+        assert!(all.iter().all(|c| c.frames.start % BATCH == 0));
         assert_eq!(chunks(&[40], 16).len(), 3);
         assert!(check_chunk_frames(16).is_ok());
         assert!(check_chunk_frames(0).is_err() && check_chunk_frames(24).is_err());
-        assert_eq!(
-            shards_dir(Path::new("run/predictions")),
-            Path::new("run/predictions.shards")
-        );
     }
 }
