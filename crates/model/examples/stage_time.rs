@@ -128,7 +128,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let grid = VoxelGrid::new(&cams, m.volume_side);
     time_stage("unproject", || unproject(&heat, &grid));
     let per_view = Tensor::rand([2, views, c, b, b, b], (Kind::Float, d)).set_requires_grad(true);
-    time_stage("aggregate", || aggregate_views(&per_view));
+    time_stage("aggregate", || aggregate_views(&per_view, None));
     let kv =
         Tensor::rand([2, m.keypoints as i64, b, b, b], (Kind::Float, d)).set_requires_grad(true);
     let centres = cams.voxel_centres(m.volume_side);

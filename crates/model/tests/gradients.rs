@@ -79,8 +79,30 @@ fn unprojection_and_aggregation_gradient() {
     let grid = VoxelGrid::new(&cams, 4);
     let weights = random(&[1, 2, 4, 4, 4], 1);
     check("unproject", &random(&[1, 2, 2, 8, 8], 2), |h| {
-        (aggregate_views(&unproject(h, &grid)) * &weights).sum(Kind::Double)
+        (aggregate_views(&unproject(h, &grid), None) * &weights).sum(Kind::Double)
     });
+}
+
+#[test]
+fn aggregation_over_the_views_present_gradient() {
+    let cams = cams();
+    let grid = VoxelGrid::new(&cams, 4);
+    let weights = random(&[2, 2, 4, 4, 4], 11);
+    // The first frame set without its second view, the second with both.
+    let present = Tensor::from_slice(&[1.0f64, 0.0, 1.0, 1.0]).view([2, 2]);
+    let heatmaps = random(&[2, 2, 2, 8, 8], 12);
+    check("aggregate present", &heatmaps, |h| {
+        (aggregate_views(&unproject(h, &grid), Some(&present)) * &weights).sum(Kind::Double)
+    });
+    // The left-out view adds nothing: the first frame set's volume is its first view's.
+    let volumes = unproject(&heatmaps, &grid);
+    let aggregated = aggregate_views(&volumes, Some(&present));
+    assert!(aggregated
+        .get(0)
+        .allclose(&volumes.get(0).get(0), 1e-12, 1e-12, false));
+    let both = aggregate_views(&volumes, None);
+    assert!(aggregated.get(1).equal(&both.get(1)));
+    assert!(!aggregated.get(0).allclose(&both.get(0), 1e-6, 1e-6, false));
 }
 
 #[test]

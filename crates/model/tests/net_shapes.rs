@@ -12,8 +12,8 @@ use model::volume::edges::edge_maps;
 use preset::loss::tap_index;
 use preset::loss::{LossConfig, PerceptualScaling, SilhouetteRegion, VggInput};
 use preset::model::{
-    BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit, EncoderConfig,
-    HeadKind, Lifting, ModelConfig, V2vConfig,
+    AbsentViews, BatchNormScale, Bottleneck, ConvInit, CubeMode, DecoderLayout, EdgeInit,
+    EncoderConfig, HeadKind, Lifting, ModelConfig, V2vConfig,
 };
 use std::sync::{Mutex, MutexGuard};
 use tch::{nn, Device, Kind, Tensor};
@@ -51,6 +51,7 @@ fn config(bottleneck: Bottleneck) -> ModelConfig {
         softargmax_multiplier: 1.0,
         bottleneck,
         lifting: Lifting::Volume,
+        absent_views: AbsentViews::LeaveOut,
         edge_variances: vec![0.1, 0.1, 0.01, 0.01, 0.001],
         decoder_widths: vec![16, 16, 8, 8, 4],
         decoder: DecoderLayout::default(),
@@ -260,14 +261,129 @@ fn the_baselines_lift_each_view_s_detections() {
     }
 }
 
+/// `[N, V]` values of a tensor.
+fn values(t: &Tensor) -> Vec<f64> {
+    Vec::<f64>::try_from(t.view([-1]).to_kind(Kind::Double)).unwrap()
+}
+
+#[test]
+fn a_blank_view_is_left_out_of_its_frame_set_in_every_lifting() {
+    let _rng = serial_rng();
+    for lifting in [Lifting::Volume, Lifting::Triangulation, Lifting::Depth] {
+        let config = ModelConfig {
+            lifting,
+            heatmap_channels: if lifting == Lifting::Depth { 5 } else { 4 },
+            ..config(Bottleneck::Edge)
+        };
+        tch::manual_seed(0);
+        let vs = nn::VarStore::new(Device::Cpu);
+        let net = Bkind3d::new(&vs.root(), &config);
+        let cams = cams(3);
+        let frames = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+        let whole = net.keypoints(&frames, &cams, false);
+        assert!(
+            whole.present.is_none(),
+            "{lifting:?}: every view carries the subject"
+        );
+        // The same frame set with view 1 of the first blank, black or grey: its keypoints do
+        // not depend on what the blank view shows, and differ from those with the view.
+        let blank = |grey: f64| {
+            let blanked = frames.copy();
+            let _ = blanked.get(0).get(1).fill_(grey);
+            net.keypoints(&blanked, &cams, false)
+        };
+        let (black, grey) = (blank(0.0), blank(0.6));
+        assert!(
+            black.keypoints.equal(&grey.keypoints),
+            "{lifting:?}: the blank view's picture reaches the keypoints"
+        );
+        let moved = (black.keypoints.get(0) - whole.keypoints.get(0))
+            .abs()
+            .max()
+            .double_value(&[]);
+        assert!(moved > 0.0, "{lifting:?}: the view made no difference");
+        let present = black.present.as_ref().expect("a view is left out");
+        assert_eq!(values(present), vec![1.0, 0.0, 1.0, 1.0, 1.0, 1.0]);
+        assert_eq!(
+            black.drawn.get(0).get(1).any().int64_value(&[]),
+            0,
+            "{lifting:?}: a left-out view draws no keypoint"
+        );
+        // The ablation keeps every view: then the blank view's picture reaches them.
+        let kept = ModelConfig {
+            absent_views: AbsentViews::Keep,
+            ..config.clone()
+        };
+        tch::manual_seed(0);
+        let vs = nn::VarStore::new(Device::Cpu);
+        let net = Bkind3d::new(&vs.root(), &kept);
+        let keep = |grey: f64| {
+            let blanked = frames.copy();
+            let _ = blanked.get(0).get(1).fill_(grey);
+            net.keypoints(&blanked, &cams, false)
+        };
+        let (black, grey) = (keep(0.0), keep(0.6));
+        assert!(black.present.is_none() && !black.keypoints.equal(&grey.keypoints));
+    }
+}
+
+#[test]
+fn reconstruction_terms_average_over_the_views_present_at_both_times() {
+    let _rng = serial_rng();
+    let config = config(Bottleneck::Edge);
+    tch::manual_seed(0);
+    let vs = nn::VarStore::new(Device::Cpu);
+    let net = Bkind3d::new(&vs.root(), &config);
+    let cams = cams(3);
+    let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+    let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+    let _ = frames_t.get(0).get(2).fill_(0.0);
+    let _ = frames_tk.get(1).get(0).fill_(0.0);
+    let out = net
+        .forward_train(&pair(&frames_t, &frames_tk, &cams))
+        .unwrap();
+    let config = LossConfig {
+        perceptual_layers: Vec::new(),
+        perceptual_weights: Vec::new(),
+        ..loss_config()
+    };
+    let losses = Losses::new(&config, Device::Cpu).unwrap();
+    let mut state = LossState::new(6, 4);
+    let terms = losses.compute(&out, &frames_t, &frames_tk, None, false, 1.0, &mut state);
+    let target = model::loss::ssim::frame_pair_target(&frames_t, &frames_tk, 11, 1.5, 1.0);
+    let errors = values(
+        &(&out.reconstruction - &target)
+            .square()
+            .view([2, 3, -1])
+            .mean_dim(-1, false, Kind::Float),
+    );
+    // Views present at t and t + k: all but (0, 2) and (1, 0); the term is V times their mean.
+    let kept = [0, 1, 4, 5];
+    let expected = 3.0 * kept.iter().map(|&i| errors[i]).sum::<f64>() / kept.len() as f64;
+    let pixel = terms.pixel.double_value(&[]);
+    assert!(
+        (pixel - expected).abs() < 1e-5 * expected,
+        "{pixel} against {expected}"
+    );
+    let everything = 3.0 * errors.iter().sum::<f64>() / 6.0;
+    assert!(
+        (pixel - everything).abs() > 1e-4 * everything,
+        "the blank views counted"
+    );
+}
+
 /// Gradients of every trainable variable and every variable's value after one training
 /// step's forward and backward passes (every loss on, the forward-motion loss too), by name.
-fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
+fn step_state(config: &ModelConfig, blank_view: bool) -> Vec<(String, Tensor, Tensor)> {
     tch::manual_seed(0);
     let vs = nn::VarStore::new(Device::Cpu);
     let net = Bkind3d::new(&vs.root(), config);
     let cams = cams(3);
     let frames_t = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
+    if blank_view {
+        // A dropped frame: the view is left out of that frame set's volume.
+        let _ = frames_t.get(1).get(2).fill_(0.0);
+    }
     let frames_tk = Tensor::rand([2, 3, 3, 64, 64], (Kind::Float, Device::Cpu));
     let losses = Losses::new(
         &LossConfig {
@@ -313,12 +429,16 @@ fn step_state(config: &ModelConfig) -> Vec<(String, Tensor, Tensor)> {
 }
 
 /// A step of `recomputed` changes the same variables by the same amounts as one that keeps
-/// every activation, and reaches the V2V and the encoder.
-fn assert_same_step_as_keeping_activations(recomputed: &ModelConfig) {
+/// every activation, and reaches the V2V and the encoder (with a view of one frame set blank
+/// when `blank_view`).
+fn assert_same_step_as_keeping_activations(recomputed: &ModelConfig, blank_view: bool) {
     let mut kept = recomputed.clone();
     kept.v2v.recompute = false;
     kept.recompute_encoder = false;
-    let (a, b) = (step_state(&kept), step_state(recomputed));
+    let (a, b) = (
+        step_state(&kept, blank_view),
+        step_state(recomputed, blank_view),
+    );
     assert_eq!(a.len(), b.len());
     let mut v2v_gradients = 0;
     for ((name, value_a, grad_a), (_, value_b, grad_b)) in a.iter().zip(&b) {
@@ -355,7 +475,8 @@ fn recomputing_v2v_in_backward_gives_the_same_gradients_and_statistics() {
     let _rng = serial_rng();
     let mut recomputed = config(Bottleneck::Edge);
     recomputed.v2v.recompute = true;
-    assert_same_step_as_keeping_activations(&recomputed);
+    assert_same_step_as_keeping_activations(&recomputed, false);
+    assert_same_step_as_keeping_activations(&recomputed, true);
 }
 
 #[test]
@@ -370,7 +491,7 @@ fn recomputing_a_deep_v2v_piece_by_piece_gives_the_same_gradients_and_statistics
     (v2v.front_width, v2v.front_blocks, v2v.back_layers) = (Some(2), 2, 2);
     v2v.widths = vec![4, 8, 8];
     v2v.recompute = true;
-    assert_same_step_as_keeping_activations(&recomputed);
+    assert_same_step_as_keeping_activations(&recomputed, false);
 }
 
 #[test]
@@ -378,7 +499,7 @@ fn recomputing_the_encoder_in_backward_gives_the_same_gradients_and_statistics()
     let _rng = serial_rng();
     let mut recomputed = config(Bottleneck::Edge);
     recomputed.recompute_encoder = true;
-    assert_same_step_as_keeping_activations(&recomputed);
+    assert_same_step_as_keeping_activations(&recomputed, false);
 }
 
 #[test]
@@ -387,7 +508,7 @@ fn recomputing_the_encoder_and_v2v_gives_the_same_gradients_and_statistics() {
     let mut recomputed = config(Bottleneck::Edge);
     recomputed.recompute_encoder = true;
     recomputed.v2v.recompute = true;
-    assert_same_step_as_keeping_activations(&recomputed);
+    assert_same_step_as_keeping_activations(&recomputed, false);
 }
 
 #[test]

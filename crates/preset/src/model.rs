@@ -75,6 +75,20 @@ impl Lifting {
     }
 }
 
+/// What becomes of a view that cannot carry the subject in a frame set: one whose image is
+/// blank (a dropped frame) or that sees none of the cube.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AbsentViews {
+    /// Left out of that frame set: no weight in the aggregation over views (or in the
+    /// baselines' triangulation and depth average), no keypoints drawn in it, no
+    /// reconstruction term.
+    #[default]
+    LeaveOut,
+    /// Kept like any other view (the authors' code; the ablation).
+    Keep,
+}
+
 /// The volume-to-volume network rho.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -256,6 +270,9 @@ pub struct ModelConfig {
     /// How the heatmaps become 3D keypoints (absent: `volume`).
     #[serde(default)]
     pub lifting: Lifting,
+    /// What becomes of a view without the subject (absent: `leave_out`).
+    #[serde(default)]
+    pub absent_views: AbsentViews,
     /// Gaussian variance of the drawn edges / blobs per decoder block, coarsest first, in
     /// normalized [-1, 1] image units (5 entries: drawn at input/32 .. input/2).
     pub edge_variances: Vec<f64>,

@@ -57,6 +57,9 @@ pub struct Imaging {
     /// Constant rate factor of the H.264 videos (lower is better quality; 23 is x264's default,
     /// the clean benchmark's videos use 15).
     pub crf: u8,
+    /// Share of the first camera's frames it loses, in bursts of 0.2-1 s recorded black, in
+    /// [0, 1) ([`crate::generator::dropout`]).
+    pub dropped: f64,
 }
 
 /// Distractors in the views: foreground that is not the subject.
@@ -89,6 +92,7 @@ impl Realism {
                 noise: 0.0,
                 shadow_tint: 0.0,
                 crf: CLEAN_CRF,
+                dropped: 0.0,
             },
             distractors: Distractors {
                 reflections: 0.0,
@@ -139,6 +143,7 @@ impl Realism {
         non_negative("flicker", i.flicker, 0.2)?;
         non_negative("noise", i.noise, 40.0)?;
         non_negative("shadow tint", i.shadow_tint, 1.0)?;
+        unit("dropped frames", i.dropped)?;
         if i.crf > 51 {
             return Err(format!("crf must be between 0 and 51, got {}", i.crf));
         }
@@ -177,13 +182,21 @@ impl Realism {
             ),
             format!(
                 "Light and sensor: auto-exposure {:.0} %, lighting drift {:.0} %, flicker \
-                 {:.0} %, noise {} levels at mid-grey, shadow tint {}, videos at CRF {}.",
+                 {:.0} %, noise {} levels at mid-grey, shadow tint {}, videos at CRF {}{}.",
                 100.0 * i.exposure,
                 100.0 * i.drift,
                 100.0 * i.flicker,
                 i.noise,
                 i.shadow_tint,
-                i.crf
+                i.crf,
+                if i.dropped > 0.0 {
+                    format!(
+                        ", the first camera losing {:.0} % of its frames (black)",
+                        100.0 * i.dropped
+                    )
+                } else {
+                    String::new()
+                }
             ),
             format!(
                 "Distractors: wall reflections {:.0} %, {} bedding patches, {} hand visits per \
@@ -217,6 +230,7 @@ impl Default for Realism {
                 noise: 3.0,
                 shadow_tint: 0.6,
                 crf: 23,
+                dropped: 0.0,
             },
             distractors: Distractors {
                 reflections: 0.25,

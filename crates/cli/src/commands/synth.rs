@@ -115,6 +115,10 @@ pub struct RealismArgs {
     /// H.264 constant rate factor of the videos, 0-51 [default: 23].
     #[arg(long, value_name = "CRF")]
     crf: Option<u8>,
+    /// Share of the first camera's frames it loses, in bursts of 0.2-1 s recorded black
+    /// [default: 0].
+    #[arg(long, value_name = "FRACTION")]
+    dropped_frames: Option<f64>,
     /// Reflectance of the arena walls (the subject's mirror images) [default: 0.25].
     #[arg(long, value_name = "FRACTION")]
     reflections: Option<f64>,
@@ -150,6 +154,7 @@ impl RealismArgs {
         set(self.flicker, &mut r.imaging.flicker);
         set(self.noise, &mut r.imaging.noise);
         set(self.shadow_tint, &mut r.imaging.shadow_tint);
+        set(self.dropped_frames, &mut r.imaging.dropped);
         set(self.reflections, &mut r.distractors.reflections);
         set(self.hands_per_minute, &mut r.distractors.hands_per_minute);
         if let Some(crf) = self.crf {

@@ -169,8 +169,10 @@ impl Losses {
         );
         let zero = || Tensor::zeros([], (Kind::Float, out.reconstruction.device()));
         let target_features = self.target_features(&target);
-        let against =
-            |reconstruction| self.reconstruction_against(reconstruction, &target, &target_features);
+        let views = reconstructed_views(out);
+        let against = |reconstruction| {
+            self.reconstruction_against(reconstruction, &target, &target_features, views.as_ref())
+        };
         let (perceptual, pixel, projected_recon, reprojection) = match &out.detected_reconstruction
         {
             None => {
@@ -267,7 +269,7 @@ impl Losses {
     /// (perceptual, pixel) between `reconstruction` and `target`, both `[N, V, 1, H, W]`:
     /// per view the weighted MSEs (mean over batch, channels, pixels), summed over views.
     pub fn reconstruction(&self, reconstruction: &Tensor, target: &Tensor) -> (Tensor, Tensor) {
-        self.reconstruction_against(reconstruction, target, &self.target_features(target))
+        self.reconstruction_against(reconstruction, target, &self.target_features(target), None)
     }
 
     /// The frozen VGG16's features of `target` `[N, V, 1, H, W]` at the loss's taps, without
@@ -282,22 +284,31 @@ impl Losses {
     }
 
     /// [`Self::reconstruction`] with the target's VGG16 features already computed
-    /// ([`Self::target_features`]), so that several reconstructions of one target share them.
+    /// ([`Self::target_features`]), so that several reconstructions of one target share them,
+    /// over the views `views` `[N, V]` marks (`None`: all): the mean over the marked (frame
+    /// set, view) entries, times V, which is the sum over views of the batch means when all
+    /// are marked.
     fn reconstruction_against(
         &self,
         reconstruction: &Tensor,
         target: &Tensor,
         target_features: &[Tensor],
+        views: Option<&Tensor>,
     ) -> (Tensor, Tensor) {
         let s = reconstruction.size();
         let (n, v) = (s[0], s[1]);
         let flat = |x: &Tensor| x.reshape([n * v, s[2], s[3], s[4]]);
         let per_view_mse = |a: &Tensor, b: &Tensor| {
-            (a - b)
-                .square()
-                .view([n, v, -1])
-                .mean_dim(&[0i64, 2][..], false, Kind::Float)
-                .sum(Kind::Float)
+            let squared = (a - b).square().view([n, v, -1]);
+            match views {
+                None => squared
+                    .mean_dim(&[0i64, 2][..], false, Kind::Float)
+                    .sum(Kind::Float),
+                Some(views) => {
+                    (squared.mean_dim(-1, false, Kind::Float) * views).sum(Kind::Float) * (v as f64)
+                        / views.sum(Kind::Float).clamp_min(1.0)
+                }
+            }
         };
         let scaled = |term: Tensor, weight: f64| {
             scaled_term(term, weight, v, self.config.perceptual_scaling)
@@ -324,6 +335,17 @@ impl Losses {
             perceptual += scaled(per_view_mse(&features[i], &target_features[i]), *weight);
         }
         (perceptual, pixel)
+    }
+}
+
+/// `[N, V]` the views whose reconstruction terms count: those present at t and at t + k
+/// (`None`: all).
+fn reconstructed_views(out: &TrainOutput) -> Option<Tensor> {
+    match (&out.t.present, &out.tk.present) {
+        (None, None) => None,
+        (Some(t), None) => Some(t.shallow_clone()),
+        (None, Some(tk)) => Some(tk.shallow_clone()),
+        (Some(t), Some(tk)) => Some(t * tk),
     }
 }
 
@@ -365,10 +387,16 @@ pub fn consistency_loss(keypoints: &KeypointOutput) -> Tensor {
         return Tensor::zeros([], (Kind::Float, keypoints.normalized.device()));
     };
     let kind = per_view.kind();
-    (per_view - keypoints.normalized.unsqueeze(1))
+    let deviations = (per_view - keypoints.normalized.unsqueeze(1))
         .square()
-        .sum_dim_intlist(-1, false, kind)
-        .mean(kind)
+        .sum_dim_intlist(-1, false, kind);
+    match &keypoints.present {
+        None => deviations.mean(kind),
+        Some(present) => {
+            let weights = present.unsqueeze(-1).expand_as(&deviations);
+            (&deviations * &weights).sum(kind) / weights.sum(kind).clamp_min(1.0)
+        }
+    }
 }
 
 /// sum_{i != j} exp(-|u_i - u_j|^2 / (2 sigma^2)) for points `[M, J, 3]`, mean over M.

@@ -20,12 +20,15 @@ use crate::network::v2v::V2v;
 use crate::volume::cameras::CameraTensors;
 use crate::volume::depth::{depth_maps, unproject_points};
 use crate::volume::edges::{edge_maps, keypoint_pairs, point_maps};
+use crate::volume::presence::views_present;
 use crate::volume::project::project_points;
 use crate::volume::softargmax::soft_argmax;
 use crate::volume::triangulate::{spatial_soft_argmax, triangulate};
 use crate::volume::unproject::{aggregate_views, unproject, VoxelGrid};
 use crate::ModelError;
-use preset::model::{BatchNormScale, Bottleneck, ConvInit, EdgeInit, Lifting, ModelConfig};
+use preset::model::{
+    AbsentViews, BatchNormScale, Bottleneck, ConvInit, EdgeInit, Lifting, ModelConfig,
+};
 use tch::{nn, Tensor};
 
 /// A training batch: frames at t and t+k, `[N, V, 3, H, W]` floats in [0, 1], and the
@@ -65,6 +68,10 @@ pub struct KeypointOutput {
     /// `[N, V, J, 3]` each view's own 3D keypoints (cube-normalized units), which the depth
     /// lifting averages; `None` for the others.
     pub per_view: Option<Tensor>,
+    /// `[N, V]` 1.0 for the views that carry the subject, 0.0 for those left out of the
+    /// frame set (blank, or seeing none of the cube: [`crate::volume::presence`]), whose
+    /// keypoints are not `drawn` either; `None` when every view carries it.
+    pub present: Option<Tensor>,
 }
 
 /// Everything the losses need from one training step.
@@ -359,6 +366,7 @@ impl Bkind3d {
         };
         let (d_t, d_tk) = split_some(&both.detected);
         let (w_t, w_tk) = split_some(&both.per_view);
+        let (v_t, v_tk) = split_some(&both.present);
         Ok(TrainOutput {
             reconstruction,
             detected_reconstruction,
@@ -370,6 +378,7 @@ impl Bkind3d {
                 confidence: c_t,
                 detected: d_t,
                 per_view: w_t,
+                present: v_t,
             },
             tk: KeypointOutput {
                 keypoints: k_tk,
@@ -379,6 +388,7 @@ impl Bkind3d {
                 confidence: c_tk,
                 detected: d_tk,
                 per_view: w_tk,
+                present: v_tk,
             },
             raw_edge_weights: self.raw_edge_weights(),
             edge_weights: weights,
@@ -455,6 +465,10 @@ impl Bkind3d {
     ) -> Encoded {
         let size = frames.size();
         let (m, v) = (size[0], size[1]);
+        let present = match self.config.absent_views {
+            AbsentViews::LeaveOut => views_present(frames, cams),
+            AbsentViews::Keep => None,
+        };
         let images = frames.reshape([m * v, size[2], size[3], size[4]]);
         let (heatmaps, deepest, encoder_cut) = if recompute && self.config.recompute_encoder {
             let (heatmaps, deepest) = tch::no_grad(|| self.encode_images(&images, train));
@@ -474,11 +488,16 @@ impl Bkind3d {
         };
         let hs = heatmaps.size();
         let heatmaps = heatmaps.view([m, v, hs[1], hs[2], hs[3]]);
-        let (keypoints, volumetric_cut) = match (&self.v2v, self.config.lifting) {
-            (Some(v2v), _) => self.volumetric(v2v, heatmaps, cams, train, recompute),
-            (None, Lifting::Depth) => (depth_lifted(&heatmaps, cams), None),
-            (None, _) => (triangulated(&heatmaps, cams), None),
+        let present = present.as_ref();
+        let (mut keypoints, volumetric_cut) = match (&self.v2v, self.config.lifting) {
+            (Some(v2v), _) => self.volumetric(v2v, heatmaps, cams, present, train, recompute),
+            (None, Lifting::Depth) => (depth_lifted(&heatmaps, cams, present), None),
+            (None, _) => (triangulated(&heatmaps, cams, present), None),
         };
+        if let Some(present) = present {
+            keypoints.drawn = keypoints.drawn.logical_and(&present.gt(0.5).unsqueeze(-1));
+            keypoints.present = Some(present.shallow_clone());
+        }
         Encoded {
             features: deepest,
             keypoints,
@@ -488,31 +507,34 @@ impl Bkind3d {
     }
 
     /// Heatmaps `[M, V, C, h, w]` -> keypoints through the volume: unprojection, aggregation
-    /// over views, `v2v`, the 3D soft-argmax; with `recompute` as in [`Bkind3d::encode`].
+    /// over the `present` views, `v2v`, the 3D soft-argmax; with `recompute` as in
+    /// [`Bkind3d::encode`].
     fn volumetric(
         &self,
         v2v: &V2v,
         heatmaps: Tensor,
         cams: &CameraTensors,
+        present: Option<&Tensor>,
         train: bool,
         recompute: bool,
     ) -> (KeypointOutput, Option<VolumetricCut>) {
         let grid = VoxelGrid::new(cams, self.config.volume_side);
         let cut = recompute && train && self.config.v2v.recompute && heatmaps.requires_grad();
         let (keypoint_volumes, volumetric_cut) = if cut {
-            let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid)));
+            let volumes = tch::no_grad(|| aggregate_views(&unproject(&heatmaps, &grid), present));
             let (output, pieces) = v2v.forward_in_pieces(&volumes);
             let output = output.set_requires_grad(true);
             let cut = VolumetricCut {
                 heatmaps,
                 grid,
+                present: present.map(Tensor::shallow_clone),
                 volumes,
                 pieces,
                 keypoint_volumes: output.shallow_clone(),
             };
             (output, Some(cut))
         } else {
-            let volumes = aggregate_views(&unproject(&heatmaps, &grid));
+            let volumes = aggregate_views(&unproject(&heatmaps, &grid), present);
             (v2v.forward_t(&volumes, train), None)
         };
         let centres = cams.voxel_centres(self.config.volume_side);
@@ -530,17 +552,26 @@ impl Bkind3d {
             confidence: located.peak,
             detected: None,
             per_view: None,
+            present: None,
         };
         (output, volumetric_cut)
     }
 }
 
 /// Heatmaps `[M, V, J, h, w]` -> keypoints by the triangulation baseline: each view's
-/// spatial soft-argmax, a DLT of the detections with every view weighted alike, and the
-/// projection of the result into every view.
-fn triangulated(heatmaps: &Tensor, cams: &CameraTensors) -> KeypointOutput {
+/// spatial soft-argmax, a DLT of the detections with every `present` view weighted alike,
+/// and the projection of the result into every view.
+fn triangulated(
+    heatmaps: &Tensor,
+    cams: &CameraTensors,
+    present: Option<&Tensor>,
+) -> KeypointOutput {
     let detections = spatial_soft_argmax(heatmaps);
-    let points = triangulate(&detections.points, &detections.peak.ones_like(), cams);
+    let weights = match present {
+        None => detections.peak.ones_like(),
+        Some(present) => present.unsqueeze(-1).expand_as(&detections.peak),
+    };
+    let points = triangulate(&detections.points, &weights, cams);
     let projection = project_points(&points, cams);
     KeypointOutput {
         normalized: cams.to_cube_units(&points),
@@ -550,21 +581,30 @@ fn triangulated(heatmaps: &Tensor, cams: &CameraTensors) -> KeypointOutput {
         confidence: detections.peak.mean_dim(1, false, heatmaps.kind()),
         detected: Some(detections.points),
         per_view: None,
+        present: None,
     }
 }
 
 /// Heatmaps `[M, V, J + 1, h, w]` (J keypoint maps, then a depth map) -> keypoints by the
 /// depth-map baseline: each view's spatial soft-argmax and expected depth under each
-/// keypoint's heatmap, unprojected per view, then averaged over the views weighted by each
-/// heatmap's peak probability; and the projection of the average into every view.
-fn depth_lifted(heatmaps: &Tensor, cams: &CameraTensors) -> KeypointOutput {
+/// keypoint's heatmap, unprojected per view, then averaged over the `present` views weighted
+/// by each heatmap's peak probability; and the projection of the average into every view.
+fn depth_lifted(
+    heatmaps: &Tensor,
+    cams: &CameraTensors,
+    present: Option<&Tensor>,
+) -> KeypointOutput {
     let kind = heatmaps.kind();
     let j = heatmaps.size()[2] - 1;
     let detections = spatial_soft_argmax(&heatmaps.narrow(2, 0, j));
     let depths = (&detections.probabilities * depth_maps(&heatmaps.narrow(2, j, 1), cams))
         .sum_dim_intlist(&[3i64, 4][..], false, kind);
     let per_view = unproject_points(&detections.points, &depths, cams);
-    let weights = &detections.peak / detections.peak.sum_dim_intlist(1, true, kind);
+    let peaks = match present {
+        None => detections.peak.shallow_clone(),
+        Some(present) => &detections.peak * present.unsqueeze(-1),
+    };
+    let weights = &peaks / peaks.sum_dim_intlist(1, true, kind);
     let points = (&per_view * weights.unsqueeze(-1)).sum_dim_intlist(1, false, kind);
     let projection = project_points(&points, cams);
     let size = per_view.size();
@@ -579,5 +619,6 @@ fn depth_lifted(heatmaps: &Tensor, cams: &CameraTensors) -> KeypointOutput {
         confidence: detections.peak.mean_dim(1, false, kind),
         detected: Some(detections.points),
         per_view: Some(per_view),
+        present: None,
     }
 }

@@ -29,6 +29,8 @@ pub(super) struct VolumetricCut {
     /// an [`EncoderCut`]), and the grid they were unprojected with.
     pub heatmaps: Tensor,
     pub grid: VoxelGrid,
+    /// The views aggregated (`None`: all).
+    pub present: Option<Tensor>,
     /// The aggregated volumes, V2V's input, and the tensors between V2V's pieces.
     pub volumes: Tensor,
     pub pieces: Pieces,
@@ -103,7 +105,10 @@ impl Bkind3d {
                 v2v.backward_in_pieces(&volumetric.volumes, pieces, &gradient)
             })
         });
-        let volumes = aggregate_views(&unproject(&volumetric.heatmaps, &volumetric.grid));
+        let volumes = aggregate_views(
+            &unproject(&volumetric.heatmaps, &volumetric.grid),
+            volumetric.present.as_ref(),
+        );
         backward_sum([
             volumes_gradient.map(|gradient| weighted_sum(&volumes, &gradient)),
             pull(&cut.features, &cut.features_leaf),

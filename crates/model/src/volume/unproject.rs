@@ -65,7 +65,18 @@ pub fn unproject(heatmaps: &Tensor, grid: &VoxelGrid) -> Tensor {
 }
 
 /// Softmax aggregation over views (dim 1): `sum_i softmax_i(V_i) * V_i`,
-/// `[N, V, C, B, B, B]` -> `[N, C, B, B, B]`.
-pub fn aggregate_views(volumes: &Tensor) -> Tensor {
-    (volumes.softmax(1, volumes.kind()) * volumes).sum_dim_intlist(1, false, volumes.kind())
+/// `[N, V, C, B, B, B]` -> `[N, C, B, B, B]`, over the views `present` `[N, V]` (1.0 / 0.0,
+/// [`crate::volume::presence::views_present`]; `None`: all) marks: a view left out has no
+/// weight in the softmax and adds nothing.
+pub fn aggregate_views(volumes: &Tensor, present: Option<&Tensor>) -> Tensor {
+    let kind = volumes.kind();
+    let weights = match present {
+        None => volumes.softmax(1, kind),
+        Some(present) => {
+            let s = present.size();
+            let leave_out = present.view([s[0], s[1], 1, 1, 1, 1]).log();
+            (volumes + leave_out).softmax(1, kind)
+        }
+    };
+    (weights * volumes).sum_dim_intlist(1, false, kind)
 }

@@ -17,6 +17,7 @@ use image::RgbImage;
 use std::path::{Path, PathBuf};
 
 pub mod distractors;
+pub mod dropout;
 mod limits;
 pub mod photometry;
 mod readme;
@@ -255,11 +256,18 @@ impl Generator {
                 &mut self.rng.fork(400 + index as u64),
             )
         });
+        let dropped = dropout::dropped_frames(
+            realism.imaging.dropped,
+            self.frames,
+            self.fps,
+            &mut self.rng.fork(500 + index as u64),
+        );
         Recording {
             subject,
             motion,
             distractions,
             light,
+            dropped,
         }
     }
 
@@ -304,6 +312,11 @@ impl Generator {
                 light.apply(&mut view.image, camera, t);
             }
         }
+        if recording.dropped.get(t) == Some(&true) {
+            if let Some(view) = views.first_mut() {
+                view.image.fill(0);
+            }
+        }
         views
     }
 }
@@ -318,6 +331,8 @@ pub struct Recording {
     pub distractions: Distractions,
     /// Its light and cameras' response (none in the clean benchmark).
     pub light: Option<Photometry>,
+    /// Per frame, whether the first camera lost it (recorded black; [`dropout`]).
+    pub dropped: Vec<bool>,
 }
 
 /// Name of session `index` (one subject per session): `s01-d1`, `s02-d1`, ...
