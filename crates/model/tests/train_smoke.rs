@@ -75,7 +75,16 @@ fn tiny_run_trains_checkpoints_and_predicts() {
     assert_eq!(config.data, data);
     assert_eq!(config.preset.train.steps, 4);
 
-    let predictor = Predictor::load(&run, Device::Cpu).unwrap();
+    let earlier = Predictor::load(&run, Some(2), Device::Cpu).unwrap();
+    assert_eq!(earlier.step, 2);
+    assert!(earlier.weights.ends_with("checkpoints/step-000002.json"));
+    let missing = Predictor::load(&run, Some(3), Device::Cpu).err().unwrap();
+    assert!(
+        missing.to_string().contains("no checkpoint of step 3")
+            && missing.to_string().contains("steps: 2, 4"),
+        "{missing}"
+    );
+    let predictor = Predictor::load(&run, None, Device::Cpu).unwrap();
     assert_eq!(predictor.step, 4);
     let dataset = data::Dataset::open(&data).unwrap();
     let all = Predictor::views(&dataset, None).unwrap();
@@ -203,7 +212,7 @@ fn skeleton_of_faded_start(extra: &[&str]) -> Vec<model::predict::LearnedEdge> {
     let preset = preset::Preset::resolve("cpu-small", None, &overrides).unwrap();
     let mut trainer = start_run(&data, &run, preset);
     trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
-    Predictor::load(&run, Device::Cpu).unwrap().skeleton()
+    Predictor::load(&run, None, Device::Cpu).unwrap().skeleton()
 }
 
 #[test]
@@ -284,7 +293,7 @@ fn the_baselines_train_log_their_terms_and_predict() {
             }
         }
         assert!(log.iter().any(|m| m.constraints && m.total > m.recon));
-        let predictor = Predictor::load(&run, Device::Cpu).unwrap();
+        let predictor = Predictor::load(&run, None, Device::Cpu).unwrap();
         let dataset = data::Dataset::open(&data).unwrap();
         let all = Predictor::views(&dataset, None).unwrap();
         let predicted = predictor

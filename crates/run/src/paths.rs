@@ -46,6 +46,29 @@ impl RunPaths {
         self.root.join("final.json")
     }
 
+    /// The steps of the checkpoints in `checkpoints/` (`step-XXXXXX.json`), in order.
+    pub fn checkpoint_steps(&self) -> Vec<u64> {
+        let mut steps: Vec<u64> = std::fs::read_dir(&self.checkpoints)
+            .into_iter()
+            .flatten()
+            .filter_map(|entry| {
+                let name = entry.ok()?.file_name().into_string().ok()?;
+                name.strip_prefix("step-")?
+                    .strip_suffix(".json")?
+                    .parse()
+                    .ok()
+            })
+            .collect();
+        steps.sort_unstable();
+        steps
+    }
+
+    /// The sidecar of the checkpoint of `step`.
+    pub fn checkpoint_sidecar(&self, step: u64) -> PathBuf {
+        self.checkpoints
+            .join(format!("{}.json", Self::step_stem(step)))
+    }
+
     /// The weights to predict with: `final.json` when training finished, otherwise the
     /// latest checkpoint.
     pub fn best_sidecar(&self) -> PathBuf {

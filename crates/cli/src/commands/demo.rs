@@ -110,6 +110,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let request = PredictRun {
         run: paths.root.clone(),
+        step: None,
         data: Some(data.clone()),
         data_options: None,
         cameras: None,

@@ -174,6 +174,7 @@ fn predict_for_evaluation(
 ) -> Result<Predicted> {
     let request = PredictRun {
         run: run.to_path_buf(),
+        step: None,
         data: Some(data.to_path_buf()),
         data_options: Some(data_options),
         cameras: None,

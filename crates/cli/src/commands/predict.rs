@@ -47,6 +47,10 @@ pub struct Options {
     /// Run folder written by `bkind3d train`.
     #[arg(long)]
     run: PathBuf,
+    /// Predict with the run's checkpoint of this step (RUN/checkpoints/step-N.json) instead of
+    /// its final weights (or, before training finished, its latest checkpoint).
+    #[arg(long, value_name = "N")]
+    step: Option<u64>,
     /// Dataset to predict (default: the one the run was trained on).
     #[arg(long)]
     data: Option<PathBuf>,
@@ -160,6 +164,7 @@ impl Options {
         }
         let request = PredictRun {
             run: self.run.clone(),
+            step: self.step,
             data: self.data.clone(),
             data_options: Some(data_options),
             cameras: self.cameras.clone(),

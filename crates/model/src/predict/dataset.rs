@@ -156,6 +156,9 @@ fn subjects_of(dataset: &Dataset) -> BTreeMap<String, String> {
 pub struct PredictRun {
     /// The run folder (`final.*`, else its latest checkpoint).
     pub run: PathBuf,
+    /// Predict with the checkpoint of this step instead (`None`: the run's final weights, else
+    /// its latest checkpoint).
+    pub step: Option<u64>,
     /// The dataset (default: the one the run was trained on).
     pub data: Option<PathBuf>,
     /// How to open it (default: as the run was trained).
@@ -294,7 +297,7 @@ pub(crate) fn open_request(
     device: tch::Device,
     announce: &mut Announce<'_>,
 ) -> Result<Opened, PredictError> {
-    let predictor = Predictor::load(&request.run, device)?;
+    let predictor = Predictor::load(&request.run, request.step, device)?;
     let source = RunData {
         path: request.data.as_deref().unwrap_or(&predictor.trained_on),
         options: request

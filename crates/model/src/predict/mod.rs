@@ -27,6 +27,16 @@ pub enum PredictError {
     /// The run's `config.toml` could not be read or holds no run configuration.
     #[error(transparent)]
     Run(#[from] RunConfigError),
+    /// The run has no checkpoint of the step asked for.
+    #[error("{}: no checkpoint of step {step} (checkpoints kept at steps: {kept})", run.display())]
+    NoCheckpoint {
+        /// The run folder.
+        run: PathBuf,
+        /// The step asked for.
+        step: u64,
+        /// The steps it has checkpoints of.
+        kept: String,
+    },
     /// The run's weights could not be read, or were written by another network.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
@@ -140,11 +150,34 @@ pub struct Predictor {
 }
 
 impl Predictor {
-    /// Loads the run at `run`: `final.json` when training finished, else the latest
-    /// checkpoint.
-    pub fn load(run: &Path, device: Device) -> Result<Predictor, PredictError> {
+    /// Loads the run at `run`: the checkpoint of `step` when given, else `final.json` when
+    /// training finished, else the latest checkpoint.
+    pub fn load(run: &Path, step: Option<u64>, device: Device) -> Result<Predictor, PredictError> {
         let config = RunConfig::read(run)?;
-        let weights = RunPaths::new(run).best_sidecar();
+        let paths = RunPaths::new(run);
+        let weights = match step {
+            None => paths.best_sidecar(),
+            Some(step) => {
+                let sidecar = paths.checkpoint_sidecar(step);
+                if !sidecar.is_file() {
+                    let kept: Vec<String> = paths
+                        .checkpoint_steps()
+                        .iter()
+                        .map(u64::to_string)
+                        .collect();
+                    return Err(PredictError::NoCheckpoint {
+                        run: run.to_path_buf(),
+                        step,
+                        kept: if kept.is_empty() {
+                            "none".into()
+                        } else {
+                            kept.join(", ")
+                        },
+                    });
+                }
+                sidecar
+            }
+        };
         let saved = checkpoint::load(&weights)?;
         checkpoint::check_network(&saved, &config.preset.model)?;
         let mut vs = nn::VarStore::new(device);

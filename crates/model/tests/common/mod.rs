@@ -103,6 +103,7 @@ pub fn train_and_predict_subject(
     drop(trainer);
     let request = PredictRun {
         run: run.to_path_buf(),
+        step: None,
         data: None,
         data_options: None,
         cameras: None,
