@@ -4,7 +4,8 @@
 stopping rule may read: the training reconstruction loss (mean of the 100 steps up to the
 checkpoint) and how far the predicted keypoints moved since the previous checkpoint (mean
 over every frame of every session and every keypoint, in % of the keypoints' spread about
-their centroid).
+their centroid), plainly and after the best affine map from the previous checkpoint's
+keypoints to these (the part of the change the evaluation's linear regressor cannot undo).
 
 Each checkpoint is predicted with `bkind3d predict --step N` into a scratch folder and scored
 with `bkind3d evaluate --json` against the dataset's ground truth and split. Standard library
@@ -68,6 +69,46 @@ def movement(previous, current):
     return 100.0 * moved / spread if count and spread > 0 else float("nan")
 
 
+def solve(matrix, vectors):
+    """Solves matrix X = vectors (Gaussian elimination with partial pivoting, a small ridge)."""
+    n = len(matrix)
+    rows = [matrix[i][:] + vectors[i][:] for i in range(n)]
+    for i in range(n):
+        rows[i][i] += 1e-9 * (1.0 + abs(rows[i][i]))
+    for col in range(n):
+        pivot = max(range(col, n), key=lambda r: abs(rows[r][col]))
+        rows[col], rows[pivot] = rows[pivot], rows[col]
+        for r in range(n):
+            if r != col and rows[r][col] != 0.0:
+                factor = rows[r][col] / rows[col][col]
+                rows[r] = [a - factor * b for a, b in zip(rows[r], rows[col])]
+    return [[v / rows[i][i] for v in rows[i][n:]] for i in range(n)]
+
+
+def unexplained(previous, current):
+    """RMS change per keypoint after the best affine map previous -> current, in % of the
+    current spread."""
+    xs, ys = [], []
+    for session, frames in current.items():
+        for before, now in zip(previous.get(session, []), frames):
+            xs.append([v for p in before for v in p] + [1.0])
+            ys.append([v for p in now for v in p])
+    if not xs:
+        return float("nan")
+    d, k = len(xs[0]), len(ys[0])
+    xtx = [[sum(x[i] * x[j] for x in xs) for j in range(d)] for i in range(d)]
+    xty = [[sum(x[i] * y[j] for x, y in zip(xs, ys)) for j in range(k)] for i in range(d)]
+    w = solve(xtx, xty)
+    residual, spread = 0.0, 0.0
+    for x, y in zip(xs, ys):
+        fit = [sum(x[i] * w[i][j] for i in range(d)) for j in range(k)]
+        residual += sum((a - b) ** 2 for a, b in zip(fit, y))
+        points = [y[c : c + 3] for c in range(0, k, 3)]
+        centre = [sum(p[a] for p in points) / len(points) for a in range(3)]
+        spread += sum(math.dist(p, centre) ** 2 for p in points)
+    return 100.0 * math.sqrt(residual / spread)
+
+
 def mpjpe_ms(evaluation):
     def model_row(rows):
         return next(r for r in rows if r["name"] == "model")["errors"]["mean"]["mean_shift_mpjpe"]
@@ -108,6 +149,7 @@ def main():
                     "test_mpjpe_ms": test,
                     "recon": recon_before(run, step),
                     "moved_percent": movement(previous, current) if previous else None,
+                    "unexplained_percent": unexplained(previous, current) if previous else None,
                 }
                 print(json.dumps(row), flush=True)
                 previous = current
