@@ -28,6 +28,43 @@ fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     found
 }
 
+/// Runs `bkind3d` with each of `commands` in `root` as concurrent processes; checks each
+/// succeeded and returns their standard errors.
+fn run_side_by_side(commands: &[Vec<&str>], root: &Path) -> Vec<String> {
+    let children: Vec<_> = commands
+        .iter()
+        .map(|args| {
+            common::command(args, &root.join("frame-store"), Some(root))
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    children
+        .into_iter()
+        .map(|child| {
+            let output = child.wait_with_output().unwrap();
+            let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+            assert!(output.status.success(), "{stderr}");
+            stderr
+        })
+        .collect()
+}
+
+/// Checks the folders `one` and `other` hold the same files with the same bytes; returns
+/// both listings.
+fn assert_same_files(
+    one: &Path,
+    other: &Path,
+) -> (BTreeMap<String, Vec<u8>>, BTreeMap<String, Vec<u8>>) {
+    let (a, b) = (files_of(one), files_of(other));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(b[name] == *bytes, "{name} differs");
+    }
+    (a, b)
+}
+
 fn shard_args<'a>(shard: &'a str, chunk: &'a str) -> Vec<&'a str> {
     vec![
         "predict",
@@ -69,23 +106,11 @@ fn shards_merge_into_the_folder_one_predict_writes() {
         "{message}"
     );
 
-    let children: Vec<_> = ["0/3", "1/3", "2/3"]
+    let shards: Vec<Vec<&str>> = ["0/3", "1/3", "2/3"]
         .iter()
-        .map(|shard| {
-            common::command(
-                &shard_args(shard, "16"),
-                &root.join("frame-store"),
-                Some(root),
-            )
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap()
-        })
+        .map(|shard| shard_args(shard, "16"))
         .collect();
-    for child in children {
-        let output = child.wait_with_output().unwrap();
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert!(output.status.success(), "{stderr}");
+    for stderr in run_side_by_side(&shards, root) {
         assert!(stderr.contains("chunk(s) predicted"), "{stderr}");
     }
     let again = bkind3d(&shard_args("0/3", "16"), root);
@@ -96,14 +121,7 @@ fn shards_merge_into_the_folder_one_predict_writes() {
     );
 
     succeed(&merge, root);
-    let (one, merged) = (files_of(&root.join("whole")), files_of(&root.join("parts")));
-    assert_eq!(
-        one.keys().collect::<Vec<_>>(),
-        merged.keys().collect::<Vec<_>>()
-    );
-    for (name, bytes) in &one {
-        assert!(merged[name] == *bytes, "{name} differs");
-    }
+    let (one, merged) = assert_same_files(&root.join("whole"), &root.join("parts"));
     assert!(one.keys().any(|name| name.ends_with(".npz")));
 
     let message = fail(&shard_args("1/3", "32"), root);
@@ -146,19 +164,8 @@ fn located_shards_merge_into_the_tracks_one_locate_writes() {
             && message.contains("measured frames 16-32"),
         "{message}"
     );
-    let children: Vec<_> = ["0/3", "1/3", "2/3"]
-        .iter()
-        .map(|i| {
-            common::command(&shard(i), &root.join("frame-store"), Some(root))
-                .stderr(std::process::Stdio::piped())
-                .spawn()
-                .unwrap()
-        })
-        .collect();
-    for child in children {
-        let output = child.wait_with_output().unwrap();
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        assert!(output.status.success(), "{stderr}");
+    let shards: Vec<Vec<&str>> = ["0/3", "1/3", "2/3"].into_iter().map(shard).collect();
+    for stderr in run_side_by_side(&shards, root) {
         assert!(stderr.contains("chunk(s) located"), "{stderr}");
     }
     let again = bkind3d(&shard("1/3"), root);
@@ -182,14 +189,7 @@ fn located_shards_merge_into_the_tracks_one_locate_writes() {
         "{message}"
     );
     succeed(&merge, root);
-    let (one, merged) = (files_of(&root.join("whole")), files_of(&root.join("parts")));
-    assert_eq!(
-        one.keys().collect::<Vec<_>>(),
-        merged.keys().collect::<Vec<_>>()
-    );
-    for (name, bytes) in &one {
-        assert!(merged[name] == *bytes, "{name} differs");
-    }
+    let (one, merged) = assert_same_files(&root.join("whole"), &root.join("parts"));
     assert_eq!(one.keys().filter(|n| n.ends_with(".csv")).count(), 2);
 
     let chunks = files_of(&root.join("parts.shards"));

@@ -21,7 +21,10 @@ use crate::{
 use data::dataset::{Dataset, Session};
 use data::track::SubjectTrack;
 use data::DataError;
-use run::shard::{chunks, open_shards_folder, read_plan, shards_dir, Chunk, ShardsFolderError};
+use run::shard::{
+    chunks, missing_chunks, open_shards_folder, read_plan, shards_dir, Chunk, MissingChunks,
+    ShardsFolderError,
+};
 use run::Shard;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -106,26 +109,8 @@ pub enum ShardError {
         problem: String,
     },
     /// The merge found chunks not located yet.
-    #[error(
-        "{}: {missing} of {total} chunks are not located yet (the first: measured frames \
-         {start}-{end} of session {session}); run the shards that are missing (a shard already \
-         done skips its chunks), then merge again",
-        dir.display()
-    )]
-    Missing {
-        /// The shards folder.
-        dir: PathBuf,
-        /// Chunks missing.
-        missing: usize,
-        /// Chunks in all.
-        total: usize,
-        /// The first missing chunk's session.
-        session: String,
-        /// Its first measured frame's position in the session's measured frames.
-        start: usize,
-        /// One past its last.
-        end: usize,
-    },
+    #[error(transparent)]
+    Missing(#[from] MissingChunks),
 }
 
 /// One chunk's file: its frames' measurements and the views' thresholds.
@@ -296,21 +281,10 @@ pub fn merge_shards(
         .into());
     }
     let all = plan.chunks();
-    let missing: Vec<&Chunk> = all
-        .iter()
-        .enumerate()
-        .filter(|(number, chunk)| !chunk_path(&dir, *number, chunk).is_file())
-        .map(|(_, chunk)| chunk)
-        .collect();
-    if let Some(first) = missing.first() {
-        return Err(ShardError::Missing {
-            dir,
-            missing: missing.len(),
-            total: all.len(),
-            session: plan.sessions[first.session].clone(),
-            start: first.frames.start,
-            end: first.frames.end,
-        });
+    let path = |number, chunk: &Chunk| chunk_path(&dir, number, chunk);
+    let words = ("located", "measured frames");
+    if let Some(missing) = missing_chunks(&dir, &all, &plan.sessions, path, words) {
+        return Err(missing.into());
     }
     let mut tracks = Vec::with_capacity(dataset.sessions.len());
     for (index, session) in dataset.sessions.iter().enumerate() {

@@ -110,6 +110,62 @@ pub fn shards_dir(out: &Path) -> PathBuf {
 /// The shards folder's record of how the work was cut.
 pub const PLAN: &str = "plan.json";
 
+/// Chunks of a sharded command's work that no shard has done yet, found by a merge.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{}: {missing} of {total} chunks are not {done} yet (the first: session {session}, {unit} \
+     {start}-{end}); run the shards that are missing (a shard already done skips its chunks), \
+     then merge again",
+    dir.display()
+)]
+pub struct MissingChunks {
+    /// The shards folder.
+    pub dir: PathBuf,
+    /// Chunks missing.
+    pub missing: usize,
+    /// Chunks in all.
+    pub total: usize,
+    /// What doing a chunk is called ("predicted", "located").
+    pub done: &'static str,
+    /// What a chunk's range counts ("frames", "measured frames").
+    pub unit: &'static str,
+    /// The first missing chunk's session.
+    pub session: String,
+    /// Its range's start.
+    pub start: usize,
+    /// One past its end.
+    pub end: usize,
+}
+
+/// The chunks of `all` (numbered in order) whose file `path(number, chunk)` in the shards
+/// folder `dir` is not there, the first named with its session among `sessions`; `None`
+/// when every one is. `done` and `unit` word the error ([`MissingChunks`]).
+pub fn missing_chunks(
+    dir: &Path,
+    all: &[Chunk],
+    sessions: &[String],
+    path: impl Fn(usize, &Chunk) -> PathBuf,
+    (done, unit): (&'static str, &'static str),
+) -> Option<MissingChunks> {
+    let missing: Vec<&Chunk> = all
+        .iter()
+        .enumerate()
+        .filter(|(number, chunk)| !path(*number, chunk).is_file())
+        .map(|(_, chunk)| chunk)
+        .collect();
+    let first = missing.first()?;
+    Some(MissingChunks {
+        dir: dir.to_path_buf(),
+        missing: missing.len(),
+        total: all.len(),
+        done,
+        unit,
+        session: sessions[first.session].clone(),
+        start: first.frames.start,
+        end: first.frames.end,
+    })
+}
+
 /// A shards folder that could not be made, read or agreed with.
 #[derive(Debug, thiserror::Error)]
 pub enum ShardsFolderError {

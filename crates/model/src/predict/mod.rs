@@ -79,25 +79,8 @@ pub enum PredictError {
     #[error(transparent)]
     Data(#[from] data::DataError),
     /// A merge found chunks that no shard has predicted yet.
-    #[error(
-        "{}: {missing} of {total} chunks are not predicted yet (the first: session {session}, \
-         frames {start}-{end}); run every shard (`predict --shard I/N`) before `merge`",
-        dir.display()
-    )]
-    ShardsMissing {
-        /// The shards folder.
-        dir: PathBuf,
-        /// Chunks missing.
-        missing: usize,
-        /// Chunks in all.
-        total: usize,
-        /// The first missing chunk's session.
-        session: String,
-        /// Its first frame.
-        start: usize,
-        /// One past its last frame.
-        end: usize,
-    },
+    #[error(transparent)]
+    ShardsMissing(#[from] run::shard::MissingChunks),
     /// A shard's chunk file that cannot be read, or was predicted with other weights,
     /// cameras or frames than the merge's.
     #[error("{}: {problem}", path.display())]

@@ -19,7 +19,7 @@ use super::dataset::{
 };
 use super::{PredictError, Predictor, SessionKeypoints};
 pub use run::shard::{chunks, shards_dir, Chunk};
-use run::shard::{open_shards_folder, read_plan, ShardsFolderError};
+use run::shard::{missing_chunks, open_shards_folder, read_plan, ShardsFolderError};
 use run::Shard;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -279,21 +279,10 @@ pub fn merge_shards(
         });
     };
     let all = chunks(&counts, plan.chunk_frames);
-    let missing: Vec<&Chunk> = all
-        .iter()
-        .enumerate()
-        .filter(|(number, chunk)| !chunk_path(&dir, *number, chunk).is_file())
-        .map(|(_, chunk)| chunk)
-        .collect();
-    if let Some(first) = missing.first() {
-        return Err(PredictError::ShardsMissing {
-            dir,
-            missing: missing.len(),
-            total: all.len(),
-            session: expected.sessions[first.session].clone(),
-            start: first.frames.start,
-            end: first.frames.end,
-        });
+    let path = |number, chunk: &Chunk| chunk_path(&dir, number, chunk);
+    let words = ("predicted", "frames");
+    if let Some(missing) = missing_chunks(&dir, &all, &expected.sessions, path, words) {
+        return Err(PredictError::ShardsMissing(missing));
     }
     let mut from_chunks = |session: usize, progress: &mut dyn FnMut(usize)| {
         let mut keypoints = SessionKeypoints {
