@@ -121,7 +121,7 @@ fn shards_merge_into_the_folder_one_predict_writes() {
     );
 
     succeed(&merge, root);
-    let (one, merged) = assert_same_files(&root.join("whole"), &root.join("parts"));
+    let (one, _) = assert_same_files(&root.join("whole"), &root.join("parts"));
     assert!(one.keys().any(|name| name.ends_with(".npz")));
 
     let message = fail(&shard_args("1/3", "32"), root);
