@@ -22,8 +22,8 @@ use data::dataset::{Dataset, Session};
 use data::track::SubjectTrack;
 use data::DataError;
 use run::shard::{
-    chunks, missing_chunks, open_shards_folder, read_plan, shards_dir, Chunk, MissingChunks,
-    ShardsFolderError,
+    chunks, missing_chunks, open_shards_folder, read_chunk_file, read_plan, shards_dir,
+    write_chunk, Chunk, MissingChunks, ShardDone, ShardsFolderError,
 };
 use run::Shard;
 use serde::{Deserialize, Serialize};
@@ -137,13 +137,9 @@ fn read_chunk(path: &Path, chunk: &Chunk, plan: &Plan) -> Result<Option<ChunkFil
         path: path.to_path_buf(),
         problem,
     };
-    let text = match std::fs::read_to_string(path) {
-        Ok(text) => text,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(problem(e.to_string())),
+    let Some(file) = read_chunk_file::<ChunkFile>(path, "subject measurements")? else {
+        return Ok(None);
     };
-    let file: ChunkFile = serde_json::from_str(&text)
-        .map_err(|e| problem(format!("not a chunk of subject measurements ({e})")))?;
     if file.session != plan.sessions[chunk.session]
         || (file.start, file.end) != (chunk.frames.start, chunk.frames.end)
         || file.measurements.len() != chunk.frames.len()
@@ -158,21 +154,6 @@ fn read_chunk(path: &Path, chunk: &Chunk, plan: &Plan) -> Result<Option<ChunkFil
         )));
     }
     Ok(Some(file))
-}
-
-/// What a shard did.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ShardDone {
-    /// The shards folder.
-    pub dir: PathBuf,
-    /// Chunks this shard located now.
-    pub located: usize,
-    /// Chunks of this shard already there (from an earlier try).
-    pub skipped: usize,
-    /// This shard's chunks.
-    pub mine: usize,
-    /// Chunks in all.
-    pub total: usize,
 }
 
 /// Measures shard `shard`'s chunks of at most `chunk_frames` (> 0) measured frames of
@@ -239,17 +220,13 @@ pub fn locate_shard(
             thresholds: backgrounds.iter().map(|b| b.threshold).collect(),
             measurements,
         };
-        let text = serde_json::to_vec(&file).map_err(|e| ShardError::ChunkFile {
-            path: path.clone(),
-            problem: e.to_string(),
-        })?;
-        files::write_atomic(&path, &text).map_err(files::OutputError::from)?;
+        write_chunk(&path, &file)?;
         located += 1;
         done += chunk.frames.len();
     }
     Ok(ShardDone {
         dir,
-        located,
+        done: located,
         skipped,
         mine: mine.len(),
         total: all.len(),
@@ -274,7 +251,7 @@ pub fn merge_shards(
     };
     let wanted = Plan::of(dataset, options, plan.chunk_frames);
     if plan != wanted {
-        return Err(ShardsFolderError::Plan {
+        return Err(ShardsFolderError::File {
             path: dir.join(run::shard::PLAN),
             problem: plan.differs_from(&wanted),
         }

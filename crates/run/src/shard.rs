@@ -110,6 +110,70 @@ pub fn shards_dir(out: &Path) -> PathBuf {
 /// The shards folder's record of how the work was cut.
 pub const PLAN: &str = "plan.json";
 
+/// What one shard of a sharded command did.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ShardDone {
+    /// The shards folder.
+    pub dir: PathBuf,
+    /// Chunks this shard did now.
+    pub done: usize,
+    /// Chunks of this shard already there (from an earlier try).
+    pub skipped: usize,
+    /// This shard's chunks.
+    pub mine: usize,
+    /// Chunks in all.
+    pub total: usize,
+}
+
+impl ShardDone {
+    /// What shard `shard` did, in a line: its chunks `done` ("predicted", "located") and
+    /// how to go on (`merge`: the command that puts the shards together).
+    pub fn summary(&self, shard: Shard, done: &str, merge: &str) -> String {
+        format!(
+            "shard {}/{}: {} chunk(s) {done}, {} already there, of this shard's {} ({} in all) \
+             in {}; once every shard is done, {merge}",
+            shard.index,
+            shard.count,
+            self.done,
+            self.skipped,
+            self.mine,
+            self.total,
+            self.dir.display()
+        )
+    }
+}
+
+/// The chunk in the file `path` (`None` when there is none); `what` names what a chunk
+/// holds in the error when the file is not one.
+pub fn read_chunk_file<T: DeserializeOwned>(
+    path: &Path,
+    what: &str,
+) -> Result<Option<T>, ShardsFolderError> {
+    let problem = |problem: String| ShardsFolderError::File {
+        path: path.to_path_buf(),
+        problem,
+    };
+    let text = match std::fs::read_to_string(path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(problem(e.to_string())),
+    };
+    serde_json::from_str(&text)
+        .map(Some)
+        .map_err(|e| problem(format!("not a chunk of {what} ({e})")))
+}
+
+/// Writes the chunk `chunk` to its file `path` as JSON, atomically (a reader never sees half
+/// a chunk; f64 values in the shortest form that reads back exactly).
+pub fn write_chunk<T: Serialize>(path: &Path, chunk: &T) -> Result<(), ShardsFolderError> {
+    let text = serde_json::to_vec(chunk).map_err(|e| ShardsFolderError::File {
+        path: path.to_path_buf(),
+        problem: format!("the chunk cannot be written as JSON ({e})"),
+    })?;
+    files::write_atomic(path, &text).map_err(files::OutputError::from)?;
+    Ok(())
+}
+
 /// Chunks of a sharded command's work that no shard has done yet, found by a merge.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error(
@@ -172,10 +236,11 @@ pub enum ShardsFolderError {
     /// The folder or its plan could not be made or written.
     #[error(transparent)]
     Output(#[from] files::OutputError),
-    /// The plan is unreadable, or says the work was cut otherwise than this task cuts it.
+    /// The plan is unreadable or says the work was cut otherwise than this task cuts it, or
+    /// a chunk file cannot be read or written.
     #[error("{}: {problem}", path.display())]
-    Plan {
-        /// The plan file.
+    File {
+        /// The plan or chunk file.
         path: PathBuf,
         /// What is wrong with it.
         problem: String,
@@ -188,12 +253,12 @@ pub fn read_plan<P: DeserializeOwned>(dir: &Path) -> Result<Option<P>, ShardsFol
     match std::fs::read_to_string(&path) {
         Ok(text) => serde_json::from_str(&text)
             .map(Some)
-            .map_err(|e| ShardsFolderError::Plan {
+            .map_err(|e| ShardsFolderError::File {
                 path,
                 problem: format!("not a shard plan ({e})"),
             }),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(ShardsFolderError::Plan {
+        Err(e) => Err(ShardsFolderError::File {
             path,
             problem: e.to_string(),
         }),
@@ -213,7 +278,7 @@ pub fn open_shards_folder<P: Serialize + DeserializeOwned + PartialEq>(
         .map_err(files::OutputError::from)?;
     files::output::claim_folder(dir, command)?;
     match read_plan::<P>(dir)? {
-        Some(found) if found != *plan => Err(ShardsFolderError::Plan {
+        Some(found) if found != *plan => Err(ShardsFolderError::File {
             path: dir.join(PLAN),
             problem: differs(&found),
         }),

@@ -120,18 +120,8 @@ pub fn run(args: Args) -> Result<()> {
             }
             done => done?,
         };
-        eprintln!(
-            "shard {}/{}: {} chunk(s) located, {} already there, of this shard's {} ({} in all) \
-             in {}; once every shard is done, `bkind3d locate --merge` with the same options \
-             writes the tracks",
-            shard.index,
-            shard.count,
-            done.located,
-            done.skipped,
-            done.mine,
-            done.total,
-            done.dir.display()
-        );
+        let merge = "`bkind3d locate --merge` with the same options writes the tracks";
+        eprintln!("{}", done.summary(shard, "located", merge));
         return Ok(());
     }
     locate::adopt_unmarked(&out)?;

@@ -204,18 +204,8 @@ pub fn run(args: Args) -> Result<()> {
             &mut progress::callback("predicting", "frame sets"),
         )
         .map_err(crate::interrupt::prediction_error)?;
-        eprintln!(
-            "shard {}/{}: {} chunk(s) predicted, {} already there, of this shard's {} ({} in \
-             all) in {}; once every shard is done, `bkind3d merge` with the same options writes \
-             the predictions",
-            shard.index,
-            shard.count,
-            done.predicted,
-            done.skipped,
-            done.mine,
-            done.total,
-            done.dir.display()
-        );
+        let merge = "`bkind3d merge` with the same options writes the predictions";
+        eprintln!("{}", done.summary(shard, "predicted", merge));
         return Ok(());
     }
     let args = &args.options;

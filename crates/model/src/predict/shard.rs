@@ -19,7 +19,10 @@ use super::dataset::{
 };
 use super::{PredictError, Predictor, SessionKeypoints};
 pub use run::shard::{chunks, shards_dir, Chunk};
-use run::shard::{missing_chunks, open_shards_folder, read_plan, ShardsFolderError};
+use run::shard::{
+    missing_chunks, open_shards_folder, read_chunk_file, read_plan, write_chunk, ShardDone,
+    ShardsFolderError,
+};
 use run::Shard;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -52,7 +55,7 @@ impl From<ShardsFolderError> for PredictError {
     fn from(error: ShardsFolderError) -> PredictError {
         match error {
             ShardsFolderError::Output(e) => PredictError::ShardOutput(e),
-            ShardsFolderError::Plan { path, problem } => PredictError::ShardFile { path, problem },
+            ShardsFolderError::File { path, problem } => PredictError::ShardFile { path, problem },
         }
     }
 }
@@ -69,21 +72,6 @@ struct ChunkFile {
     keypoints: usize,
     positions: Vec<[f64; 3]>,
     confidence: Vec<f64>,
-}
-
-/// What a shard did.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ShardDone {
-    /// The shards folder.
-    pub dir: PathBuf,
-    /// Chunks this shard predicted now.
-    pub predicted: usize,
-    /// Chunks of this shard already there (from an earlier try).
-    pub skipped: usize,
-    /// This shard's chunks, and all of them.
-    pub mine: usize,
-    /// Chunks in all.
-    pub total: usize,
 }
 
 /// The file of chunk number `number` of `chunk` in `dir`.
@@ -105,13 +93,9 @@ fn read_chunk(
         path: path.to_path_buf(),
         problem,
     };
-    let text = match std::fs::read_to_string(path) {
-        Ok(text) => text,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(problem(e.to_string())),
+    let Some(file) = read_chunk_file::<ChunkFile>(path, "predicted keypoints")? else {
+        return Ok(None);
     };
-    let file: ChunkFile = serde_json::from_str(&text)
-        .map_err(|e| problem(format!("not a chunk of predicted keypoints ({e})")))?;
     let frames = chunk.frames.len();
     let mismatch = if file.session != expected.sessions[chunk.session] {
         Some(format!("session '{}'", file.session))
@@ -236,17 +220,13 @@ pub fn predict_shard(
             positions: keypoints.positions,
             confidence: keypoints.confidence,
         };
-        let text = serde_json::to_vec(&file).map_err(|e| PredictError::ShardFile {
-            path: path.clone(),
-            problem: e.to_string(),
-        })?;
-        files::write_atomic(&path, &text).map_err(files::OutputError::from)?;
+        write_chunk(&path, &file)?;
         predicted += 1;
         done += chunk.frames.len();
     }
     Ok(ShardDone {
         dir,
-        predicted,
+        done: predicted,
         skipped,
         mine: mine.len(),
         total: all.len(),
