@@ -122,13 +122,16 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--bkind3d", required=True)
     parser.add_argument("--data", required=True, type=pathlib.Path)
+    parser.add_argument("--keep", type=pathlib.Path,
+                        help="keep each checkpoint's predictions under KEEP/<run name>/step-N")
     parser.add_argument("runs", nargs="+", type=pathlib.Path)
     args = parser.parse_args()
     for run in args.runs:
         previous = None
         with tempfile.TemporaryDirectory() as scratch:
             for step in checkpoint_steps(run):
-                out = pathlib.Path(scratch) / f"step-{step}"
+                base = args.keep / run.parent.name / run.name if args.keep else pathlib.Path(scratch)
+                out = base / f"step-{step}"
                 subprocess.run(
                     [args.bkind3d, "predict", "--run", str(run), "--step", str(step),
                      "--data", str(args.data), "--out", str(out), "--device", "cpu"],
