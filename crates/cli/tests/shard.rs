@@ -93,6 +93,24 @@ fn shards_merge_into_the_folder_one_predict_writes() {
     ];
     succeed(&whole, root);
 
+    let at = |step: &'static str| {
+        let mut args = whole.to_vec();
+        args[4] = "early";
+        args.extend(["--step", step]);
+        args
+    };
+    succeed(&at("2"), root);
+    let npz = |dir: &str| std::fs::read(root.join(dir).join("s01-d1.npz")).unwrap();
+    assert!(
+        npz("early") == npz("whole"),
+        "the last checkpoint holds the final weights"
+    );
+    let message = fail(&at("5"), root);
+    assert!(
+        message.contains("no checkpoint of step 5") && message.contains("steps: 2"),
+        "{message}"
+    );
+
     let merge = ["merge", "--run", "run", "--out", "parts", "--device", "cpu"];
     let message = fail(&merge, root);
     assert!(message.contains("no shard has run"), "{message}");
