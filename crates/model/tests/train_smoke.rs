@@ -10,6 +10,7 @@ use common::{frames_dir, quiet, start_run, tiny_dataset, tiny_overrides, tiny_pr
 use data::OpenOptions;
 use model::predict::Predictor;
 use model::train::{RunEnd, Trainer};
+use preset::Preset;
 use run::{metrics, RunConfig};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -303,4 +304,35 @@ fn the_baselines_train_log_their_terms_and_predict() {
         assert!(predicted.positions.iter().flatten().all(|v| v.is_finite()));
         assert!(predicted.confidence.iter().all(|&c| c > 0.0 && c <= 1.0));
     }
+}
+
+#[test]
+fn the_stopping_rule_ends_a_run_once_its_keypoints_settle() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = tiny_dataset(dir.path());
+    let run = dir.path().join("run");
+    // A threshold no movement reaches: the run settles at the second checkpoint after the
+    // constraints come on (step 2.5), the first having nothing to compare with.
+    let mut overrides = tiny_overrides(20, 2);
+    overrides.push("train.settle_percent=1e9".into());
+    let preset = Preset::resolve("cpu-small", None, &overrides).unwrap();
+    let mut trainer = start_run(&data, &run, preset);
+    let end = trainer.run(&AtomicBool::new(false), &mut |_| {}).unwrap();
+    assert_eq!(end, RunEnd::Settled);
+    assert_eq!(trainer.step(), 6);
+    let record = trainer.settling_record();
+    assert_eq!(
+        record.iter().map(|r| r.0).collect::<Vec<_>>(),
+        vec![2, 4, 6]
+    );
+    assert!(record[0].1.is_none());
+    assert!(record[1..]
+        .iter()
+        .all(|r| r.1.is_some_and(|m| m.is_finite() && m > 0.0)));
+    assert_eq!(Predictor::load(&run, None, Device::Cpu).unwrap().step, 6);
+
+    let mut refused = tiny_overrides(20, 2);
+    refused.push("train.settle_percent=-1".into());
+    let error = Preset::resolve("cpu-small", None, &refused).unwrap_err();
+    assert!(error.to_string().contains("settle_percent"), "{error}");
 }

@@ -188,6 +188,10 @@ impl Preset {
                 "train.checkpoint_every must be > 0",
             ),
             (
+                !(t.settle_percent.is_finite() && t.settle_percent >= 0.0),
+                "train.settle_percent must be a number >= 0 (0: off)",
+            ),
+            (
                 t.grad_clip.is_nan() || t.grad_clip <= 0.0,
                 "train.grad_clip must be a positive number",
             ),

@@ -123,6 +123,15 @@ pub struct TrainConfig {
     pub strongest_edge_floor: Option<f64>,
     /// A checkpoint every this many steps (and always at the end).
     pub checkpoint_every: u64,
+    /// The label-free stopping rule (`train --steps auto`; ours): at every checkpoint the
+    /// keypoints of a fixed probe of training frame sets are predicted, and training ends
+    /// early, `final.*` written, once the change since the previous checkpoint that no
+    /// affine map of the earlier keypoints explains stays below this share of their spread
+    /// (in %) at two checkpoints in a row with the constraints on; `steps` stays the most it
+    /// trains. 0 (the default, and what runs from before this
+    /// option get): off.
+    #[serde(default)]
+    pub settle_percent: f64,
     /// Optimizer of the network weights.
     pub optimizer: OptimizerConfig,
     /// Optimizer of the learned edge weights (the "edges" sub-path).

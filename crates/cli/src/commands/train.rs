@@ -14,6 +14,7 @@ use crate::progress;
 use crate::training::train_to_end;
 use anyhow::{bail, Context, Result};
 use data::OpenOptions;
+use model::train::settling::AUTO_SETTLE_PERCENT;
 use model::Trainer;
 use preset::{preset_names, Preset};
 use run::RunConfig;
@@ -45,9 +46,12 @@ pub struct Args {
     /// Where to train.
     #[arg(long, value_enum, default_value_t)]
     device: Device,
-    /// Total optimizer steps (overrides train.steps; with --resume, the new total).
-    #[arg(long)]
-    steps: Option<u64>,
+    /// Total optimizer steps (overrides train.steps; with --resume, the new total), or
+    /// `auto`: at most train.steps, ending early once the keypoints of a probe of training
+    /// frame sets change, beyond an affine map, by less than train.settle_percent (22 unless
+    /// given) of their spread between checkpoints, at two checkpoints in a row.
+    #[arg(long, value_parser = parse_steps)]
+    steps: Option<Steps>,
     /// libtorch intra-op threads (default: libtorch's choice, one per core; with --resume,
     /// the count the run recorded). The count changes results: sums run in another order.
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
@@ -108,7 +112,16 @@ pub fn run(args: Args) -> Result<()> {
                 run.display(),
                 thread_note(threads, recorded)
             );
-            Trainer::resume(run, device, args.steps, &frames, &mut loading)?
+            let steps = match args.steps {
+                Some(Steps::Auto) => bail!(
+                    "--steps auto cannot be given to a resumed run: the stopping rule is set when \
+                     a run starts (train.settle_percent in its config.toml); give a number of \
+                     steps, or none"
+                ),
+                Some(Steps::Count(steps)) => Some(steps),
+                None => None,
+            };
+            Trainer::resume(run, device, steps, &frames, &mut loading)?
         }
         (None, Some(out), Some(data)) => {
             set_threads(args.threads)?;
@@ -141,6 +154,27 @@ pub fn run(args: Args) -> Result<()> {
     trained
 }
 
+/// What `--steps` asks for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Steps {
+    /// This many steps in all.
+    Count(u64),
+    /// At most `train.steps`, ending early by the stopping rule.
+    Auto,
+}
+
+fn parse_steps(text: &str) -> Result<Steps, String> {
+    if text == "auto" {
+        return Ok(Steps::Auto);
+    }
+    match text.parse::<u64>() {
+        Ok(steps) if steps > 0 => Ok(Steps::Count(steps)),
+        _ => Err(format!(
+            "'{text}' is neither a positive number of steps nor 'auto'"
+        )),
+    }
+}
+
 /// The preset `args` name, with their `--config`, `--set` and `--steps` over it; for
 /// `auto`, the overrides are checked first, then the subject located where it has no track
 /// yet, and the choice said in one line.
@@ -151,8 +185,15 @@ fn resolve_preset(
     out: &std::path::Path,
 ) -> Result<Preset> {
     let mut overrides = args.overrides.clone();
-    if let Some(steps) = args.steps {
-        overrides.push(format!("train.steps={steps}"));
+    let settle_given = overrides
+        .iter()
+        .any(|o| o.trim_start().starts_with("train.settle_percent"));
+    match args.steps {
+        Some(Steps::Count(steps)) => overrides.push(format!("train.steps={steps}")),
+        Some(Steps::Auto) if !settle_given => {
+            overrides.push(format!("train.settle_percent={AUTO_SETTLE_PERCENT}"))
+        }
+        Some(Steps::Auto) | None => {}
     }
     let resolve = |name: &str| {
         Preset::resolve(name, args.config.as_deref(), &overrides).with_context(|| {
@@ -226,5 +267,19 @@ fn thread_note(threads: Option<usize>, recorded: Option<usize>) -> String {
             "{} libtorch threads, libtorch's choice; the run recorded no thread count",
             tch::get_num_threads()
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_are_a_positive_count_or_auto() {
+        assert_eq!(parse_steps("auto"), Ok(Steps::Auto));
+        assert_eq!(parse_steps("3000"), Ok(Steps::Count(3000)));
+        for bad in ["0", "-5", "automatic", ""] {
+            assert!(parse_steps(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -8,6 +8,7 @@ pub mod disk;
 pub mod inputs;
 pub mod optim;
 pub mod sampling;
+pub mod settling;
 pub mod setup;
 pub mod zoom;
 
@@ -18,7 +19,8 @@ use data::OpenOptions;
 use optim::{clip_grad_norm, Optimizer};
 use preset::Preset;
 use run::{MetricsLog, RunConfig, RunData, RunPaths, StepMetrics};
-use sampling::PairSampler;
+use sampling::{Pair, PairSampler};
+use settling::{probe_pairs, Settling};
 use setup::Setup;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -131,6 +133,9 @@ pub enum RunEnd {
     Finished,
     /// Stopped on request; a checkpoint of the last completed step was written.
     Interrupted,
+    /// Ended before the planned total by the stopping rule (`train.settle_percent`); a
+    /// checkpoint and `final.*` were written.
+    Settled,
 }
 
 /// A training run in progress.
@@ -143,6 +148,8 @@ pub struct Trainer {
     step: u64,
     paths: RunPaths,
     log: MetricsLog,
+    /// The stopping rule and its probe, when `train.settle_percent` > 0.
+    settling: Option<(Settling, Vec<Pair>)>,
 }
 
 impl Trainer {
@@ -277,6 +284,12 @@ impl Trainer {
             },
             network_optimizer: Optimizer::new(train.optimizer.clone(), network),
             edge_optimizer: Optimizer::new(train.edge_optimizer.clone(), edges),
+            settling: (train.settle_percent > 0.0).then(|| {
+                (
+                    Settling::new(train.settle_percent),
+                    probe_pairs(sampler.pairs()),
+                )
+            }),
             sampler,
             setup,
             step,
@@ -380,14 +393,24 @@ impl Trainer {
     }
 
     /// Runs steps until the planned total or until `stop` is set, checkpointing every
-    /// `checkpoint_every` steps; at the end writes `final.*`, on a stop a checkpoint.
-    /// `on_step` sees every step's record.
+    /// `checkpoint_every` steps; at the end writes `final.*`, on a stop a checkpoint. With the
+    /// stopping rule (`train.settle_percent`), a checkpoint at which it says the run settled
+    /// ends it early, `final.*` written. `on_step` sees every step's record.
     pub fn run(
         &mut self,
         stop: &AtomicBool,
         on_step: &mut dyn FnMut(&StepMetrics),
     ) -> Result<RunEnd, TrainError> {
         let every = self.setup.preset.train.checkpoint_every;
+        if self.step > 0
+            && self
+                .settling
+                .as_ref()
+                .is_some_and(|(s, _)| s.record.is_empty())
+        {
+            // A resumed run compares its first checkpoint with the weights it resumed from.
+            self.observe_settling(false)?;
+        }
         while self.step < self.total_steps() {
             if stop.load(Ordering::SeqCst) {
                 self.save_checkpoint()?;
@@ -397,10 +420,33 @@ impl Trainer {
             on_step(&metrics);
             if self.step.is_multiple_of(every) || self.step == self.total_steps() {
                 self.save_checkpoint()?;
+                let constraints = metrics.constraints;
+                if self.step < self.total_steps() && self.observe_settling(constraints)? {
+                    self.save_final()?;
+                    return Ok(RunEnd::Settled);
+                }
             }
         }
         self.save_final()?;
         Ok(RunEnd::Finished)
+    }
+
+    /// Shows the stopping rule the probe's keypoints now; whether the run has settled (never
+    /// without the rule).
+    fn observe_settling(&mut self, constraints: bool) -> Result<bool, TrainError> {
+        let Some((settling, probe)) = &mut self.settling else {
+            return Ok(false);
+        };
+        let keypoints = self.setup.probe_keypoints(probe)?;
+        Ok(settling.observe(self.step, keypoints, constraints))
+    }
+
+    /// The stopping rule's record: each checkpoint's step and how far the probe's keypoints
+    /// moved since the one before, in % of their spread (empty without the rule).
+    pub fn settling_record(&self) -> &[(u64, Option<f64>)] {
+        self.settling
+            .as_ref()
+            .map_or(&[], |(settling, _)| settling.record.as_slice())
     }
 
     /// Writes `checkpoints/step-XXXXXX.*` and points `checkpoints/latest` at it.

@@ -40,6 +40,11 @@ impl PairSampler {
         }
     }
 
+    /// Every pair, in the order they were planned.
+    pub fn pairs(&self) -> &[Pair] {
+        &self.pairs
+    }
+
     /// Number of distinct pairs.
     pub fn len(&self) -> usize {
         self.pairs.len()

@@ -27,6 +27,9 @@ pub type NamedTensors = Vec<(String, Tensor)>;
 /// Var-store sub-path of the learned edge weights (they have their own optimizer).
 pub const EDGES_PATH: &str = "edges";
 
+/// Frame sets per forward pass of the stopping rule's probe.
+const PROBE_BATCH: usize = 8;
+
 /// The network, data and loss state of a training run.
 pub struct Setup {
     /// The resolved preset of the run (with the planned total of steps).
@@ -251,6 +254,31 @@ impl Setup {
             &mut self.loss_state,
         )?;
         Ok((terms, data_seconds))
+    }
+
+    /// The keypoints `[P, J, 3]` (world units, evaluation mode, no autograd) of the first
+    /// frame sets of `pairs`, [`PROBE_BATCH`] at a time: the probe of the stopping rule
+    /// ([`crate::train::settling`]).
+    pub fn probe_keypoints(&self, pairs: &[Pair]) -> Result<Tensor, TrainError> {
+        let _guard = tch::no_grad_guard();
+        let size = self.preset.model.input_size;
+        let mut parts = Vec::new();
+        for chunk in pairs.chunks(PROBE_BATCH) {
+            let rows: Vec<i64> = chunk.iter().map(|p| p.first).collect();
+            let pixels = self.frames.read(&rows)?;
+            let frames = pixels_tensor(
+                &pixels,
+                [chunk.len(), self.frames.views()],
+                size,
+                self.device,
+            );
+            let cubes = self.volumes.subject_cubes(chunk, 1.0)?;
+            let cams = self
+                .volumes
+                .cameras(chunk, cubes.as_deref(), size, self.device)?;
+            parts.push(self.net.keypoints(&frames, &cams, false).keypoints);
+        }
+        Ok(Tensor::cat(&parts, 0))
     }
 
     /// Edges whose raw weight is > 0 (the learned skeleton).
