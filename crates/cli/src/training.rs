@@ -51,17 +51,17 @@ pub fn train_to_end(trainer: &mut Trainer) -> Result<()> {
             Ok(())
         }
         RunEnd::Settled => {
-            let moved: Vec<String> = trainer
+            let changes: Vec<String> = trainer
                 .settling_record()
                 .iter()
-                .filter_map(|(step, moved)| moved.map(|m| format!("{m:.1} % at step {step}")))
+                .filter_map(|(step, change)| change.map(|c| format!("{c:.1} % at step {step}")))
                 .collect();
             eprintln!(
                 "settled after {} of at most {} steps (the probe's keypoints changed, beyond an \
                  affine map, by {} of their spread); weights in {}",
                 trainer.step(),
                 trainer.total_steps(),
-                moved.join(", "),
+                changes.join(", "),
                 trainer.paths().final_sidecar().display()
             );
             Ok(())

@@ -155,17 +155,46 @@ pub fn locate_session_until(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<SubjectTrack, DataError> {
     options.validate()?;
-    check_views(session)?;
     let frames = processed_frames(session.frame_count, options.frame_step);
-    let samples = background::sample_frames(session.frame_count, options.background_frames).len();
-    let total = samples + frames.len();
-    let backgrounds = estimate_backgrounds(session, options)?;
-    progress(samples, total);
-    let measurements = measure_frames(session, &backgrounds, options, &frames, stop, &mut |n| {
-        progress(samples + n, total)
-    })?;
-    let thresholds: Vec<f64> = backgrounds.iter().map(|b| b.threshold).collect();
+    let total = frame_sets_read(session, options, &frames);
+    let (measurements, thresholds) =
+        measure_session(session, options, &frames, stop, &mut |n| progress(n, total))?;
     track_from_measurements(session, &frames, &measurements, &thresholds, options)
+}
+
+/// Frame sets [`measure_session`] reads for `frames` of `session`: the background samples,
+/// then the frames.
+pub(crate) fn frame_sets_read(
+    session: &Session,
+    options: &LocateOptions,
+    frames: &[usize],
+) -> usize {
+    background::sample_frames(session.frame_count, options.background_frames).len() + frames.len()
+}
+
+/// The measurements of `frames` of `session` against its backgrounds (estimated here from
+/// frames sampled over the whole session, so any subset of its frames is measured as
+/// [`locate_session`] measures it) and each view's foreground threshold; `progress(done)`
+/// counts the frame sets read ([`frame_sets_read`]). A set `stop` ends it between batches
+/// of frames (an I/O error of kind `Interrupted`).
+pub(crate) fn measure_session(
+    session: &Session,
+    options: &LocateOptions,
+    frames: &[usize],
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Vec<Measurement>, Vec<f64>), DataError> {
+    check_views(session)?;
+    let samples = background::sample_frames(session.frame_count, options.background_frames).len();
+    let backgrounds = estimate_backgrounds(session, options)?;
+    progress(samples);
+    let measurements = measure_frames(session, &backgrounds, options, frames, stop, &mut |n| {
+        progress(samples + n)
+    })?;
+    Ok((
+        measurements,
+        backgrounds.iter().map(|b| b.threshold).collect(),
+    ))
 }
 
 /// Checks `session` has a camera per view and at least 2 views.

@@ -15,10 +15,10 @@
 //! are byte-identical to an unsharded run's.
 
 use crate::{
-    check_views, estimate_backgrounds, measure_frames, processed_frames, track_from_measurements,
-    LocateOptions, Measurement, LOCATE,
+    frame_sets_read, measure_session, processed_frames, track_from_measurements, LocateOptions,
+    Measurement, LOCATE,
 };
-use data::dataset::{Dataset, Session};
+use data::dataset::Dataset;
 use data::track::SubjectTrack;
 use data::DataError;
 use run::shard::{
@@ -181,48 +181,39 @@ pub fn locate_shard(
     let dir = shards_dir(out);
     open_shards_folder(&dir, LOCATE, &plan, |found| found.differs_from(&plan))?;
     let all = plan.chunks();
-    let mine: Vec<(usize, &Chunk)> = all
-        .iter()
-        .enumerate()
-        .filter(|(number, _)| shard.owns(*number))
-        .collect();
-    let samples = |session: &Session| {
-        crate::background::sample_frames(session.frame_count, options.background_frames).len()
+    let mine = shard.mine(&all);
+    let frames_of = |chunk: &Chunk| {
+        let session = &dataset.sessions[chunk.session];
+        processed_frames(session.frame_count, options.frame_step)[chunk.frames.clone()].to_vec()
     };
-    let total: usize = mine
-        .iter()
-        .map(|(_, c)| samples(&dataset.sessions[c.session]) + c.frames.len())
-        .sum();
+    let read = |chunk: &Chunk| {
+        frame_sets_read(&dataset.sessions[chunk.session], options, &frames_of(chunk))
+    };
+    let total: usize = mine.iter().map(|(_, c)| read(c)).sum();
     let (mut done, mut located, mut skipped) = (0, 0, 0);
     for (number, chunk) in &mine {
         let session = &dataset.sessions[chunk.session];
         let path = chunk_path(&dir, *number, chunk);
         if read_chunk(&path, chunk, &plan)?.is_some() {
             skipped += 1;
-            done += samples(session) + chunk.frames.len();
+            done += read(chunk);
             progress(done, total);
             continue;
         }
-        check_views(session)?;
-        let backgrounds = estimate_backgrounds(session, options)?;
-        done += samples(session);
-        progress(done, total);
-        let frames =
-            &processed_frames(session.frame_count, options.frame_step)[chunk.frames.clone()];
-        let measurements =
-            measure_frames(session, &backgrounds, options, frames, stop, &mut |n| {
+        let (measurements, thresholds) =
+            measure_session(session, options, &frames_of(chunk), stop, &mut |n| {
                 progress(done + n, total)
             })?;
         let file = ChunkFile {
             session: session.name.clone(),
             start: chunk.frames.start,
             end: chunk.frames.end,
-            thresholds: backgrounds.iter().map(|b| b.threshold).collect(),
+            thresholds,
             measurements,
         };
         write_chunk(&path, &file)?;
         located += 1;
-        done += chunk.frames.len();
+        done += read(chunk);
     }
     Ok(ShardDone {
         dir,

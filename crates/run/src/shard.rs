@@ -44,6 +44,15 @@ impl Shard {
         number % self.count == self.index
     }
 
+    /// This shard's items of `all` (one in every `count`, from `index`), each with its
+    /// number in `all`.
+    pub fn mine<'a, T>(&self, all: &'a [T]) -> Vec<(usize, &'a T)> {
+        all.iter()
+            .enumerate()
+            .filter(|(number, _)| self.owns(*number))
+            .collect()
+    }
+
     /// The shard of a Slurm array task, from `SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT`
     /// and `SLURM_ARRAY_TASK_MIN` as `variable` reads them (an array `--array=1-4` is shards
     /// 0/4 .. 3/4); `None` outside an array job, an error for values that do not make a shard.
@@ -340,6 +349,8 @@ mod tests {
         let shard = Shard { index: 2, count: 4 };
         let owned: Vec<usize> = (0..11).filter(|&n| shard.owns(n)).collect();
         assert_eq!(owned, vec![2, 6, 10]);
+        let items: Vec<char> = "abcdefghijk".chars().collect();
+        assert_eq!(shard.mine(&items), vec![(2, &'c'), (6, &'g'), (10, &'k')]);
         for bad in ["4/4", "1", "a/2", "0/0", "-1/3"] {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }

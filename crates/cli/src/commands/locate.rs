@@ -80,25 +80,13 @@ pub fn run(args: Args) -> Result<()> {
     let stop = interrupt::stop_flag();
     if args.merge {
         let tracks = merge_shards(&dataset, &locate, &out)?;
-        locate::adopt_unmarked(&out)?;
-        let staged = files::StagedDir::new(&out, locate::LOCATE)?;
-        let mut notes = Vec::new();
-        for (session, track) in dataset.sessions.iter().zip(&tracks) {
-            notes.push(write_track(
-                session,
-                track,
-                staged.path(),
-                &out,
-                args.pictures,
-            )?);
-        }
-        staged.commit()?;
-        for note in notes {
-            eprintln!("{note}");
-        }
+        let mut merged = tracks.into_iter();
+        write_tracks(&dataset, &out, args.pictures, &|| false, &mut |_| {
+            Ok(merged.next().expect("a track per session"))
+        })?;
         eprintln!(
             "merged the shards' measurements of {} session(s) into {}",
-            tracks.len(),
+            dataset.sessions.len(),
             out.display()
         );
         return Ok(());
@@ -124,41 +112,58 @@ pub fn run(args: Args) -> Result<()> {
         eprintln!("{}", done.summary(shard, "located", merge));
         return Ok(());
     }
-    locate::adopt_unmarked(&out)?;
-    let staged = files::StagedDir::new(&out, locate::LOCATE)?;
-    let mut notes = Vec::new();
-    for session in &dataset.sessions {
-        let mut bar = progress::callback("locating", "frames");
-        let track = match locate_session_until(session, &locate, stop, &mut bar) {
-            Err(_) if stop.load(Ordering::SeqCst) => {
-                eprintln!(
-                    "interrupted: no tracks written ({} is as it was)",
-                    out.display()
-                );
-                return Err(Interrupted.into());
+    let interrupted = || stop.load(Ordering::SeqCst);
+    write_tracks(
+        &dataset,
+        &out,
+        args.pictures,
+        &interrupted,
+        &mut |session| {
+            let mut bar = progress::callback("locating", "frames");
+            match locate_session_until(session, &locate, stop, &mut bar) {
+                Err(_) if interrupted() => Err(Interrupted.into()),
+                located => located.with_context(|| {
+                    format!(
+                        "locating session {} of {} (no track was written)",
+                        session.name,
+                        args.data.display()
+                    )
+                }),
             }
-            located => located.with_context(|| {
-                format!(
-                    "locating session {} of {} (no track was written)",
-                    session.name,
-                    args.data.display()
-                )
-            })?,
-        };
-        notes.push(write_track(
-            session,
-            &track,
-            staged.path(),
-            &out,
-            args.pictures,
-        )?);
-    }
-    if stop.load(Ordering::SeqCst) {
+        },
+    )
+}
+
+/// Writes the track `track_of` gives for each session of `dataset` (and, with `pictures`,
+/// its picture) into a staged copy of the tracks folder `out`, swapped in once all are
+/// written, then says what was found in each; when `interrupted` says so, before a track
+/// or before the swap, stops with [`Interrupted`] and leaves `out` as it was.
+fn write_tracks(
+    dataset: &Dataset,
+    out: &Path,
+    pictures: bool,
+    interrupted: &dyn Fn() -> bool,
+    track_of: &mut dyn FnMut(&data::Session) -> Result<SubjectTrack>,
+) -> Result<()> {
+    let stopped = || -> Result<()> {
         eprintln!(
             "interrupted: no tracks written ({} is as it was)",
             out.display()
         );
-        return Err(Interrupted.into());
+        Err(Interrupted.into())
+    };
+    locate::adopt_unmarked(out)?;
+    let staged = files::StagedDir::new(out, locate::LOCATE)?;
+    let mut notes = Vec::new();
+    for session in &dataset.sessions {
+        let track = match track_of(session) {
+            Err(_) if interrupted() => return stopped(),
+            track => track?,
+        };
+        notes.push(write_track(session, &track, staged.path(), out, pictures)?);
+    }
+    if interrupted() {
+        return stopped();
     }
     staged.commit()?;
     for note in notes {

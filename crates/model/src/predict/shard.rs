@@ -185,11 +185,7 @@ pub fn predict_shard(
     let expected = Expected::of(predictor, dataset, &opened.cameras);
     let counts: Vec<usize> = dataset.sessions.iter().map(|s| s.frame_count).collect();
     let all = chunks(&counts, chunk_frames);
-    let mine: Vec<(usize, &Chunk)> = all
-        .iter()
-        .enumerate()
-        .filter(|(number, _)| shard.owns(*number))
-        .collect();
+    let mine = shard.mine(&all);
     let total: usize = mine.iter().map(|(_, c)| c.frames.len()).sum();
     let (mut done, mut predicted, mut skipped) = (0, 0, 0);
     for (number, chunk) in &mine {

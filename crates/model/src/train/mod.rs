@@ -441,8 +441,9 @@ impl Trainer {
         Ok(settling.observe(self.step, keypoints, constraints))
     }
 
-    /// The stopping rule's record: each checkpoint's step and how far the probe's keypoints
-    /// moved since the one before, in % of their spread (empty without the rule).
+    /// The stopping rule's record: each checkpoint's step and how much the probe's keypoints
+    /// changed since the one before beyond an affine map, in % of their spread (empty without
+    /// the rule).
     pub fn settling_record(&self) -> &[(u64, Option<f64>)] {
         self.settling
             .as_ref()

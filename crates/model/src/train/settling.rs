@@ -39,23 +39,19 @@ pub fn unexplained_percent(previous: &Tensor, current: &Tensor) -> f64 {
     let kind = Kind::Double;
     let size = current.size();
     let (p, j) = (size[0], size[1]);
-    let x = Tensor::cat(
-        &[
-            previous.to_kind(kind).reshape([p, -1]),
-            Tensor::ones([p, 1], (kind, previous.device())),
-        ],
-        1,
-    );
-    let y = current.to_kind(kind).reshape([p, -1]);
+    let before = previous.to_kind(kind).reshape([p, -1]);
+    let now = current.to_kind(kind);
+    let y = now.reshape([p, -1]);
     let fitted = if p >= 2 * (3 * j + 1) {
+        let ones = Tensor::ones([p, 1], (kind, previous.device()));
+        let x = Tensor::cat(&[&before, &ones], 1);
         let (map, _, _, _) = x.linalg_lstsq(&y, None::<f64>, "gelsd");
         x.matmul(&map)
     } else {
-        previous.to_kind(kind).reshape([p, -1])
+        before
     };
     let residual = (fitted - &y).square().sum(kind).double_value(&[]);
-    let current = current.to_kind(kind);
-    let spread = (&current - current.mean_dim(1, true, kind))
+    let spread = (&now - now.mean_dim(1, true, kind))
         .square()
         .sum(kind)
         .double_value(&[]);
@@ -91,14 +87,14 @@ impl Settling {
     /// Takes the probe's keypoints `[P, J, 3]` at the checkpoint of `step` (`constraints`:
     /// whether they are on); returns whether training has settled.
     pub fn observe(&mut self, step: u64, keypoints: Tensor, constraints: bool) -> bool {
-        let moved = self
+        let change = self
             .previous
             .as_ref()
             .map(|previous| unexplained_percent(previous, &keypoints));
         self.previous = Some(keypoints);
-        self.record.push((step, moved));
-        match moved {
-            Some(moved) if constraints && moved < self.threshold_percent => self.calm += 1,
+        self.record.push((step, change));
+        match change {
+            Some(change) if constraints && change < self.threshold_percent => self.calm += 1,
             _ => self.calm = 0,
         }
         self.calm >= SETTLED_CHECKPOINTS

@@ -48,11 +48,10 @@ fn plans<'a>(dataset: &'a Dataset, options: &LabelOptions) -> Result<Vec<Plan<'a
         return Err(LabelError::NoSession);
     }
     let names: Vec<String> = match options.shard {
-        Some(shard) => names
+        Some(shard) => shard
+            .mine(&names)
             .into_iter()
-            .enumerate()
-            .filter(|(i, _)| shard.owns(*i))
-            .map(|(_, name)| name)
+            .map(|(_, name)| name.clone())
             .collect(),
         None => names,
     };
