@@ -41,6 +41,9 @@ pub fn train_to_end(trainer: &mut Trainer) -> Result<()> {
         bar.set_message(step_summary(m, rate));
     })?;
     bar.finish();
+    if end != RunEnd::Interrupted {
+        say_camera_changes(trainer);
+    }
     match end {
         RunEnd::Finished => {
             eprintln!(
@@ -75,6 +78,33 @@ pub fn train_to_end(trainer: &mut Trainer) -> Result<()> {
             Err(Interrupted.into())
         }
     }
+}
+
+/// With the cameras refined: how far each moved, and where the refined rig is.
+fn say_camera_changes(trainer: &Trainer) {
+    let Some(changes) = trainer.camera_changes() else {
+        return;
+    };
+    let units = trainer
+        .scene()
+        .units
+        .map_or("world units", |unit| unit.symbol());
+    let moved: Vec<String> = changes
+        .iter()
+        .skip(1)
+        .map(|c| {
+            format!(
+                "{} {:.3} deg, {:.2} {units}",
+                c.name, c.rotation_deg, c.centre_moved
+            )
+        })
+        .collect();
+    eprintln!(
+        "cameras refined against {} (held): {}; rig in {}",
+        changes.first().map_or("", |c| c.name.as_str()),
+        moved.join("; "),
+        trainer.paths().refined_calibration.display()
+    );
 }
 
 /// One line of loss terms and speed.

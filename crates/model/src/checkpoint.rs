@@ -127,6 +127,10 @@ pub struct Sidecar {
     /// existed).
     #[serde(default)]
     pub forward_averages: ForwardAverages,
+    /// The cameras the corrections under `cameras.*` belong to, in their rows' order (empty
+    /// without `train.cameras.refine`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub corrected_cameras: Vec<String>,
     /// The run's resolved preset (the network the tensors belong to).
     pub preset: Preset,
     /// The tensor file: the var-store variables by name, then the optimizer buffers under

@@ -22,6 +22,7 @@ fn sidecar() -> Sidecar {
             values: vec![0.5, -0.25],
             seen: true,
         },
+        corrected_cameras: Vec::new(),
         preset: Preset::resolve("cpu-small", None, &[]).expect("cpu-small resolves"),
         tensors: TensorFile {
             file: String::new(),

@@ -52,6 +52,7 @@ fn sidecar() -> Sidecar {
             values: vec![0.5, -0.25],
             seen: true,
         },
+        corrected_cameras: Vec::new(),
         preset: Preset::resolve("smoke", None, &[]).expect("smoke resolves"),
         tensors: TensorFile {
             file: "step-000042.safetensors".into(),

@@ -1,7 +1,8 @@
 //! Exact resume: N steps straight and N/2 + resume + N/2 end with bitwise identical weights
 //! and optimizer state on CPU with a fixed seed (with colour augmentation on, whose draws
-//! must follow the step, not the process, and the forward-motion loss, whose running
-//! convention the checkpoint must carry); a run killed with SIGKILL after its first
+//! must follow the step, not the process, the forward-motion loss, whose running
+//! convention the checkpoint must carry, and the cameras refined, whose corrections and
+//! optimizer the checkpoint must carry); a run killed with SIGKILL after its first
 //! checkpoint resumes from its last checkpoint and completes; a run started with a relative
 //! dataset path reuses its frame store when resumed.
 //!
@@ -30,10 +31,12 @@ static TRAINING: Mutex<()> = Mutex::new(());
 
 const STEPS: u64 = 6;
 
-/// The tiny preset of `steps` with colour augmentation and the forward-motion loss on.
+/// The tiny preset of `steps` with colour augmentation, the forward-motion loss and the
+/// refinement of the cameras on.
 fn jittered_preset(steps: u64) -> preset::Preset {
     let mut preset = tiny_preset(steps, 2);
     preset.loss.w_forward = 1.0;
+    preset.train.cameras.refine = true;
     preset.train.colour_jitter = preset::train::ColourJitter {
         brightness: 0.3,
         contrast: 0.3,
@@ -102,6 +105,9 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
         .iter()
         .any(|(n, _)| n.starts_with("optimizer/network/exp_avg/")));
     assert!(a.iter().any(|(n, _)| n == "edges.raw"));
+    assert!(a
+        .iter()
+        .any(|(n, _)| n == "optimizer/cameras/exp_avg/cameras.shift"));
     for ((name, x), (_, y)) in a.iter().zip(&b) {
         assert!(
             x.equal(y),
@@ -127,6 +133,36 @@ fn interrupted_and_resumed_run_ends_with_the_same_weights() {
     assert!(sidecar_a.forward_averages.seen);
     assert!(log_a.iter().any(|m| m.constraints && m.forward > 0.0));
     assert_eq!(sidecar_a.optimizer_steps, [STEPS, STEPS]);
+    check_refined_cameras(&straight, &data, &sidecar_a.corrected_cameras);
+}
+
+/// The refined rig and each camera's change, written at the end of a run that refined its
+/// cameras: the first camera as given, the others moved a little, and a prediction with them.
+fn check_refined_cameras(run: &Path, data: &Path, corrected: &[String]) {
+    let paths = run::RunPaths::new(run);
+    let refined = geometry::calib::anipose::read(&paths.refined_calibration).unwrap();
+    assert_eq!(
+        refined.names(),
+        corrected.iter().map(String::as_str).collect::<Vec<_>>()
+    );
+    let changes: Vec<model::volume::correction::CameraChange> =
+        serde_json::from_str(&std::fs::read_to_string(&paths.camera_changes).unwrap()).unwrap();
+    assert_eq!(changes.len(), corrected.len());
+    assert_eq!(
+        (changes[0].rotation_deg, changes[0].centre_moved),
+        (0.0, 0.0)
+    );
+    assert!(changes[1..]
+        .iter()
+        .all(|c| c.rotation_deg > 0.0 && c.rotation_deg < 1.0 && c.centre_moved > 0.0));
+    let predictor = model::Predictor::load(run, None, Device::Cpu).unwrap();
+    assert_eq!(predictor.step, STEPS);
+    let dataset = data::Dataset::open(data).unwrap();
+    let views = model::Predictor::views(&dataset, None).unwrap();
+    let predicted = predictor
+        .predict_frames(&dataset, 0, 0..2, &views, 2, None, &mut |_| {})
+        .unwrap();
+    assert!(predicted.positions.iter().flatten().all(|v| v.is_finite()));
 }
 
 #[test]

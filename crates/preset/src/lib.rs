@@ -180,6 +180,7 @@ impl Preset {
         let t = &self.train;
         let colour = t.colour_jitter.problem();
         let zoom = train::zoom_problem(t.zoom_in);
+        let cameras = t.cameras.problem();
         let problems = [
             (t.steps == 0, "train.steps must be > 0"),
             (t.batch_size == 0, "train.batch_size must be > 0"),
@@ -206,6 +207,7 @@ impl Preset {
             ),
             (colour.is_some(), colour.unwrap_or_default()),
             (zoom.is_some(), zoom.unwrap_or_default()),
+            (cameras.is_some(), cameras.unwrap_or_default()),
             (
                 t.zoom_in > 0.0 && self.model.cube != model::CubeMode::Subject,
                 "train.zoom_in needs model.cube = \"subject\" (it shrinks the subject's cube)",
@@ -471,6 +473,38 @@ mod tests {
         assert!(hue.unwrap_err().to_string().contains("hue"));
         let typo = Preset::resolve("cpu-small", None, &["train.colour_jitter.tint=0.1".into()]);
         assert!(typo.unwrap_err().to_string().contains("tint"));
+    }
+
+    #[test]
+    fn camera_refinement_is_off_in_every_preset_settable_checked_and_absent_in_old_runs() {
+        for name in preset_names() {
+            let preset = Preset::resolve(name, None, &[]).unwrap();
+            assert!(!preset.train.cameras.refine, "{name}");
+        }
+        let on = [
+            "train.cameras.refine=true".to_string(),
+            "train.cameras.rotation_prior_deg=0.5".to_string(),
+        ];
+        let preset = Preset::resolve("cpu-small", None, &on).unwrap();
+        assert!(preset.train.cameras.refine);
+        assert_eq!(preset.train.cameras.rotation_prior_deg, 0.5);
+        let old: toml::Table = preset.to_toml().unwrap().parse().unwrap();
+        let mut old_train = old["train"].as_table().unwrap().clone();
+        old_train.remove("cameras");
+        let old_train: TrainConfig = toml::Value::Table(old_train).try_into().unwrap();
+        assert_eq!(old_train.cameras, train::CameraRefinement::default());
+        assert!(!old_train.cameras.refine);
+        for bad in [
+            "train.cameras.shift_prior=0",
+            "train.cameras.lr=-1",
+            "train.cameras.prior_weight=-0.5",
+        ] {
+            let refused = Preset::resolve("cpu-small", None, &[bad.to_string()]);
+            assert!(
+                refused.unwrap_err().to_string().contains("train.cameras"),
+                "{bad}"
+            );
+        }
     }
 
     #[test]

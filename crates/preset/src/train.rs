@@ -146,6 +146,57 @@ pub struct TrainConfig {
     /// option get): off.
     #[serde(default)]
     pub zoom_in: f64,
+    /// Joint refinement of the cameras (the paper's future work; ours): off (the default,
+    /// and what runs from before this option get) uses the calibration as given.
+    #[serde(default)]
+    pub cameras: CameraRefinement,
+}
+
+/// Learned corrections of the calibration: every camera but the first (which fixes the
+/// gauge) gets a small rotation about its own centre and a shift of that centre, trained
+/// with the network by the same losses, with a Gaussian prior towards no change.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraRefinement {
+    /// Whether the corrections are learned (false: the calibration is used as given).
+    pub refine: bool,
+    /// The rotation prior's standard deviation, degrees.
+    pub rotation_prior_deg: f64,
+    /// The shift prior's standard deviation, as a share of the scene's cube side.
+    pub shift_prior: f64,
+    /// Weight of the prior, `weight / 2` times the sum of the squared corrections in units of
+    /// their standard deviations, added to the loss.
+    pub prior_weight: f64,
+    /// Adam's learning rate on the corrections in those units.
+    pub lr: f64,
+}
+
+impl Default for CameraRefinement {
+    fn default() -> Self {
+        CameraRefinement {
+            refine: false,
+            rotation_prior_deg: 1.0,
+            shift_prior: 0.02,
+            prior_weight: 0.01,
+            lr: 0.01,
+        }
+    }
+}
+
+impl CameraRefinement {
+    /// The problem with the settings, if any.
+    pub fn problem(&self) -> Option<&'static str> {
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !(positive(self.rotation_prior_deg) && positive(self.shift_prior) && positive(self.lr)) {
+            return Some(
+                "train.cameras: rotation_prior_deg, shift_prior and lr must be positive numbers",
+            );
+        }
+        if !(self.prior_weight.is_finite() && self.prior_weight >= 0.0) {
+            return Some("train.cameras.prior_weight must be a number >= 0");
+        }
+        None
+    }
 }
 
 /// How far each colour property may be changed; every field 0 (the default, and what runs

@@ -21,6 +21,11 @@ pub struct RunPaths {
     pub predictions: PathBuf,
     /// `bkind3d report`'s default output folder.
     pub report: PathBuf,
+    /// `calibration-refined.toml`: the rig with the cameras training refined
+    /// (`train.cameras.refine`), an anipose calibration.
+    pub refined_calibration: PathBuf,
+    /// `cameras-refined.json`: how far training moved each camera.
+    pub camera_changes: PathBuf,
 }
 
 impl RunPaths {
@@ -33,6 +38,8 @@ impl RunPaths {
             checkpoints: root.join("checkpoints"),
             predictions: root.join("predictions"),
             report: root.join("report"),
+            refined_calibration: root.join("calibration-refined.toml"),
+            camera_changes: root.join("cameras-refined.json"),
         }
     }
 

@@ -57,6 +57,12 @@ pub struct Args {
     /// Arena side in world units (default: the skeleton's, 1000 mm for rodent, 7500 mm for human).
     #[arg(long, allow_hyphen_values = true)]
     arena: Option<f64>,
+    /// Writes one camera's calibration off by a known amount, CAMERA,DEGREES,SHIFT (as
+    /// cam_1,1,20: turned by 1 degree about its centre and moved by 20 world units, axis and
+    /// direction drawn from --seed); the views are rendered by the true rig, kept in
+    /// ground-truth/calibration-true.toml.
+    #[arg(long, value_name = "CAMERA,DEGREES,SHIFT")]
+    miscalibrate: Option<synth::generator::miscalibration::Miscalibration>,
     /// Frame outputs.
     #[arg(long, value_enum, default_value = "mp4")]
     output: Output,
@@ -183,6 +189,7 @@ pub fn config(args: &Args) -> anyhow::Result<SynthConfig> {
         video: args.output != Output::Png,
         arena: args.arena,
         realism: args.realism.realism(),
+        miscalibration: args.miscalibrate.clone(),
     })
 }
 

@@ -11,6 +11,7 @@ use crate::frames::{frame_set_tensor, BatchError};
 use crate::network::Bkind3d;
 use crate::tracked_cube::TrackedCubes;
 use crate::volume::cameras::CameraTensors;
+use crate::volume::correction::{CameraCorrections, CAMERAS_PATH};
 use crate::ModelError;
 use data::{Dataset, OpenOptions};
 use preset::model::CubeMode;
@@ -129,6 +130,8 @@ pub struct Predictor {
     pub step: u64,
     device: Device,
     net: Bkind3d,
+    /// The cameras' corrections learned with the network (`train.cameras.refine`).
+    corrections: Option<CameraCorrections>,
     _vs: nn::VarStore,
 }
 
@@ -165,6 +168,25 @@ impl Predictor {
         checkpoint::check_network(&saved, &config.preset.model)?;
         let mut vs = nn::VarStore::new(device);
         let net = Bkind3d::new(&vs.root(), &config.preset.model);
+        let refinement = &config.preset.train.cameras;
+        let corrections = match (refinement.refine, &config.scene) {
+            (false, _) => None,
+            (true, Some(scene)) => Some(CameraCorrections::new(
+                &vs.root().sub(CAMERAS_PATH),
+                saved.sidecar.corrected_cameras.clone(),
+                refinement,
+                scene.cube_side,
+            )),
+            (true, None) => {
+                return Err(CheckpointError::Sidecar {
+                    path: weights,
+                    message: "the run refined its cameras but its config.toml has no scene \
+                              (the cube side their shifts are measured in)"
+                        .into(),
+                }
+                .into())
+            }
+        };
         checkpoint::load_weights(&mut vs, &saved)?;
         Ok(Predictor {
             preset: config.preset,
@@ -175,6 +197,7 @@ impl Predictor {
             step: saved.sidecar.step,
             device,
             net,
+            corrections,
             _vs: vs,
         })
     }
@@ -320,6 +343,14 @@ impl Predictor {
                     joined = CameraTensors::cat(&samples.iter().collect::<Vec<_>>())?;
                     &joined
                 }
+            };
+            let corrected;
+            let cameras = match &self.corrections {
+                Some(corrections) => {
+                    corrected = corrections.apply(cameras);
+                    &corrected
+                }
+                None => cameras,
             };
             let output = tch::no_grad(|| self.net.keypoints(&frames, cameras, false));
             let flat = to_vec(&output.keypoints)?;

@@ -13,10 +13,12 @@ pub mod setup;
 pub mod zoom;
 
 use crate::checkpoint::{self, CheckpointError, Sidecar, TensorFile, FORMAT_VERSION};
+use crate::volume::correction::{corrected_rig, CameraChange};
 use crate::ModelError;
 use curriculum::Curriculum;
 use data::OpenOptions;
 use optim::{clip_grad_norm, Optimizer};
+use preset::train::{OptimizerConfig, OptimizerKind};
 use preset::Preset;
 use run::{MetricsLog, RunConfig, RunData, RunPaths, StepMetrics};
 use sampling::{Pair, PairSampler};
@@ -113,6 +115,14 @@ pub enum TrainError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The refined calibration could not be written.
+    #[error("{}: {source}", path.display())]
+    Calibration {
+        /// The calibration file.
+        path: PathBuf,
+        /// Why it could not be written.
+        source: geometry::calib::CalibError,
+    },
     /// The loss or the gradient norm became NaN or infinite.
     #[error("the loss became {value} at step {step}; lower the learning rate or check the data")]
     NonFinite {
@@ -145,6 +155,8 @@ pub struct Trainer {
     curriculum: Curriculum,
     network_optimizer: Optimizer,
     edge_optimizer: Optimizer,
+    /// The camera corrections' optimizer (`train.cameras.refine`); it steps with the network's.
+    camera_optimizer: Option<Optimizer>,
     step: u64,
     paths: RunPaths,
     log: MetricsLog,
@@ -242,6 +254,11 @@ impl Trainer {
             .edge_optimizer
             .load_state("optimizer/edges/", edge_steps, &lookup)
             .map_err(corrupt)?;
+        if let Some(optimizer) = &mut trainer.camera_optimizer {
+            optimizer
+                .load_state(CAMERA_OPTIMIZER, network_steps, &lookup)
+                .map_err(corrupt)?;
+        }
         Ok(trainer)
     }
 
@@ -284,6 +301,12 @@ impl Trainer {
             },
             network_optimizer: Optimizer::new(train.optimizer.clone(), network),
             edge_optimizer: Optimizer::new(train.edge_optimizer.clone(), edges),
+            camera_optimizer: setup.corrections.as_ref().map(|corrections| {
+                Optimizer::new(
+                    camera_optimizer_config(train.cameras.lr),
+                    corrections.parameters(),
+                )
+            }),
             settling: (train.settle_percent > 0.0).then(|| {
                 (
                     Settling::new(train.settle_percent),
@@ -296,6 +319,11 @@ impl Trainer {
             paths,
             log,
         })
+    }
+
+    /// The scene (cube, units, frame rate, gap) the run trains in.
+    pub fn scene(&self) -> &data::Scene {
+        &self.setup.scene
     }
 
     /// The resolved preset.
@@ -342,6 +370,9 @@ impl Trainer {
         let batch = self.sampler.batch(self.step);
         self.network_optimizer.zero_grad();
         self.edge_optimizer.zero_grad();
+        if let Some(optimizer) = &mut self.camera_optimizer {
+            optimizer.zero_grad();
+        }
         let (terms, data_seconds) = self
             .setup
             .forward_backward(&batch, self.step, constraints)?;
@@ -360,6 +391,9 @@ impl Trainer {
         }
         self.network_optimizer.step();
         self.edge_optimizer.step();
+        if let Some(optimizer) = &mut self.camera_optimizer {
+            optimizer.step();
+        }
         if let Some(floor) = train.strongest_edge_floor {
             self.setup.net.keep_every_keypoint_drawn(floor);
         }
@@ -458,15 +492,39 @@ impl Trainer {
         Ok(path)
     }
 
-    /// Writes `final.*` in the run folder.
+    /// Writes `final.*` in the run folder, and with the cameras refined the refined
+    /// calibration and each camera's change.
     pub fn save_final(&self) -> Result<PathBuf, TrainError> {
-        self.save(&self.paths.root, "final")
+        let saved = self.save(&self.paths.root, "final")?;
+        if let Some(changes) = self.camera_changes() {
+            let rig = corrected_rig(&self.setup.calibration, &changes);
+            geometry::calib::anipose::write(&rig, &self.paths.refined_calibration).map_err(
+                |source| TrainError::Calibration {
+                    path: self.paths.refined_calibration.clone(),
+                    source,
+                },
+            )?;
+            let json = serde_json::to_string_pretty(&changes).map_err(|source| TrainError::Io {
+                path: self.paths.camera_changes.clone(),
+                source: source.into(),
+            })?;
+            files::write_atomic(&self.paths.camera_changes, json.as_bytes())?;
+        }
+        Ok(saved)
+    }
+
+    /// How far training has moved each camera (`train.cameras.refine` only), in rig order.
+    pub fn camera_changes(&self) -> Option<Vec<CameraChange>> {
+        self.setup.corrections.as_ref().map(|c| c.changes())
     }
 
     fn save(&self, dir: &Path, stem: &str) -> Result<PathBuf, TrainError> {
         let mut tensors = self.setup.weights();
         tensors.extend(self.network_optimizer.state_tensors("optimizer/network/"));
         tensors.extend(self.edge_optimizer.state_tensors("optimizer/edges/"));
+        if let Some(optimizer) = &self.camera_optimizer {
+            tensors.extend(optimizer.state_tensors(CAMERA_OPTIMIZER));
+        }
         let sidecar = Sidecar {
             format: FORMAT_VERSION,
             step: self.step,
@@ -474,6 +532,12 @@ impl Trainer {
             optimizer_steps: [self.network_optimizer.steps(), self.edge_optimizer.steps()],
             length_averages: self.setup.loss_state.lengths.clone(),
             forward_averages: self.setup.loss_state.forward.clone(),
+            corrected_cameras: self
+                .setup
+                .corrections
+                .as_ref()
+                .map(|c| c.names().to_vec())
+                .unwrap_or_default(),
             preset: self.setup.preset.clone(),
             tensors: TensorFile {
                 file: String::new(),
@@ -482,6 +546,22 @@ impl Trainer {
             },
         };
         Ok(checkpoint::save(dir, stem, &tensors, sidecar)?)
+    }
+}
+
+/// Prefix of the camera optimizer's buffers in a checkpoint.
+const CAMERA_OPTIMIZER: &str = "optimizer/cameras/";
+
+/// Adam over the camera corrections at `lr` (PyTorch's defaults otherwise, no decay: the
+/// prior is in the loss).
+fn camera_optimizer_config(lr: f64) -> OptimizerConfig {
+    OptimizerConfig {
+        kind: OptimizerKind::Adam,
+        lr,
+        momentum: 0.0,
+        weight_decay: 0.0,
+        betas: [0.9, 0.999],
+        eps: 1e-8,
     }
 }
 

@@ -3,7 +3,9 @@
 //! calibrations), the training frames, the network with its var-store, the losses, the
 //! running edge-length averages and the backgrounds of the silhouette loss.
 
-use super::inputs::{open_checked, open_frames, plan_pairs, session_cameras, Volumes};
+use super::inputs::{
+    open_checked, open_frames, plan_pairs, session_cameras, BatchCameras, Volumes,
+};
 use super::sampling::{Pair, PairSampler};
 use super::TrainError;
 use super::{colour, zoom};
@@ -13,8 +15,10 @@ use crate::loss::silhouette::maps::{FrameOrigin, PairSilhouettes, Silhouettes};
 use crate::loss::{LossState, LossTerms, Losses};
 use crate::network::{Bkind3d, FramePair};
 use crate::tracked_cube::{TrackedCube, TrackedCubes};
+use crate::volume::correction::{CameraCorrections, CAMERAS_PATH};
 use data::window::Window;
 use data::Scene;
+use geometry::Rig;
 use preset::model::CubeMode;
 use preset::Preset;
 use run::RunData;
@@ -40,6 +44,11 @@ pub struct Setup {
     pub vs: nn::VarStore,
     /// The network, its variables in `vs`.
     pub net: Bkind3d,
+    /// The learned corrections of the cameras, under [`CAMERAS_PATH`] of `vs`
+    /// (`train.cameras.refine` only).
+    pub corrections: Option<CameraCorrections>,
+    /// The first training session's rig as the dataset gives it: what the corrections refine.
+    pub calibration: Rig,
     /// The losses with their frozen VGG16.
     pub losses: Losses,
     /// What the losses carry between steps: each pair's running length and the
@@ -150,6 +159,15 @@ impl Setup {
         tch::manual_seed(preset.train.seed as i64);
         let vs = nn::VarStore::new(device);
         let net = Bkind3d::new(&vs.root(), &preset.model);
+        let calibration = dataset.sessions[sessions[0]].rig.clone();
+        let corrections = preset.train.cameras.refine.then(|| {
+            CameraCorrections::new(
+                &vs.root().sub(CAMERAS_PATH),
+                calibration.names().iter().map(|n| n.to_string()).collect(),
+                &preset.train.cameras,
+                dataset.scene.cube_side,
+            )
+        });
         let losses = Losses::new(&preset.loss, device)?;
         let loss_state = LossState::new(net.edge_pairs().len(), preset.model.keypoints);
         Ok(Setup {
@@ -157,6 +175,8 @@ impl Setup {
             device,
             vs,
             net,
+            corrections,
+            calibration,
             losses,
             loss_state,
             volumes,
@@ -179,7 +199,8 @@ impl Setup {
         )
     }
 
-    /// Trainable variables by name, split into (network, edge weights), each sorted by name.
+    /// Trainable variables by name, split into (network, edge weights), each sorted by name;
+    /// the camera corrections are in neither.
     pub fn parameter_groups(&self) -> (NamedTensors, NamedTensors) {
         parameter_groups(&self.vs)
     }
@@ -236,16 +257,18 @@ impl Setup {
             }
         });
         let data_seconds = reading.elapsed().as_secs_f64();
-        let cams = self
-            .volumes
-            .cameras(batch, cubes.as_deref(), size, self.device)?;
+        let cams = corrected(
+            &self.corrections,
+            self.volumes
+                .cameras(batch, cubes.as_deref(), size, self.device)?,
+        );
         let pair = FramePair {
             t: &frames_t,
             tk: &frames_tk,
             cams_t: &cams,
             cams_tk: &cams,
         };
-        let terms = self.losses.backpropagate(
+        let mut terms = self.losses.backpropagate(
             &self.net,
             &pair,
             silhouettes.as_ref(),
@@ -253,6 +276,11 @@ impl Setup {
             zoom,
             &mut self.loss_state,
         )?;
+        if let Some(corrections) = &self.corrections {
+            let prior = corrections.prior();
+            prior.backward();
+            terms.total = &terms.total + prior.detach();
+        }
         Ok((terms, data_seconds))
     }
 
@@ -273,9 +301,11 @@ impl Setup {
                 self.device,
             );
             let cubes = self.volumes.subject_cubes(chunk, 1.0)?;
-            let cams = self
-                .volumes
-                .cameras(chunk, cubes.as_deref(), size, self.device)?;
+            let cams = corrected(
+                &self.corrections,
+                self.volumes
+                    .cameras(chunk, cubes.as_deref(), size, self.device)?,
+            );
             parts.push(self.net.keypoints(&frames, &cams, false).keypoints);
         }
         Ok(Tensor::cat(&parts, 0))
@@ -333,13 +363,25 @@ impl Setup {
     }
 }
 
-/// The trainable variables of `vs` by name, split into (network, edge weights), each
-/// sorted by name: the two optimizers' groups.
+/// A batch's `cameras` as the network sees them: with the learned `corrections` when there
+/// are any.
+fn corrected<'a>(
+    corrections: &Option<CameraCorrections>,
+    cameras: BatchCameras<'a>,
+) -> BatchCameras<'a> {
+    match corrections {
+        Some(corrections) => BatchCameras::Joined(corrections.apply(&cameras)),
+        None => cameras,
+    }
+}
+
+/// The trainable variables of `vs` by name but the camera corrections, split into (network,
+/// edge weights), each sorted by name: the two optimizers' groups.
 pub fn parameter_groups(vs: &nn::VarStore) -> (NamedTensors, NamedTensors) {
     let mut variables: Vec<(String, Tensor)> = vs
         .variables()
         .into_iter()
-        .filter(|(_, t)| t.requires_grad())
+        .filter(|(name, t)| t.requires_grad() && !is_under(name, CAMERAS_PATH))
         .collect();
     variables.sort_by(|a, b| a.0.cmp(&b.0));
     variables
@@ -348,5 +390,13 @@ pub fn parameter_groups(vs: &nn::VarStore) -> (NamedTensors, NamedTensors) {
 }
 
 fn is_edge_variable(name: &str) -> bool {
-    name == EDGES_PATH || name.starts_with(&format!("{EDGES_PATH}."))
+    is_under(name, EDGES_PATH)
+}
+
+/// Whether the var-store name `name` is `path` or under it.
+fn is_under(name: &str, path: &str) -> bool {
+    name == path
+        || name
+            .strip_prefix(path)
+            .is_some_and(|rest| rest.starts_with('.'))
 }

@@ -4,6 +4,7 @@
 //! soft-argmax, DLT and depth maps, and the drawing of projected keypoints as edge maps.
 
 pub mod cameras;
+pub mod correction;
 pub mod depth;
 pub mod edges;
 pub mod presence;

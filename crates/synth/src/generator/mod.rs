@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 pub mod distractors;
 pub mod dropout;
 mod limits;
+pub mod miscalibration;
 pub mod photometry;
 mod readme;
 mod write;
@@ -60,6 +61,8 @@ pub struct SynthConfig {
     pub arena: Option<f64>,
     /// Motion, light and distractors beyond a clean studio ([`Realism::clean`] for none).
     pub realism: Realism,
+    /// One camera's written calibration off by a known amount (`None`: the true rig).
+    pub miscalibration: Option<miscalibration::Miscalibration>,
 }
 
 impl Default for SynthConfig {
@@ -78,6 +81,7 @@ impl Default for SynthConfig {
             video: false,
             arena: None,
             realism: Realism::default(),
+            miscalibration: None,
         }
     }
 }
@@ -119,8 +123,10 @@ pub struct Generator {
     pub skeleton: Skeleton,
     /// The arena (floor, walls).
     pub arena: Arena,
-    /// The cameras.
+    /// The cameras, as the views are rendered.
     pub rig: Rig,
+    /// The calibration written (`rig` unless [`SynthConfig::miscalibration`] moves a camera).
+    pub written_rig: Rig,
     /// The renderer of every view.
     pub renderer: Renderer,
     /// Frames per session.
@@ -182,6 +188,10 @@ impl Generator {
             distortion: config.distortion,
         };
         let rig = build_rig(&arena, &spec, &mut rng.fork(1))?;
+        let written_rig = match &config.miscalibration {
+            Some(off) => miscalibration::miscalibrated(&rig, off, &mut rng.fork(7))?,
+            None => rig.clone(),
+        };
         let appearance = Appearance {
             reflections: config.realism.distractors.reflections as f32,
             shadow_tint: config.realism.imaging.shadow_tint as f32,
@@ -193,6 +203,7 @@ impl Generator {
             skeleton,
             arena,
             rig,
+            written_rig,
             renderer,
             frames,
             fps,

@@ -40,6 +40,8 @@ pub(crate) struct Description<'a> {
     pub video: bool,
     /// One line per group of realism settings ([`crate::realism::Realism::describe`]).
     pub realism: Vec<String>,
+    /// The camera whose written calibration is off, and by how much (degrees, world units).
+    pub miscalibrated: Option<(&'a str, f64, f64)>,
 }
 
 /// The README text of the dataset `d` describes.
@@ -91,6 +93,12 @@ pub(crate) fn readme(d: &Description) -> String {
     for line in &d.realism {
         let _ = writeln!(text, "- {line}");
     }
+    if let Some((camera, degrees, shift)) = d.miscalibrated {
+        let _ = writeln!(
+            text,
+            "- Calibration: `{camera}` is written off by {degrees} degrees about its centre and {shift} {units} of its centre; the views were rendered by the true rig, `ground-truth/calibration-true.toml`."
+        );
+    }
     text.push('\n');
     text.push_str(
         "## Layout\n\n\
@@ -130,6 +138,7 @@ mod tests {
             test: vec!["s02-d1".into()],
         };
         let text = readme(&Description {
+            miscalibrated: Some(("cam_1", 1.0, 20.0)),
             skeleton: "rodent",
             joints: 20,
             units: LengthUnit::Millimetre,
@@ -157,6 +166,7 @@ mod tests {
             "train `s01-d1`; validation `s03-d1`; test `s02-d1`.",
             "- Motion: 25 % of the travel backwards.",
             "`frames/<session>/<camera>/%06d.png`",
+            "- Calibration: `cam_1` is written off by 1 degrees about its centre and 20 mm",
         ] {
             assert!(text.contains(line), "{line:?} missing from:\n{text}");
         }

@@ -69,8 +69,15 @@ impl Generator {
         mkdir(&root.join("calibration"))?;
         mkdir(&root.join(project::GROUND_TRUTH))?;
         let calibration = root.join(project::CALIBRATION);
-        geometry::calib::anipose::write(&self.rig, &calibration)
+        geometry::calib::anipose::write(&self.written_rig, &calibration)
             .map_err(|e| DataError::calibration(&calibration, e))?;
+        if self.config.miscalibration.is_some() {
+            let truth = root
+                .join(project::GROUND_TRUTH)
+                .join(super::miscalibration::TRUE_CALIBRATION);
+            geometry::calib::anipose::write(&self.rig, &truth)
+                .map_err(|e| DataError::calibration(&truth, e))?;
+        }
         let split = self.split();
         let total = (self.config.sessions * self.frames) as u64;
         let done = AtomicU64::new(0);
@@ -161,6 +168,11 @@ impl Generator {
             png: self.config.png,
             video: self.config.video,
             realism: self.config.realism.describe(),
+            miscalibrated: self
+                .config
+                .miscalibration
+                .as_ref()
+                .map(|m| (m.camera.as_str(), m.rotation_deg, m.shift)),
         }
     }
 
