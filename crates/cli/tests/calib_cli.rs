@@ -1,4 +1,5 @@
-//! `bkind3d calib info|project|convert` run as a user would: exit codes, stdout, stderr.
+//! `bkind3d calib info|project|convert|compare` run as a user would: exit codes, stdout,
+//! stderr.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -157,6 +158,46 @@ fn convert_writes_an_anipose_file_that_reads_back() {
             assert!((p - q).abs() < 1e-9 * p.abs().max(1.0));
         }
     }
+}
+
+#[test]
+fn compare_measures_a_moved_principal_point_and_a_shifted_camera_and_refuses_no_common_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = write(dir.path(), "first.toml", ANIPOSE);
+    // cam_10's centre moves from (0, 0, -1000) to (0, 0, -1030); cam_2's principal point by
+    // (3, -4) px.
+    let moved = ANIPOSE
+        .replacen(
+            "translation = [0.0, 0.0, 1000.0]",
+            "translation = [0.0, 0.0, 1030.0]",
+            1,
+        )
+        .replace("[0.0, 800.0, 512.0]", "[0.0, 800.0, 508.0]")
+        .replace("[[800.0, 0.0, 640.0]", "[[800.0, 0.0, 643.0]");
+    let second = write(dir.path(), "second.toml", &moved);
+    let report = stdout_json(&bkind3d(&["calib", "compare", &first, &second, "--json"]));
+    let cameras = report["cameras"].as_array().unwrap();
+    let of = |name: &str, field: &str| {
+        cameras.iter().find(|c| c["name"] == name).unwrap()[field]
+            .as_f64()
+            .unwrap()
+    };
+    assert!((of("cam_10", "centre_distance") - 30.0).abs() < 1e-9);
+    assert_eq!(of("cam_10", "rotation_deg"), 0.0);
+    assert!((of("cam_2", "principal_point_px") - 5.0).abs() < 1e-9);
+    assert_eq!(of("cam_2", "centre_distance"), 0.0);
+    let table = bkind3d(&["calib", "compare", &first, &second]);
+    assert!(table.status.success());
+    assert!(String::from_utf8_lossy(&table.stdout).contains("cam_10"));
+    let renamed = write(
+        dir.path(),
+        "renamed.toml",
+        &ANIPOSE.replace("cam_", "other_"),
+    );
+    let none = failure(&bkind3d(&["calib", "compare", &first, &renamed]));
+    assert!(none.contains("no camera in common"), "{none}");
+    let few = failure(&bkind3d(&["calib", "compare", &first, &second, "--align"]));
+    assert!(few.contains("at least 3 common cameras"), "{few}");
 }
 
 #[test]

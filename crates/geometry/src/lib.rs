@@ -45,6 +45,7 @@
 pub mod align;
 pub mod calib;
 pub mod camera;
+pub mod compare;
 pub mod distortion;
 mod error;
 pub mod matv5;

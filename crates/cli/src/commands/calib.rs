@@ -1,7 +1,7 @@
-//! `bkind3d calib info|project|convert|check|refine`: inspect a rig's calibration (any format
-//! `geometry::calib::load` reads), convert it to an anipose calibration.toml, and check a
-//! dataset's cameras against each other on its own videos (`calib_check`) and re-pose them
-//! to agree (`calib_refine`).
+//! `bkind3d calib info|project|convert|compare|check|refine`: inspect a rig's calibration (any
+//! format `geometry::calib::load` reads), convert it to an anipose calibration.toml, compare
+//! two calibrations of a rig (`calib_compare`), and check a dataset's cameras against each
+//! other on its own videos (`calib_check`) and re-pose them to agree (`calib_refine`).
 
 use crate::args::parse_size;
 use anyhow::Result;
@@ -40,6 +40,9 @@ pub enum Command {
         /// The anipose calibration.toml to write.
         output: PathBuf,
     },
+    /// How far a second calibration's cameras are from the first's: turn, centre move,
+    /// focal length and principal point, per camera.
+    Compare(crate::commands::calib_compare::Args),
     /// Check a dataset's cameras against each other without labels: each view's subject
     /// centre against the other views' triangulation; names the cameras that are off.
     Check(crate::commands::calib_check::Args),
@@ -95,6 +98,7 @@ pub fn run(command: Command) -> Result<()> {
                 print!("{}", projections_csv(&projections));
             }
         }
+        Command::Compare(args) => crate::commands::calib_compare::run(args)?,
         Command::Check(args) => crate::commands::calib_check::run(args)?,
         Command::Refine(args) => crate::commands::calib_refine::run(args)?,
         Command::Convert { source, output } => {

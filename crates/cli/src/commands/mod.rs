@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod calib;
 pub mod calib_check;
+pub mod calib_compare;
 pub mod calib_refine;
 pub mod check;
 pub mod data_info;
