@@ -214,13 +214,35 @@ pub fn rotation_matrices(vectors: &Tensor) -> Tensor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::ring_rig;
-    use crate::train::optim::Optimizer;
     use crate::volume::project::project_points;
-    use preset::train::{OptimizerConfig, OptimizerKind};
+    use geometry::nalgebra::Point3;
+    use tch::nn::OptimizerConfig;
     use tch::Device;
 
     const CUBE: f64 = 600.0;
+
+    /// `views` 128 px cameras on a circle of `radius` about the origin, 2/3 `radius` up,
+    /// looking at it.
+    fn ring_rig(views: usize, radius: f64) -> Result<Rig, geometry::DuplicateCamera> {
+        let cameras = (0..views)
+            .map(|i| {
+                let angle = i as f64 * std::f64::consts::TAU / views as f64;
+                Camera::look_at(
+                    &format!("cam_{i}"),
+                    [128, 128],
+                    geometry::intrinsics(110.0, 110.0, 63.5, 63.5),
+                    Point3::new(
+                        radius * angle.cos(),
+                        radius * angle.sin(),
+                        radius * 2.0 / 3.0,
+                    ),
+                    Point3::origin(),
+                    Vector3::z(),
+                )
+            })
+            .collect();
+        Rig::new(cameras)
+    }
 
     fn options() -> CameraRefinement {
         CameraRefinement {
@@ -424,15 +446,7 @@ mod tests {
             ..options()
         };
         let corrections = CameraCorrections::new(&vs.root(), names(&truth), &options, CUBE);
-        let config = OptimizerConfig {
-            kind: OptimizerKind::Adam,
-            lr: 0.03,
-            momentum: 0.0,
-            weight_decay: 0.0,
-            betas: [0.9, 0.999],
-            eps: 1e-8,
-        };
-        let mut optimizer = Optimizer::new(config, corrections.parameters());
+        let mut optimizer = tch::nn::Adam::default().build(&vs, 0.03).unwrap();
         let cameras = tensors(&off);
         for step in 0..3000 {
             if step == 2000 {
