@@ -221,27 +221,23 @@ mod tests {
 
     const CUBE: f64 = 600.0;
 
-    /// `views` 128 px cameras on a circle of `radius` about the origin, 2/3 `radius` up,
-    /// looking at it.
-    fn ring_rig(views: usize, radius: f64) -> Result<Rig, geometry::DuplicateCamera> {
-        let cameras = (0..views)
-            .map(|i| {
-                let angle = i as f64 * std::f64::consts::TAU / views as f64;
-                Camera::look_at(
-                    &format!("cam_{i}"),
-                    [128, 128],
-                    geometry::intrinsics(110.0, 110.0, 63.5, 63.5),
-                    Point3::new(
-                        radius * angle.cos(),
-                        radius * angle.sin(),
-                        radius * 2.0 / 3.0,
-                    ),
-                    Point3::origin(),
-                    Vector3::z(),
-                )
-            })
-            .collect();
-        Rig::new(cameras)
+    /// The first `views` of four 128 px cameras 1000 from the origin's vertical, 667 up,
+    /// looking at the origin from the four sides.
+    fn rig(views: usize) -> Rig {
+        let sides = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
+        let camera = |(i, [x, y]): (usize, &[f64; 2])| {
+            let centre = Point3::new(1000.0 * x, 1000.0 * y, 667.0);
+            let k = geometry::intrinsics(110.0, 110.0, 63.5, 63.5);
+            Camera::look_at(
+                &format!("cam_{i}"),
+                [128, 128],
+                k,
+                centre,
+                Point3::origin(),
+                Vector3::z(),
+            )
+        };
+        Rig::new(sides.iter().enumerate().take(views).map(camera).collect()).unwrap()
     }
 
     fn options() -> CameraRefinement {
@@ -312,7 +308,7 @@ mod tests {
 
     #[test]
     fn corrections_set_to_undo_a_known_perturbation_give_back_the_true_cameras() {
-        let truth = ring_rig(4, 1000.0).unwrap();
+        let truth = rig(4);
         let change = perturbation();
         let off = corrected_rig(&truth, std::slice::from_ref(&change));
         assert!(off.cameras()[1].r != truth.cameras()[1].r);
@@ -342,7 +338,7 @@ mod tests {
 
     #[test]
     fn the_first_camera_and_cameras_not_corrected_stay_as_given() {
-        let truth = ring_rig(4, 1000.0).unwrap();
+        let truth = rig(4);
         let vs = nn::VarStore::new(Device::Cpu);
         let first_three = names(&truth)[..3].to_vec();
         let corrections = CameraCorrections::new(&vs.root(), first_three, &options(), CUBE);
@@ -377,7 +373,7 @@ mod tests {
 
     #[test]
     fn the_gradient_of_a_projection_matches_finite_differences() {
-        let truth = ring_rig(3, 1000.0).unwrap();
+        let truth = rig(3);
         let mut vs = nn::VarStore::new(Device::Cpu);
         let corrections = CameraCorrections::new(&vs.root(), names(&truth), &options(), CUBE);
         vs.double();
@@ -420,7 +416,7 @@ mod tests {
     /// `prior_weight`: the residual in pixels of the 64-pixel input (RMS) before and after, and
     /// the largest angle (degrees) and centre distance between a refined camera and the truth.
     fn refine_against_true_images(prior_weight: f64) -> (f64, f64, f64, f64) {
-        let truth = ring_rig(4, 1000.0).unwrap();
+        let truth = rig(4);
         let off = corrected_rig(&truth, &[perturbation()]);
         let points: Vec<f64> = (0..60)
             .flat_map(|i| {
