@@ -180,6 +180,18 @@ impl Camera {
         Point3::from(-(self.r.transpose() * self.t))
     }
 
+    /// This camera turned about its own centre by the rotation vector `turn` (radians, in
+    /// camera coordinates) and its centre moved by `shift` (world units); intrinsics kept.
+    pub fn turned_and_moved(&self, turn: &Vector3<f64>, shift: &Vector3<f64>) -> Camera {
+        let r = crate::rotation::rodrigues_to_matrix(turn) * self.r;
+        let centre = self.centre().coords + shift;
+        Camera {
+            r,
+            t: -(r * centre),
+            ..self.clone()
+        }
+    }
+
     /// The 3x4 matrix K [R | t] of the undistorted pinhole projection.
     pub fn projection_matrix(&self) -> Matrix3x4<f64> {
         let mut rt = Matrix3x4::zeros();

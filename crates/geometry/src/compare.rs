@@ -10,7 +10,7 @@ use crate::Rig;
 use nalgebra::{Point3, Vector2};
 
 /// How one camera differs between two calibrations.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct CameraDifference {
     /// The camera's name.
     pub name: String,
@@ -156,28 +156,12 @@ mod tests {
     use crate::Camera;
     use nalgebra::Vector3;
 
-    /// `camera` turned by `degrees` about `axis` through its centre and its centre moved by
-    /// `shift`.
-    fn moved(camera: &Camera, axis: Vector3<f64>, degrees: f64, shift: Vector3<f64>) -> Camera {
-        let r = rodrigues_to_matrix(&(axis.normalize() * degrees.to_radians())) * camera.r;
-        let centre = camera.centre().coords + shift;
-        Camera {
-            r,
-            t: -(r * centre),
-            ..camera.clone()
-        }
-    }
-
     #[test]
     fn a_camera_turned_and_moved_is_measured_by_what_moved_it_and_the_others_are_zero() {
         let rig = ring(1000.0);
         let mut cameras = rig.cameras().to_vec();
-        cameras[2] = moved(
-            &cameras[2],
-            Vector3::new(1.0, 2.0, -1.0),
-            2.0,
-            Vector3::new(18.0, 0.0, 24.0),
-        );
+        let turn = Vector3::new(1.0, 2.0, -1.0).normalize() * 2f64.to_radians();
+        cameras[2] = cameras[2].turned_and_moved(&turn, &Vector3::new(18.0, 0.0, 24.0));
         cameras[3].k[(0, 2)] += 3.0;
         cameras[3].k[(1, 2)] -= 4.0;
         cameras[3].k[(0, 0)] *= 1.02;

@@ -38,21 +38,8 @@ pub fn run(args: Args) -> Result<()> {
     let comparison = compare(&first.rig, &second.rig, args.align)?;
     let units = first.unit.map_or("world units", |u| u.symbol());
     if args.json {
-        let cameras: Vec<serde_json::Value> = comparison
-            .cameras
-            .iter()
-            .map(|d| {
-                serde_json::json!({
-                    "name": d.name,
-                    "rotation_deg": d.rotation_deg,
-                    "centre_distance": d.centre_distance,
-                    "focal_change": d.focal_change,
-                    "principal_point_px": d.principal_point_px,
-                })
-            })
-            .collect();
         let report = serde_json::json!({
-            "cameras": cameras,
+            "cameras": comparison.cameras,
             "unmatched": comparison.unmatched,
             "aligned_scale": comparison.alignment.map(|a| a.scale),
         });

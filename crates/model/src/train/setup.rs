@@ -386,11 +386,7 @@ pub fn parameter_groups(vs: &nn::VarStore) -> (NamedTensors, NamedTensors) {
     variables.sort_by(|a, b| a.0.cmp(&b.0));
     variables
         .into_iter()
-        .partition(|(name, _)| !is_edge_variable(name))
-}
-
-fn is_edge_variable(name: &str) -> bool {
-    is_under(name, EDGES_PATH)
+        .partition(|(name, _)| !is_under(name, EDGES_PATH))
 }
 
 /// Whether the var-store name `name` is `path` or under it.

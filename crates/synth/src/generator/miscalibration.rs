@@ -6,8 +6,7 @@
 
 use data::rng::Rng;
 use data::DataError;
-use geometry::nalgebra::{Point3, Vector3};
-use geometry::rotation::rodrigues_to_matrix;
+use geometry::nalgebra::Vector3;
 use geometry::{Camera, Rig};
 use std::str::FromStr;
 
@@ -72,19 +71,17 @@ pub fn miscalibrated(rig: &Rig, off: &Miscalibration, rng: &mut Rng) -> Result<R
             ),
         ));
     };
-    let axis = direction(rng);
-    let towards = direction(rng);
+    let turn = direction(rng) * off.rotation_deg.to_radians();
+    let shift = direction(rng) * off.shift;
     let mut cameras: Vec<Camera> = rig.cameras().to_vec();
-    let camera = &mut cameras[index];
-    let centre: Point3<f64> = camera.centre() + towards * off.shift;
-    camera.r = rodrigues_to_matrix(&(axis * off.rotation_deg.to_radians())) * camera.r;
-    camera.t = -(camera.r * centre.coords);
+    cameras[index] = cameras[index].turned_and_moved(&turn, &shift);
     Ok(Rig::new(cameras).expect("the rig's names stay distinct"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use geometry::nalgebra::Point3;
     use geometry::rotation::matrix_to_rodrigues;
 
     fn rig() -> Rig {
